@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.25)
+project(Tessera VERSION 0.1 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_C_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+add_compile_options(-Wall -Wextra -Werror)
+
+# Programs in build/bin, the faker and libraries in build/lib, SPUs in build/lib/spu.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/static)
+set(TESSERA_SPU_DIR ${CMAKE_BINARY_DIR}/lib/spu)
+
+find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter)
+find_package(Threads REQUIRED)
+find_package(X11 REQUIRED)
+
+set(KHRONOS_GL_XML /usr/share/khronos-api/gl.xml CACHE FILEPATH "gl.xml of the Khronos registry")
+set(KHRONOS_GLX_XML /usr/share/khronos-api/glx.xml CACHE FILEPATH "glx.xml of the Khronos registry")
+if(NOT EXISTS ${KHRONOS_GL_XML})
+  message(FATAL_ERROR "${KHRONOS_GL_XML} not found: install the Debian package khronos-api")
+endif()
+
+# The system libGL the passthrough SPU opens when CR_SYSTEM_GL_PATH is not set. Found by
+# full path so the faker never opens itself by name.
+find_file(TESSERA_SYSTEM_GL libGL.so.1 PATHS /usr/lib/x86_64-linux-gnu /usr/lib64 /usr/lib
+          NO_DEFAULT_PATH REQUIRED)
+
+enable_testing()
+
+add_subdirectory(common)
+add_subdirectory(dispatch)
+add_subdirectory(spu)
+add_subdirectory(tools)
+add_subdirectory(tests)
+add_subdirectory(bench)

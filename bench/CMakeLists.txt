@@ -1,0 +1,25 @@
+# Benchmarks. Built with everything else into build/bin, run by bench/run.sh, never by ctest:
+# tests do not assert on timings.
+
+# A MODULE, like an SPU: it is only ever dlopen'd, never linked.
+add_library(bench_baseline MODULE baseline_lib.cpp)
+set_target_properties(bench_baseline PROPERTIES LIBRARY_OUTPUT_DIRECTORY
+                                                ${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/bench)
+
+add_executable(bench_faker_call bench_faker_call.cpp)
+target_link_libraries(bench_faker_call PRIVATE ${CMAKE_DL_LIBS})
+add_dependencies(bench_faker_call bench_baseline)
+# The faker is dlopen'd, not linked, so the benchmark runs against whatever the build made;
+# the dependency is only there so building the benchmark builds what it measures.
+if(TARGET crfaker)
+  set(bench_faker_path $<TARGET_FILE:crfaker>)
+  add_dependencies(bench_faker_call crfaker)
+else()
+  set(bench_faker_path ${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/libcrfaker.so)
+endif()
+if(TARGET nullspu)
+  add_dependencies(bench_faker_call nullspu)
+endif()
+target_compile_definitions(bench_faker_call PRIVATE
+  TESSERA_FAKER_PATH="${bench_faker_path}"
+  TESSERA_BASELINE_PATH="$<TARGET_FILE:bench_baseline>")

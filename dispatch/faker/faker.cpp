@@ -1,0 +1,223 @@
+// The faker's hand-written half: the chain it runs, the contexts it made, the calling
+// thread's current table, glXGetProcAddress, and the dlopen hook for programs that open
+// libGL themselves (glmark2, glretrace, piglit's waffle).
+
+#include <dlfcn.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+#include <set>
+#include <string>
+#include <unordered_set>
+
+#include "faker_state.h"
+#include "tessera/dispatch/command_info.h"
+#include "tessera/dispatch/real_gl.h"
+#include "tessera/log.h"
+#include "tessera/spu/chain.h"
+
+// Lets any library ask whether an address or a "system" libGL is really Tessera's faker.
+extern "C" __attribute__((visibility("default"))) const char tessera_faker_marker[] =
+    "Tessera faker";
+
+namespace tessera::faker {
+namespace {
+
+// Zero-filled at load and filled by fill_no_context_table() before the program runs, so a
+// new thread's tls_current can point at it from its first instruction.
+DispatchTable g_no_context;
+
+Refuser& no_context_refuser() {
+  static Refuser r(
+      "called with no current GL context made through Tessera (was the context created by a "
+      "libGL the program opened behind the faker's back, or not made current on this "
+      "thread?); the call is refused");
+  return r;
+}
+
+__attribute__((constructor(101))) void fill_no_context_table() {
+  no_context_refuser().fill(g_no_context);
+}
+
+class FakerHost : public SpuHost {
+ public:
+  void enter() override { ++tls_real_depth; }
+  void leave() override { --tls_real_depth; }
+  std::string process_name() const override { return "faker"; }
+};
+
+struct ChainState {
+  std::once_flag once;
+  FakerHost host;
+  std::unique_ptr<Chain> chain;
+};
+
+ChainState& chain_state() {
+  // Never destroyed: other threads may still be calling GL while the process exits.
+  static ChainState* s = new ChainState;
+  return *s;
+}
+
+void load_chain() {
+  ChainState& s = chain_state();
+  const char* chain = std::getenv("CR_SPU_CHAIN");
+  const char* opts = std::getenv("CR_SPU_OPTIONS");
+  std::vector<ChainEntry> entries;
+  std::string error;
+  std::string dir = default_spu_dir();
+  if (parse_chain_spec(chain ? chain : "passthrough", opts ? opts : "", &entries, &error)) {
+    s.chain = Chain::load(entries, dir, s.host, &error);
+  }
+  if (!s.chain) {
+    log_error("cannot start the SPU chain: " + error);
+    std::_Exit(1);
+  }
+  log_info("SPU chain: " + std::string(chain ? chain : "passthrough (default)") + " from " + dir);
+  std::atexit([] { chain_state().chain->shutdown(); });
+}
+
+struct Contexts {
+  std::mutex mu;
+  std::unordered_set<GLXContext> ours;
+};
+
+Contexts& contexts() {
+  static Contexts* c = new Contexts;
+  return *c;
+}
+
+struct RealState {
+  std::once_flag once;
+  std::unique_ptr<RealGL> gl;
+  std::atomic<void*> procs[kCommandCount] = {};
+};
+
+RealState& real_state() {
+  static RealState* r = new RealState;
+  return *r;
+}
+
+void log_once(const std::string& key, const std::string& message) {
+  static std::mutex mu;
+  static std::set<std::string>* seen = new std::set<std::string>;
+  std::lock_guard lock(mu);
+  if (seen->insert(key).second) log_error(message);
+}
+
+}  // namespace
+
+constinit thread_local const DispatchTable* tls_current = &g_no_context;
+constinit thread_local int tls_real_depth = 0;
+
+const DispatchTable& chain_head() {
+  ChainState& s = chain_state();
+  std::call_once(s.once, load_chain);
+  return s.chain->head();
+}
+
+void* real_proc(std::size_t slot) {
+  RealState& r = real_state();
+  if (void* p = r.procs[slot].load(std::memory_order_acquire)) return p;
+  std::call_once(r.once, [&r] {
+    std::string error;
+    r.gl = RealGL::open(&error);
+    if (!r.gl) log_error(error);
+  });
+  void* p = r.gl ? r.gl->proc(kCommands[slot].name) : nullptr;
+  if (!p) {
+    // Only reached when the real libGL calls back into a GLX function it does not itself
+    // have: there is nothing sensible to run.
+    log_error(std::string("the real libGL re-entered ") + kCommands[slot].name +
+              ", which it does not provide; aborting");
+    std::abort();
+  }
+  r.procs[slot].store(p, std::memory_order_release);
+  return p;
+}
+
+void on_context_created(GLXContext ctx, const char*) {
+  if (!ctx) return;
+  std::lock_guard lock(contexts().mu);
+  contexts().ours.insert(ctx);
+}
+
+void on_context_destroyed(GLXContext ctx) {
+  std::lock_guard lock(contexts().mu);
+  contexts().ours.erase(ctx);
+}
+
+bool may_make_current(GLXContext ctx, const char* how) {
+  if (!ctx) return true;
+  {
+    std::lock_guard lock(contexts().mu);
+    if (contexts().ours.count(ctx)) return true;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%p", static_cast<void*>(ctx));
+  log_error(std::string(how) + ": context " + buf +
+            " was not created through Tessera (a libGL opened behind the faker's back?); "
+            "refusing to make it current");
+  return false;
+}
+
+void on_make_current(Bool ok, GLXContext ctx) {
+  if (!ok) return;
+  tls_current = ctx ? &chain_head() : &g_no_context;
+}
+
+__GLXextFuncPtr glXGetProcAddressARB(const GLubyte* name) {
+  if (!name) return nullptr;
+  const char* n = reinterpret_cast<const char*>(name);
+  int slot = find_command(n);
+  if (slot >= 0) return reinterpret_cast<__GLXextFuncPtr>(kEntryPoints[slot]);
+  for (std::size_t i = 0; i < kUnsupportedExportCount; ++i) {
+    if (!std::strcmp(kUnsupportedExports[i], n))
+      return reinterpret_cast<__GLXextFuncPtr>(kUnsupportedEntryPoints[i]);
+  }
+  log_once(n, std::string("glXGetProcAddress: '") + n +
+                  "' is not a command Tessera knows; returning NULL");
+  return nullptr;
+}
+
+__GLXextFuncPtr glXGetProcAddress(const GLubyte* name) { return glXGetProcAddressARB(name); }
+
+void* unsupported_export(const char* name) {
+  log_once(name, std::string(name) +
+                     " is not supported by Tessera (the GL registry does not describe it); the "
+                     "call does nothing");
+  return nullptr;
+}
+
+}  // namespace tessera::faker
+
+namespace {
+
+bool is_libgl_name(const char* file) {
+  return !std::strcmp(file, "libGL.so.1") || !std::strcmp(file, "libGL.so");
+}
+
+const char* self_path() {
+  static std::string path = [] {
+    Dl_info info;
+    if (dladdr(static_cast<const void*>(tessera_faker_marker), &info) && info.dli_fname)
+      return std::string(info.dli_fname);
+    return std::string();
+  }();
+  return path.c_str();
+}
+
+}  // namespace
+
+// Programs that dlopen libGL by name and dlsym on the handle never see preloaded symbols; hand
+// them the faker instead. Full paths are left alone: that is how Tessera opens the real one.
+extern "C" __attribute__((visibility("default"))) void* dlopen(const char* file, int mode) {
+  using DlopenFn = void* (*)(const char*, int);
+  static DlopenFn real = reinterpret_cast<DlopenFn>(dlsym(RTLD_NEXT, "dlopen"));
+  if (file && is_libgl_name(file) && *self_path()) {
+    tessera::log_info(std::string("dlopen(\"") + file + "\") gets Tessera's faker");
+    return real(self_path(), mode);
+  }
+  return real(file, mode);
+}

@@ -1,0 +1,47 @@
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "tessera/dispatch/command_info.h"
+
+namespace tessera {
+
+// Fills every slot with a function that reports "<command>: <reason>" once per command and
+// returns a zero value. Used where a call has nowhere to go: no current context, the end of
+// an SPU chain, a command the system libGL lacks.
+class Refuser {
+ public:
+  explicit Refuser(std::string reason);
+  void refuse(std::size_t slot);
+  void fill(DispatchTable& table);
+  const std::string& reason() const { return reason_; }
+
+ private:
+  std::string reason_;
+  std::unique_ptr<std::atomic<bool>[]> reported_;
+};
+
+// Wraps calls into a real library (GLX ones only) so the faker knows its own exports are
+// being re-entered from inside that library.
+class RealCallGuard {
+ public:
+  virtual ~RealCallGuard() = default;
+  virtual void enter() = 0;
+  virtual void leave() = 0;
+};
+
+// Forwards each slot to a real C function (procs[slot]); slots whose proc is null keep what
+// the table already held. GLX slots go through `guard`, if one is given.
+struct Forwarder {
+  std::array<void*, kCommandCount> procs{};
+  RealCallGuard* guard = nullptr;
+  void fill(DispatchTable& table);
+};
+
+// Fills every slot with a function that does nothing and returns a zero value.
+void fill_zero(DispatchTable& table);
+
+}  // namespace tessera

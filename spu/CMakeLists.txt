@@ -1,0 +1,17 @@
+# The SPU interface and loader, linked into every process that runs a chain.
+add_library(tessera_spu STATIC loader/options.cpp loader/chain.cpp)
+target_include_directories(tessera_spu PUBLIC include)
+target_link_libraries(tessera_spu PUBLIC tessera_dispatch)
+
+# tessera_add_spu(NAME sources...): an SPU module, build/lib/spu/lib<NAME>spu.so.
+function(tessera_add_spu name)
+  add_library(${name}spu MODULE ${ARGN})
+  target_link_libraries(${name}spu PRIVATE tessera_spu)
+  set_target_properties(${name}spu PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TESSERA_SPU_DIR}
+                                              PREFIX "lib")
+  target_link_options(${name}spu PRIVATE -Wl,--no-undefined)
+endfunction()
+
+add_subdirectory(passthrough)
+add_subdirectory(print)
+add_subdirectory(null)

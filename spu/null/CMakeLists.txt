@@ -1,0 +1,2 @@
+tessera_add_spu(null null_spu.cpp)
+target_link_libraries(nullspu PRIVATE X11::X11)

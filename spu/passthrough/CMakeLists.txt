@@ -1,0 +1,1 @@
+tessera_add_spu(passthrough passthrough_spu.cpp)

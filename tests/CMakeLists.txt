@@ -1,0 +1,1 @@
+# parts added below

@@ -1,0 +1,33 @@
+# Integration tests: real programs (glxgears, glxinfo, glmark2, glretrace, tessera-testdraw)
+# run unmodified through the faker on a private Xvfb each. Run them with
+#   ctest --test-dir build -L integration [-j2]
+# The scripts take their paths from the environment below (see lib.sh).
+set(TESSERA_IT_ENV
+    TESSERA_BUILD_DIR=${CMAKE_BINARY_DIR}
+    TESSERA_FAKER=${CMAKE_BINARY_DIR}/lib/libcrfaker.so
+    TESSERA_GL_DIR=${CMAKE_BINARY_DIR}/lib/gl
+    TESSERA_SPU_DIR=${CMAKE_BINARY_DIR}/lib/spu
+    TESSERA_TESTDRAW=$<TARGET_FILE:tessera-testdraw>
+    TESSERA_IMGCMP=$<TARGET_FILE:crimgcmp>
+    TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
+
+function(tessera_integration_test name)
+  add_test(NAME integration.${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.sh)
+  set_tests_properties(integration.${name} PROPERTIES
+    LABELS integration
+    ENVIRONMENT "${TESSERA_IT_ENV}"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 120)
+endfunction()
+
+tessera_integration_test(imgcmp)
+tessera_integration_test(glxgears)
+tessera_integration_test(glxinfo)
+tessera_integration_test(glmark2)
+tessera_integration_test(glretrace)
+tessera_integration_test(testdraw_preload)
+tessera_integration_test(testdraw_libpath)
+tessera_integration_test(print_filter)
+tessera_integration_test(bad_spu)
+

@@ -1,0 +1,208 @@
+# shellcheck shell=bash
+# lib.sh: shared helpers of the integration tests; sourced, never run.
+#
+# Every test script starts the X server and programs it needs and stops all of them on exit
+# (trap), so tests run in parallel (ctest -j) without sharing state. Paths come from the
+# environment CTest sets (see CMakeLists.txt); defaults let a script also run by hand from
+# the source tree with TESSERA_BUILD_DIR pointing at a build:
+#   TESSERA_BUILD_DIR=build bash tests/integration/test_glxinfo.sh
+#
+#   TESSERA_BUILD_DIR  build tree (default: build next to the source tree)
+#   TESSERA_FAKER      the faker library (default: $TESSERA_BUILD_DIR/lib/libcrfaker.so)
+#   TESSERA_GL_DIR     directory with libGL.so.1 -> faker (default: $TESSERA_BUILD_DIR/lib/gl)
+#   TESSERA_SPU_DIR    the SPUs the faker loads (default: $CR_SPU_DIR, else $TESSERA_BUILD_DIR/lib/spu)
+#   TESSERA_TESTDRAW   tessera-testdraw (default: $TESSERA_BUILD_DIR/bin/tessera-testdraw)
+#   TESSERA_IMGCMP     crimgcmp (default: $TESSERA_BUILD_DIR/bin/crimgcmp)
+#   TESSERA_WORK_ROOT  where each test keeps its files (default: $TESSERA_BUILD_DIR/tests/work)
+# Exit status: 0 pass, 1 fail, 77 skip (CTest SKIP_RETURN_CODE).
+
+set -u
+
+it_src_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+TESSERA_BUILD_DIR=$(cd "${TESSERA_BUILD_DIR:-$it_src_dir/../../build}" 2>/dev/null && pwd) || {
+  echo "FAIL: build directory not found; set TESSERA_BUILD_DIR" >&2
+  exit 1
+}
+TESSERA_FAKER=${TESSERA_FAKER:-$TESSERA_BUILD_DIR/lib/libcrfaker.so}
+TESSERA_GL_DIR=${TESSERA_GL_DIR:-$TESSERA_BUILD_DIR/lib/gl}
+TESSERA_SPU_DIR=${TESSERA_SPU_DIR:-${CR_SPU_DIR:-$TESSERA_BUILD_DIR/lib/spu}}
+TESSERA_TESTDRAW=${TESSERA_TESTDRAW:-$TESSERA_BUILD_DIR/bin/tessera-testdraw}
+TESSERA_IMGCMP=${TESSERA_IMGCMP:-$TESSERA_BUILD_DIR/bin/crimgcmp}
+TESSERA_WORK_ROOT=${TESSERA_WORK_ROOT:-$TESSERA_BUILD_DIR/tests/work}
+
+# A user's own faker settings must not leak into the direct runs, nor change the faked ones.
+unset LD_PRELOAD CR_SPU_CHAIN CR_SPU_OPTIONS
+
+it_pids=()
+it_failed=0
+
+say() { echo "[$(date +%H:%M:%S)] $*"; }
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+skip() {
+  echo "SKIP: $*" >&2
+  exit 77
+}
+# Records a failure but lets the test go on, so one run reports every difference it finds.
+soft_fail() {
+  echo "FAIL: $*" >&2
+  it_failed=1
+}
+finish() {
+  if [ "$it_failed" != 0 ]; then
+    echo "FAILED (work files in $PWD)"
+    exit 1
+  fi
+  echo "PASSED"
+  exit 0
+}
+
+# Stops everything the test started: politely first, then for good. Runs on every exit.
+it_cleanup() {
+  local pid
+  for pid in "${it_pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
+  for pid in "${it_pids[@]}"; do
+    for _ in $(seq 30); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$pid" 2>/dev/null
+    wait "$pid" 2>/dev/null
+  done
+  it_pids=()
+}
+trap it_cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+# setup NAME: a fresh work directory for this test, made the current directory.
+setup() {
+  local dir=$TESSERA_WORK_ROOT/$1
+  rm -rf "$dir"
+  mkdir -p "$dir" || fail "cannot create $dir"
+  cd "$dir" || fail "cannot enter $dir"
+  say "test $1, work directory $dir"
+}
+
+require_cmd() {
+  local c
+  for c in "$@"; do
+    command -v "$c" >/dev/null 2>&1 || skip "$c is not installed"
+  done
+}
+
+require_file() {
+  local f
+  for f in "$@"; do
+    [ -e "$f" ] || fail "$f does not exist (not built?)"
+  done
+}
+
+# require_log FILE: a log the faker should have written; on failure the caller skips the
+# checks that need it (soft failure, so the other results still show).
+require_log() {
+  [ -s "$1" ] && return 0
+  soft_fail "$1 was not written (or is empty)"
+  return 1
+}
+
+require_faker() {
+  require_file "$TESSERA_FAKER"
+}
+
+# start_xvfb: starts a private Xvfb and exports DISPLAY. -displayfd makes the server pick a
+# free display number itself (it takes the X lock files, so parallel tests never collide)
+# and write it once it accepts connections, which also tells us when it is ready. -noreset
+# matters: without it the server resets whenever its last client leaves, and clients that
+# connect during the reset fail at random.
+start_xvfb() {
+  require_cmd Xvfb
+  local fdfile=$PWD/xvfb.display prefix=()
+  : >"$fdfile"
+  # If this script is killed outright (a CTest timeout), the server dies with it.
+  command -v setpriv >/dev/null 2>&1 && prefix=(setpriv --pdeathsig KILL)
+  "${prefix[@]}" Xvfb -displayfd 3 -screen 0 1280x1024x24 +extension GLX -nolisten tcp \
+    -noreset 3>"$fdfile" >"$PWD/xvfb.log" 2>&1 </dev/null &
+  local pid=$!
+  it_pids+=("$pid")
+  local n=""
+  for _ in $(seq 100); do
+    n=$(head -n1 "$fdfile")
+    [ -n "$n" ] && break
+    kill -0 "$pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  if [ -z "$n" ]; then
+    cat "$PWD/xvfb.log" >&2
+    fail "Xvfb did not start"
+  fi
+  export DISPLAY=:$n
+  say "Xvfb on $DISPLAY (pid $pid)"
+}
+
+# faked CHAIN [OPTIONS]: sets the array FAKED to an env(1) prefix that runs a program through
+# the faker with LD_PRELOAD:   faked print,passthrough "print.file=log"; "${FAKED[@]}" prog
+# env goes after timeout(1) so that only the program under test loads the faker.
+FAKED=()
+faked() {
+  # shellcheck disable=SC2034  # read by the test scripts that source this file
+  FAKED=(env "LD_PRELOAD=$TESSERA_FAKER" "CR_SPU_CHAIN=$1" "CR_SPU_OPTIONS=${2:-}")
+}
+
+# check_faker_stderr FILE: the faker reports trouble on stderr as "tessera: ..."; anything
+# that is not a warning is an error. Warnings are shown but do not fail the test.
+check_faker_stderr() {
+  local f=$1 errors
+  if grep -i '^tessera:.*warn' "$f" >/dev/null; then
+    echo "faker warnings in $f:"
+    grep -i '^tessera:.*warn' "$f" | sort | uniq -c | head -20
+  fi
+  errors=$(grep '^tessera:' "$f" | grep -iv 'warn')
+  if [ -n "$errors" ]; then
+    soft_fail "faker errors in $f:"
+    echo "$errors" | head -20 >&2
+  fi
+}
+
+# check_exit RC EXPECTED WHAT: EXPECTED is "ok" (0) or "timeout" (124, killed by timeout).
+check_exit() {
+  local rc=$1 want=$2 what=$3
+  case "$want" in
+    ok) [ "$rc" = 0 ] && return 0 ;;
+    timeout) [ "$rc" = 124 ] && return 0 ;;
+  esac
+  local why="exit status $rc"
+  [ "$rc" = 124 ] && why="timed out"
+  [ "$rc" = 137 ] && why="killed after not stopping on SIGTERM"
+  [ "$rc" -gt 128 ] && [ "$rc" != 137 ] && why="killed by signal $((rc - 128)) ($(kill -l $((rc - 128)) 2>/dev/null))"
+  soft_fail "$what: $why, expected $want"
+  return 1
+}
+
+# expect_lines FILE ERE...: every pattern must match at least one line of FILE.
+expect_lines() {
+  local f=$1 p
+  shift
+  for p in "$@"; do
+    grep -Eq -- "$p" "$f" || soft_fail "$f has no line matching /$p/"
+  done
+}
+
+# show_tail FILE: the end of a log, for the CTest output when something went wrong.
+show_tail() {
+  echo "--- last lines of $1:"
+  tail -n "${2:-15}" "$1" 2>/dev/null
+  echo "---"
+}
+
+# same_image A B [crimgcmp args]: exact comparison unless args say otherwise.
+same_image() {
+  local a=$1 b=$2 out rc
+  shift 2
+  out=$("$TESSERA_IMGCMP" "$a" "$b" --tol 0 --max-bad 0 "$@" 2>&1)
+  rc=$?
+  if [ $rc != 0 ]; then
+    soft_fail "$a vs $b differ: $out"
+    return 1
+  fi
+  return 0
+}

@@ -1,0 +1,602 @@
+// tessera-testdraw: a deterministic OpenGL 1.x program for the integration tests.
+//
+// It draws the same picture on every run (no clock, no random numbers; frame k of N depends
+// only on k), reads back the back buffer and writes it as a PNG, so a run through the faker
+// can be compared bit for bit with a direct run. The scene is chosen to exercise the parts
+// of the API a faker most easily gets wrong: client memory whose size must be computed from
+// GL state (vertex arrays, element indices, pixel unpack alignment, bitmap and image data,
+// list names), display lists calling other lists, texture upload, and state that changes
+// how later commands behave (blend, scissor, depth, shading).
+//
+//   tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] [--fbconfig]
+//
+// Exit status 0 on success; 1 on a GL error, an X/GLX failure or a bad argument.
+#include <GL/gl.h>
+#include <GL/glx.h>
+#include <X11/Xlib.h>
+#include <X11/Xutil.h>
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "png_io.h"
+
+namespace {
+
+struct Options {
+  std::string out;
+  int frames = 1;
+  int width = 256;
+  int height = 256;
+  bool fbconfig = false;
+};
+
+[[noreturn]] void fail(const std::string& message) {
+  std::fprintf(stderr, "tessera-testdraw: %s\n", message.c_str());
+  std::exit(1);
+}
+
+[[noreturn]] void usage(const std::string& message) {
+  if (!message.empty()) std::fprintf(stderr, "tessera-testdraw: %s\n", message.c_str());
+  std::fprintf(stderr,
+               "usage: tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] "
+               "[--fbconfig]\n");
+  std::exit(message.empty() ? 0 : 1);
+}
+
+Options parse_options(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    std::string_view arg(argv[i]);
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage(std::string(arg) + " needs a value");
+      return argv[++i];
+    };
+    if (arg == "--out") {
+      o.out = value();
+    } else if (arg == "--frames") {
+      std::string v = value();
+      char* end = nullptr;
+      long n = std::strtol(v.c_str(), &end, 10);
+      if (*end || n < 1 || n > 100000) usage("--frames wants a count >= 1, got '" + v + "'");
+      o.frames = static_cast<int>(n);
+    } else if (arg == "--size") {
+      std::string v = value();
+      unsigned w = 0, h = 0;
+      char tail = 0;
+      if (std::sscanf(v.c_str(), "%ux%u%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 4096 ||
+          h > 4096) {
+        usage("--size wants WxH between 16 and 4096, got '" + v + "'");
+      }
+      o.width = static_cast<int>(w);
+      o.height = static_cast<int>(h);
+    } else if (arg == "--fbconfig") {
+      o.fbconfig = true;
+    } else if (arg == "-h" || arg == "--help") {
+      usage("");
+    } else {
+      usage("unknown argument '" + std::string(arg) + "'");
+    }
+  }
+  return o;
+}
+
+const char* gl_error_name(GLenum e) {
+  switch (e) {
+    case GL_INVALID_ENUM:
+      return "GL_INVALID_ENUM";
+    case GL_INVALID_VALUE:
+      return "GL_INVALID_VALUE";
+    case GL_INVALID_OPERATION:
+      return "GL_INVALID_OPERATION";
+    case GL_STACK_OVERFLOW:
+      return "GL_STACK_OVERFLOW";
+    case GL_STACK_UNDERFLOW:
+      return "GL_STACK_UNDERFLOW";
+    case GL_OUT_OF_MEMORY:
+      return "GL_OUT_OF_MEMORY";
+    default:
+      return "unknown GL error";
+  }
+}
+
+// Drains the error queue: a faker that forwards a call with wrong arguments usually shows up
+// here first, long before the picture is compared.
+void check_gl(const char* where) {
+  GLenum e = glGetError();
+  if (e == GL_NO_ERROR) return;
+  std::string message = std::string("GL error after ") + where + ":";
+  for (int n = 0; e != GL_NO_ERROR && n < 16; ++n, e = glGetError()) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, " %s (0x%04x)", gl_error_name(e), e);
+    message += buf;
+  }
+  fail(message);
+}
+
+// --- X window and GLX context --------------------------------------------------------------
+
+struct GlWindow {
+  Display* dpy = nullptr;
+  ::Window win = 0;
+  Colormap cmap = 0;
+  GLXContext ctx = nullptr;
+  GLXWindow glx_win = 0;  // only with --fbconfig
+  GLXDrawable drawable = 0;
+};
+
+int on_x_error(Display* dpy, XErrorEvent* e) {
+  char text[256];
+  XGetErrorText(dpy, e->error_code, text, sizeof text);
+  std::fprintf(stderr, "tessera-testdraw: X error: %s (request %d.%d)\n", text, e->request_code,
+               e->minor_code);
+  std::exit(1);
+}
+
+::Window create_x_window(Display* dpy, XVisualInfo* vi, int width, int height, Colormap* cmap) {
+  ::Window root = RootWindow(dpy, vi->screen);
+  *cmap = XCreateColormap(dpy, root, vi->visual, AllocNone);
+  XSetWindowAttributes attrs;
+  std::memset(&attrs, 0, sizeof attrs);
+  attrs.colormap = *cmap;
+  attrs.border_pixel = 0;
+  attrs.event_mask = StructureNotifyMask | ExposureMask;
+  ::Window win = XCreateWindow(dpy, root, 0, 0, width, height, 0, vi->depth, InputOutput,
+                               vi->visual, CWColormap | CWBorderPixel | CWEventMask, &attrs);
+  XStoreName(dpy, win, "tessera-testdraw");
+  // A fixed size tells a window manager, if one runs, not to resize us: the picture is
+  // compared pixel for pixel.
+  XSizeHints hints;
+  std::memset(&hints, 0, sizeof hints);
+  hints.flags = PMinSize | PMaxSize;
+  hints.min_width = hints.max_width = width;
+  hints.min_height = hints.max_height = height;
+  XSetWMNormalHints(dpy, win, &hints);
+  XMapWindow(dpy, win);
+  for (XEvent ev;;) {
+    XNextEvent(dpy, &ev);
+    if (ev.type == MapNotify && ev.xmap.window == win) break;
+  }
+  return win;
+}
+
+GlWindow open_window(const Options& o) {
+  GlWindow w;
+  w.dpy = XOpenDisplay(nullptr);
+  if (!w.dpy) {
+    const char* name = std::getenv("DISPLAY");
+    fail(std::string("cannot open X display '") + (name ? name : "") + "'");
+  }
+  XSetErrorHandler(on_x_error);
+  int screen = DefaultScreen(w.dpy);
+  int major = 0, minor = 0;
+  if (!glXQueryVersion(w.dpy, &major, &minor)) fail("the X server has no GLX extension");
+
+  if (!o.fbconfig) {
+    int attribs[] = {
+        GLX_RGBA, GLX_DOUBLEBUFFER, GLX_RED_SIZE, 8,   GLX_GREEN_SIZE, 8, GLX_BLUE_SIZE,
+        8,        GLX_DEPTH_SIZE,   16,           None};
+    XVisualInfo* vi = glXChooseVisual(w.dpy, screen, attribs);
+    if (!vi) fail("glXChooseVisual found no double-buffered RGB visual with depth");
+    w.ctx = glXCreateContext(w.dpy, vi, nullptr, True);
+    if (!w.ctx) fail("glXCreateContext failed");
+    w.win = create_x_window(w.dpy, vi, o.width, o.height, &w.cmap);
+    XFree(vi);
+    w.drawable = w.win;
+    if (!glXMakeCurrent(w.dpy, w.drawable, w.ctx)) fail("glXMakeCurrent failed");
+  } else {
+    if (major < 1 || (major == 1 && minor < 3)) fail("--fbconfig needs GLX 1.3");
+    int attribs[] = {GLX_X_RENDERABLE,
+                     True,
+                     GLX_DRAWABLE_TYPE,
+                     GLX_WINDOW_BIT,
+                     GLX_RENDER_TYPE,
+                     GLX_RGBA_BIT,
+                     GLX_X_VISUAL_TYPE,
+                     GLX_TRUE_COLOR,
+                     GLX_DOUBLEBUFFER,
+                     True,
+                     GLX_RED_SIZE,
+                     8,
+                     GLX_GREEN_SIZE,
+                     8,
+                     GLX_BLUE_SIZE,
+                     8,
+                     GLX_DEPTH_SIZE,
+                     16,
+                     None};
+    int count = 0;
+    GLXFBConfig* configs = glXChooseFBConfig(w.dpy, screen, attribs, &count);
+    if (!configs || count == 0) fail("glXChooseFBConfig found no matching config");
+    GLXFBConfig config = configs[0];
+    XFree(configs);
+    XVisualInfo* vi = glXGetVisualFromFBConfig(w.dpy, config);
+    if (!vi) fail("glXGetVisualFromFBConfig returned no visual");
+    w.ctx = glXCreateNewContext(w.dpy, config, GLX_RGBA_TYPE, nullptr, True);
+    if (!w.ctx) fail("glXCreateNewContext failed");
+    w.win = create_x_window(w.dpy, vi, o.width, o.height, &w.cmap);
+    XFree(vi);
+    w.glx_win = glXCreateWindow(w.dpy, config, w.win, nullptr);
+    if (!w.glx_win) fail("glXCreateWindow failed");
+    w.drawable = w.glx_win;
+    if (!glXMakeContextCurrent(w.dpy, w.drawable, w.drawable, w.ctx)) {
+      fail("glXMakeContextCurrent failed");
+    }
+  }
+  return w;
+}
+
+void close_window(GlWindow& w) {
+  if (w.glx_win) {
+    glXMakeContextCurrent(w.dpy, None, None, nullptr);
+    glXDestroyWindow(w.dpy, w.glx_win);
+  } else {
+    glXMakeCurrent(w.dpy, None, nullptr);
+  }
+  glXDestroyContext(w.dpy, w.ctx);
+  XDestroyWindow(w.dpy, w.win);
+  XFreeColormap(w.dpy, w.cmap);
+  XCloseDisplay(w.dpy);
+}
+
+// --- Scene ---------------------------------------------------------------------------------
+
+struct Resources {
+  GLuint texture = 0;
+  GLuint lists = 0;  // lists, lists+1: quad, pair-of-quads; lists+2..+4: glCallLists glyphs
+};
+
+constexpr int kTexSize = 64;
+
+Resources create_resources() {
+  Resources r;
+  // Checkerboard with 8-texel squares; NEAREST filtering keeps the result exact.
+  std::vector<uint8_t> checker(kTexSize * kTexSize * 4);
+  for (int y = 0; y < kTexSize; ++y) {
+    for (int x = 0; x < kTexSize; ++x) {
+      uint8_t* p = &checker[(y * kTexSize + x) * 4];
+      bool on = ((x / 8) + (y / 8)) % 2 == 0;
+      p[0] = on ? 240 : 30;
+      p[1] = on ? 220 : 60;
+      p[2] = on ? 40 : 200;
+      p[3] = 255;
+    }
+  }
+  glGenTextures(1, &r.texture);
+  glBindTexture(GL_TEXTURE_2D, r.texture);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, kTexSize, kTexSize, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+               checker.data());
+  glBindTexture(GL_TEXTURE_2D, 0);
+
+  r.lists = glGenLists(5);
+  glNewList(r.lists, GL_COMPILE);
+  glBegin(GL_QUADS);
+  glColor3f(0.9f, 0.3f, 0.3f);
+  glVertex2f(-0.08f, -0.08f);
+  glColor3f(0.3f, 0.9f, 0.3f);
+  glVertex2f(0.08f, -0.08f);
+  glColor3f(0.3f, 0.3f, 0.9f);
+  glVertex2f(0.08f, 0.08f);
+  glColor3f(0.9f, 0.9f, 0.9f);
+  glVertex2f(-0.08f, 0.08f);
+  glEnd();
+  glEndList();
+  // Nested: the outer list replays the inner one twice with transforms in between.
+  glNewList(r.lists + 1, GL_COMPILE);
+  glPushMatrix();
+  glCallList(r.lists);
+  glTranslatef(0.2f, 0.0f, 0.0f);
+  glRotatef(30.0f, 0.0f, 0.0f, 1.0f);
+  glCallList(r.lists);
+  glPopMatrix();
+  glEndList();
+  // Three small glyph lists for glCallLists, each ending with a translation to the next cell.
+  for (int i = 0; i < 3; ++i) {
+    glNewList(r.lists + 2 + i, GL_COMPILE);
+    glBegin(GL_TRIANGLES);
+    glColor3ub(static_cast<GLubyte>(80 * i + 60), 200, static_cast<GLubyte>(220 - 70 * i));
+    glVertex2f(0.0f, 0.0f);
+    glVertex2f(0.06f, 0.0f);
+    glVertex2f(0.03f, 0.04f + 0.02f * i);
+    glEnd();
+    glTranslatef(0.08f, 0.0f, 0.0f);
+    glEndList();
+  }
+  check_gl("creating the texture and display lists");
+  return r;
+}
+
+void draw_immediate(int frame) {
+  glShadeModel(GL_SMOOTH);
+  glPushMatrix();
+  glTranslatef(-0.55f, 0.55f, 0.0f);
+  glRotatef(static_cast<float>(frame * 9), 0.0f, 0.0f, 1.0f);
+  glBegin(GL_TRIANGLES);
+  glColor3f(1.0f, 0.0f, 0.0f);
+  glVertex3f(-0.3f, -0.25f, 0.0f);
+  glColor3f(0.0f, 1.0f, 0.0f);
+  glVertex3f(0.3f, -0.25f, 0.0f);
+  glColor3f(0.0f, 0.0f, 1.0f);
+  glVertex3f(0.0f, 0.3f, 0.0f);
+  glColor4ub(255, 255, 0, 255);
+  glVertex2f(-0.35f, 0.3f);
+  glColor4ub(0, 255, 255, 255);
+  glVertex2f(-0.2f, 0.3f);
+  glColor4ub(255, 0, 255, 255);
+  glVertex2f(-0.275f, 0.4f);
+  glEnd();
+  glPopMatrix();
+
+  // Flat shading on a fan, so the last vertex colour rule is exercised too.
+  glShadeModel(GL_FLAT);
+  glBegin(GL_TRIANGLE_FAN);
+  const float cx = -0.2f, cy = 0.85f;
+  glColor3f(1.0f, 1.0f, 1.0f);
+  glVertex2f(cx, cy);
+  for (int i = 0; i <= 6; ++i) {
+    static const float kDx[7] = {0.1f, 0.05f, -0.05f, -0.1f, -0.05f, 0.05f, 0.1f};
+    static const float kDy[7] = {0.0f, 0.087f, 0.087f, 0.0f, -0.087f, -0.087f, 0.0f};
+    glColor3f(i / 6.0f, 1.0f - i / 6.0f, 0.5f);
+    glVertex2f(cx + kDx[i], cy + kDy[i]);
+  }
+  glEnd();
+  glShadeModel(GL_SMOOTH);
+}
+
+void draw_arrays(int frame) {
+  // Tightly packed float positions and byte colours: the faker must size each array from
+  // its own type and component count.
+  static const GLfloat kStrip[] = {0.1f, 0.45f, 0.0f, 0.45f, 0.45f, 0.0f,
+                                   0.1f, 0.85f, 0.0f, 0.45f, 0.85f, 0.0f};
+  static const GLubyte kStripColors[] = {255, 0, 0,   255, 0,   255, 0,   255,
+                                         0,   0, 255, 255, 255, 255, 255, 255};
+  glEnableClientState(GL_VERTEX_ARRAY);
+  glEnableClientState(GL_COLOR_ARRAY);
+  glVertexPointer(3, GL_FLOAT, 0, kStrip);
+  glColorPointer(4, GL_UNSIGNED_BYTE, 0, kStripColors);
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+
+  // Interleaved with an explicit stride, drawn by index, and the first index moves with the
+  // frame number so consecutive frames differ.
+  struct Vertex {
+    GLfloat x, y;
+    GLfloat r, g, b;
+  };
+  static const Vertex kHex[] = {
+      {0.75f, 0.65f, 1.0f, 1.0f, 1.0f}, {0.95f, 0.65f, 1.0f, 0.2f, 0.2f},
+      {0.85f, 0.82f, 1.0f, 1.0f, 0.2f}, {0.65f, 0.82f, 0.2f, 1.0f, 0.2f},
+      {0.55f, 0.65f, 0.2f, 1.0f, 1.0f}, {0.65f, 0.48f, 0.2f, 0.2f, 1.0f},
+      {0.85f, 0.48f, 1.0f, 0.2f, 1.0f},
+  };
+  glVertexPointer(2, GL_FLOAT, sizeof(Vertex), &kHex[0].x);
+  glColorPointer(3, GL_FLOAT, sizeof(Vertex), &kHex[0].r);
+  GLushort fan[18];
+  for (int i = 0; i < 6; ++i) {
+    fan[i * 3] = 0;
+    fan[i * 3 + 1] = static_cast<GLushort>(1 + (i + frame) % 6);
+    fan[i * 3 + 2] = static_cast<GLushort>(1 + (i + frame + 1) % 6);
+  }
+  // Leave one triangle out so the rotation is visible.
+  glDrawElements(GL_TRIANGLES, 15, GL_UNSIGNED_SHORT, fan);
+
+  // Byte indices into the strip arrays again, drawn as a small offset copy.
+  static const GLubyte kQuadIndices[] = {0, 1, 2, 2, 1, 3};
+  glVertexPointer(3, GL_FLOAT, 0, kStrip);
+  glColorPointer(4, GL_UNSIGNED_BYTE, 0, kStripColors);
+  glPushMatrix();
+  glTranslatef(0.45f, -0.4f, 0.0f);
+  glScalef(0.5f, 0.5f, 1.0f);
+  glDrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_BYTE, kQuadIndices);
+  glPopMatrix();
+
+  glDisableClientState(GL_COLOR_ARRAY);
+  glDisableClientState(GL_VERTEX_ARRAY);
+}
+
+void draw_lists(const Resources& r) {
+  glPushMatrix();
+  glTranslatef(-0.8f, -0.15f, 0.0f);
+  glCallList(r.lists + 1);
+  glTranslatef(0.0f, -0.25f, 0.0f);
+  glCallList(r.lists + 1);
+  glPopMatrix();
+
+  glPushMatrix();
+  glTranslatef(-0.9f, -0.55f, 0.0f);
+  glListBase(r.lists + 2);
+  static const GLubyte kGlyphs[] = {0, 1, 2, 2, 1, 0, 1};
+  glCallLists(sizeof kGlyphs, GL_UNSIGNED_BYTE, kGlyphs);
+  glListBase(0);
+  glPopMatrix();
+}
+
+void draw_texture(const Resources& r, int frame) {
+  // A patch changing with the frame, so texture updates between frames are covered.
+  uint8_t patch[8 * 8 * 3];
+  for (int i = 0; i < 8 * 8; ++i) {
+    patch[i * 3] = static_cast<uint8_t>(frame * 40);
+    patch[i * 3 + 1] = static_cast<uint8_t>(255 - i * 3);
+    patch[i * 3 + 2] = static_cast<uint8_t>(i * 4);
+  }
+  glBindTexture(GL_TEXTURE_2D, r.texture);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexSubImage2D(GL_TEXTURE_2D, 0, 8 * (frame % 7), 16, 8, 8, GL_RGB, GL_UNSIGNED_BYTE, patch);
+  glEnable(GL_TEXTURE_2D);
+  glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
+  glBegin(GL_QUADS);
+  glColor3f(1.0f, 1.0f, 1.0f);
+  glTexCoord2f(0.0f, 0.0f);
+  glVertex2f(-0.2f, -0.95f);
+  glTexCoord2f(2.0f, 0.0f);
+  glVertex2f(0.4f, -0.95f);
+  glColor3f(0.6f, 0.8f, 1.0f);
+  glTexCoord2f(2.0f, 1.5f);
+  glVertex2f(0.4f, -0.5f);
+  glTexCoord2f(0.0f, 1.5f);
+  glVertex2f(-0.2f, -0.5f);
+  glEnd();
+  glDisable(GL_TEXTURE_2D);
+  glBindTexture(GL_TEXTURE_2D, 0);
+}
+
+void draw_depth() {
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  // The near triangle (eye z 0.5 is NDC -0.5 with this glOrtho) goes first, so the far one
+  // only stays behind it if the depth test really runs.
+  glBegin(GL_TRIANGLES);
+  glColor3f(0.9f, 0.5f, 0.1f);
+  glVertex3f(0.5f, -0.75f, 0.5f);
+  glVertex3f(0.95f, -0.8f, 0.5f);
+  glVertex3f(0.7f, -0.55f, 0.5f);
+  glColor3f(0.2f, 0.8f, 0.9f);
+  glVertex3f(0.55f, -0.95f, -0.5f);
+  glVertex3f(0.95f, -0.95f, -0.5f);
+  glVertex3f(0.75f, -0.6f, -0.5f);
+  glEnd();
+  glDisable(GL_DEPTH_TEST);
+}
+
+void draw_blend() {
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glBegin(GL_QUADS);
+  glColor4f(1.0f, 1.0f, 1.0f, 0.5f);
+  glVertex2f(-0.95f, 0.0f);
+  glColor4f(1.0f, 0.5f, 0.0f, 0.25f);
+  glVertex2f(0.95f, 0.0f);
+  glColor4f(0.0f, 0.5f, 1.0f, 0.75f);
+  glVertex2f(0.95f, 0.12f);
+  glColor4f(1.0f, 1.0f, 1.0f, 0.5f);
+  glVertex2f(-0.95f, 0.12f);
+  glEnd();
+  glDisable(GL_BLEND);
+}
+
+void draw_scissored(int width, int height) {
+  glEnable(GL_SCISSOR_TEST);
+  // A cleared band, then a large triangle cut to a second, overlapping box.
+  glScissor(width / 2, height / 16, width / 16 + 4, height / 3);
+  glClearColor(0.3f, 0.1f, 0.4f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  glScissor(width * 5 / 8, height / 4, width / 4, height / 8);
+  glBegin(GL_TRIANGLES);
+  glColor3f(0.1f, 0.9f, 0.5f);
+  glVertex2f(-1.0f, -1.0f);
+  glColor3f(0.9f, 0.9f, 0.1f);
+  glVertex2f(1.0f, -1.0f);
+  glColor3f(0.9f, 0.1f, 0.5f);
+  glVertex2f(1.0f, 1.0f);
+  glEnd();
+  glDisable(GL_SCISSOR_TEST);
+}
+
+void draw_pixels_and_bitmap() {
+  // 37 RGB pixels a row is 111 bytes: with the default alignment of 4 the rows would be
+  // padded, so the data only comes out right if the unpack alignment reaches the driver.
+  constexpr int kW = 37, kH = 23;
+  static std::array<uint8_t, kW* kH* 3> image = [] {
+    std::array<uint8_t, kW * kH * 3> a{};
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) {
+        uint8_t* p = &a[(y * kW + x) * 3];
+        p[0] = static_cast<uint8_t>(x * 255 / (kW - 1));
+        p[1] = static_cast<uint8_t>(y * 255 / (kH - 1));
+        p[2] = static_cast<uint8_t>(((x ^ y) & 1) ? 255 : 64);
+      }
+    }
+    return a;
+  }();
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glRasterPos2f(-0.95f, -0.95f);
+  glDrawPixels(kW, kH, GL_RGB, GL_UNSIGNED_BYTE, image.data());
+
+  // An arrow, 12x12, two bytes a row (the low 4 bits of each second byte are padding).
+  static const GLubyte kArrow[12 * 2] = {
+      0x06, 0x00, 0x06, 0x00, 0x06, 0x00, 0x06, 0x00, 0x06, 0x00, 0x06, 0x00,
+      0x06, 0x00, 0xff, 0xf0, 0x7f, 0xe0, 0x3f, 0xc0, 0x1f, 0x80, 0x0f, 0x00,
+  };
+  glColor3f(1.0f, 1.0f, 0.2f);  // latched as the raster colour by glRasterPos
+  glRasterPos2f(-0.95f, -0.75f);
+  for (int i = 0; i < 5; ++i) glBitmap(12, 12, 0.0f, 0.0f, 15.0f, 2.0f, kArrow);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+}
+
+void draw_frame(const Resources& r, int frame, int width, int height) {
+  glViewport(0, 0, width, height);
+  glMatrixMode(GL_PROJECTION);
+  glLoadIdentity();
+  glOrtho(-1.0, 1.0, -1.0, 1.0, -1.0, 1.0);
+  glMatrixMode(GL_MODELVIEW);
+  glLoadIdentity();
+  glClearColor(0.1f, 0.1f, 0.15f, 1.0f);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+
+  draw_scissored(width, height);
+  draw_immediate(frame);
+  draw_arrays(frame);
+  draw_lists(r);
+  draw_texture(r, frame);
+  draw_depth();
+  draw_blend();
+  draw_pixels_and_bitmap();
+  check_gl("drawing");
+}
+
+uint32_t fnv1a(const std::vector<uint8_t>& data) {
+  uint32_t h = 2166136261u;
+  for (uint8_t b : data) h = (h ^ b) * 16777619u;
+  return h;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o = parse_options(argc, argv);
+  GlWindow w = open_window(o);
+  Resources r = create_resources();
+
+  tessera::png::Image picture(o.width, o.height);
+  for (int frame = 0; frame < o.frames; ++frame) {
+    draw_frame(r, frame, o.width, o.height);
+    if (frame == o.frames - 1) {
+      // Read before the swap: the back buffer is undefined afterwards.
+      glReadBuffer(GL_BACK);
+      glPixelStorei(GL_PACK_ALIGNMENT, 1);
+      glReadPixels(0, 0, o.width, o.height, GL_RGBA, GL_UNSIGNED_BYTE, picture.rgba.data());
+      check_gl("glReadPixels");
+    }
+    glXSwapBuffers(w.dpy, w.drawable);
+  }
+  picture.flip_vertical();
+  // Alpha depends on the visual, so it is neither compared nor part of the checksum.
+  for (size_t i = 3; i < picture.rgba.size(); i += 4) picture.rgba[i] = 255;
+
+  std::string error;
+  if (!o.out.empty() &&
+      !tessera::png::write(o.out, picture, tessera::png::Channels::kRgb, &error)) {
+    fail("cannot write " + error);
+  }
+  std::printf("tessera-testdraw: %dx%d frames=%d mode=%s crc=%08x out=%s\n", o.width, o.height,
+              o.frames, o.fbconfig ? "fbconfig" : "visual", fnv1a(picture.rgba),
+              o.out.empty() ? "-" : o.out.c_str());
+  std::fflush(stdout);
+
+  glDeleteTextures(1, &r.texture);
+  glDeleteLists(r.lists, 5);
+  check_gl("cleanup");
+  close_window(w);
+  return 0;
+}

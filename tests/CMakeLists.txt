@@ -1,1 +1,3 @@
-# parts added below
+add_subdirectory(unit)
+add_subdirectory(programs)
+add_subdirectory(integration)

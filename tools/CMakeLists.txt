@@ -1,1 +1,1 @@
-# parts added below
+add_subdirectory(imgcmp)

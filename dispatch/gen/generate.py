@@ -315,6 +315,8 @@ def _fmt_call(p: apispec.Param) -> str:
         return f'line_.enumeration({p.name}, "{p.group or ""}");'
     if t == "GLboolean":
         return f"line_.boolean({p.name});"
+    if t == "GLbitfield" and p.group:
+        return f'line_.bitfield({p.name}, "{p.group}");'
     if t in _FLOAT_TYPES:
         return f"line_.real({p.name});"
     if t in _HEX_TYPES:

@@ -48,10 +48,25 @@ RawFn as_raw(S fn) {
 #define TESSERA_FORWARD_GUARDED(i, name) \
   as_raw<i>(&Thunk<i, decltype(DispatchTable::name)>::forward_guarded),
 
-const RawFn kRefuse[kCommandCount] = {TESSERA_COMMANDS(TESSERA_REFUSE)};
-const RawFn kZero[kCommandCount] = {TESSERA_COMMANDS(TESSERA_ZERO)};
-const RawFn kForward[kCommandCount] = {TESSERA_COMMANDS(TESSERA_FORWARD)};
-const RawFn kForwardGuarded[kCommandCount] = {TESSERA_COMMANDS(TESSERA_FORWARD_GUARDED)};
+// Built on first use, not at static-initialisation time: the casts make them dynamic
+// initialisers, and the faker fills its no-context table from a load-time constructor that
+// may run before this file's initialisers.
+const RawFn* refuse_thunks() {
+  static const RawFn t[kCommandCount] = {TESSERA_COMMANDS(TESSERA_REFUSE)};
+  return t;
+}
+const RawFn* zero_thunks() {
+  static const RawFn t[kCommandCount] = {TESSERA_COMMANDS(TESSERA_ZERO)};
+  return t;
+}
+const RawFn* forward_thunks() {
+  static const RawFn t[kCommandCount] = {TESSERA_COMMANDS(TESSERA_FORWARD)};
+  return t;
+}
+const RawFn* guarded_thunks() {
+  static const RawFn t[kCommandCount] = {TESSERA_COMMANDS(TESSERA_FORWARD_GUARDED)};
+  return t;
+}
 
 }  // namespace
 
@@ -67,21 +82,25 @@ void Refuser::refuse(std::size_t slot) {
 
 void Refuser::fill(DispatchTable& table) {
   RawSlot* s = raw_slots(table);
-  for (std::size_t i = 0; i < kCommandCount; ++i) s[i] = {kRefuse[i], this};
+  const RawFn* refuse = refuse_thunks();
+  for (std::size_t i = 0; i < kCommandCount; ++i) s[i] = {refuse[i], this};
 }
 
 void Forwarder::fill(DispatchTable& table) {
   RawSlot* s = raw_slots(table);
+  const RawFn* plain = forward_thunks();
+  const RawFn* guarded = guarded_thunks();
   for (std::size_t i = 0; i < kCommandCount; ++i) {
     if (!procs[i]) continue;
     bool glx = kCommands[i].flags & CommandInfo::kGlx;
-    s[i] = {glx && guard ? kForwardGuarded[i] : kForward[i], this};
+    s[i] = {glx && guard ? guarded[i] : plain[i], this};
   }
 }
 
 void fill_zero(DispatchTable& table) {
   RawSlot* s = raw_slots(table);
-  for (std::size_t i = 0; i < kCommandCount; ++i) s[i] = {kZero[i], nullptr};
+  const RawFn* zero = zero_thunks();
+  for (std::size_t i = 0; i < kCommandCount; ++i) s[i] = {zero[i], nullptr};
 }
 
 }  // namespace tessera

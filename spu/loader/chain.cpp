@@ -144,6 +144,14 @@ std::unique_ptr<Chain> Chain::load(const std::vector<ChainEntry>& entries,
   for (size_t i = 0; i < entries.size(); ++i) {
     if (!load_spu_module(spu_dir, entries[i].name, &modules[i], error)) return nullptr;
   }
+  for (size_t k = 0; k + 1 < entries.size(); ++k) {
+    if (modules[k].descriptor->terminal) {
+      *error = "SPU '" + entries[k].name +
+               "' handles every call itself and must be last in the chain, but '" +
+               entries[k + 1].name + "' follows it";
+      return nullptr;
+    }
+  }
   if (!modules.back().descriptor->terminal) {
     *error = "the SPU chain ends in '" + entries.back().name +
              "', which passes calls on; end it with an SPU that handles them (passthrough, "
@@ -154,11 +162,6 @@ std::unique_ptr<Chain> Chain::load(const std::vector<ChainEntry>& entries,
   std::vector<std::unique_ptr<Spu>> built(entries.size());
   for (size_t k = entries.size(); k-- > 0;) {
     const SpuDescriptor* d = modules[k].descriptor;
-    if (d->terminal && k + 1 < entries.size()) {
-      *error = "SPU '" + entries[k].name + "' handles every call itself and must be last in the "
-               "chain, but '" + entries[k + 1].name + "' follows it";
-      return nullptr;
-    }
     OptionValues values;
     if (!values.parse(entries[k].name, d->options, d->option_count, entries[k].settings, error))
       return nullptr;

@@ -27,6 +27,26 @@ void Line::enumeration(unsigned int v, const char* group) {
   }
 }
 
+void Line::bitfield(unsigned int v, const char* group) {
+  next_arg();
+  if (v == 0) {
+    text_ += "0";
+    return;
+  }
+  // Named bits of the group joined with '|'; bits without a name stay as hex.
+  bool first = true;
+  for (unsigned bit = 0; bit < 32; ++bit) {
+    unsigned int b = 1u << bit;
+    if (!(v & b)) continue;
+    if (!first) text_ += '|';
+    first = false;
+    const char* n = enum_name(b, group);
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "0x%x", b);
+    text_ += n ? n : buf;
+  }
+}
+
 void Line::boolean(unsigned char v) {
   next_arg();
   text_ += v == 0 ? "GL_FALSE" : v == 1 ? "GL_TRUE" : std::to_string(v);

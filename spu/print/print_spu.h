@@ -15,6 +15,7 @@ class Line {
   explicit Line(const char* name) : text_(name) { text_ += '('; }
   void enumeration(unsigned int v, const char* group);
   void boolean(unsigned char v);
+  void bitfield(unsigned int v, const char* group);
   void integer(long long v);
   void uinteger(unsigned long long v);
   void hex(unsigned long long v);

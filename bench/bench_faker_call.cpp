@@ -3,9 +3,9 @@
 
 #include <GL/glx.h>
 #include <dlfcn.h>
+#include <time.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -32,7 +32,7 @@ struct Options {
   std::string faker = TESSERA_FAKER_PATH;
   std::string baseline = TESSERA_BASELINE_PATH;
   long calls = 50'000'000;
-  int reps = 7;
+  int reps = 9;
   bool check = false;
 };
 
@@ -91,16 +91,22 @@ Fn symbol_or_die(void* handle, const char* name, const std::string& path) {
   return reinterpret_cast<Fn>(p);
 }
 
+// The calling thread's CPU time: on a busy machine (CI, a parallel build) the time this thread
+// spends preempted would otherwise land on whichever side happened to be running.
+double thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
+}
+
 // One loop body for both sides, kept out of line, so the two timings differ only in the
 // callee. The arguments change every call so neither side sees constant inputs.
 __attribute__((noinline)) double ns_per_call(Vertex3fFn fn, long calls) {
-  const auto start = std::chrono::steady_clock::now();
+  const double start = thread_cpu_ns();
   for (long i = 0; i < calls; ++i) {
     fn(static_cast<GLfloat>(i & 7), 1.0f, 2.0f);
   }
-  const auto stop = std::chrono::steady_clock::now();
-  return std::chrono::duration<double, std::nano>(stop - start).count() /
-         static_cast<double>(calls);
+  return (thread_cpu_ns() - start) / static_cast<double>(calls);
 }
 
 double median(std::vector<double> v) {
@@ -163,16 +169,15 @@ int main(int argc, char** argv) {
   const double base = median(base_ns);
   const double fake = median(faker_ns);
   const double ratio = fake / base;
+  const double base_min = *std::min_element(base_ns.begin(), base_ns.end());
+  const double fake_min = *std::min_element(faker_ns.begin(), faker_ns.end());
   const bool ok = ratio <= kTargetRatio;
-  std::printf("bench_faker_call: %ld calls x %d reps, median of reps\n", opt.calls, opt.reps);
-  std::printf("  direct call into a shared library : %7.3f ns/call (min %.3f, max %.3f)\n", base,
-              *std::min_element(base_ns.begin(), base_ns.end()),
-              *std::max_element(base_ns.begin(), base_ns.end()));
-  std::printf("  glVertex3f, faker -> null SPU     : %7.3f ns/call (min %.3f, max %.3f)\n", fake,
-              *std::min_element(faker_ns.begin(), faker_ns.end()),
-              *std::max_element(faker_ns.begin(), faker_ns.end()));
-  std::printf("  ratio faker/direct                : %7.3fx (target <= %.1fx: %s)\n", ratio,
-              kTargetRatio, ok ? "met" : "NOT met");
+  std::printf("bench_faker_call: %ld calls x %d reps, thread CPU time, median (min) of reps\n",
+              opt.calls, opt.reps);
+  std::printf("  direct call into a shared library : %7.3f ns/call (min %.3f)\n", base, base_min);
+  std::printf("  glVertex3f, faker -> null SPU     : %7.3f ns/call (min %.3f)\n", fake, fake_min);
+  std::printf("  ratio faker/direct                : %7.3fx (of mins %.3fx; target <= %.1fx: %s)\n",
+              ratio, fake_min / base_min, kTargetRatio, ok ? "met" : "NOT met");
   std::fflush(stdout);
   return opt.check && !ok ? 1 : 0;
 }

@@ -29,7 +29,9 @@ LogLevel current_level() {
 
 }  // namespace
 
-bool log_enabled(LogLevel level) { return level <= current_level(); }
+bool log_enabled(LogLevel level) {
+  return level <= current_level();
+}
 
 void log(LogLevel level, std::string_view message) {
   if (!log_enabled(level)) return;

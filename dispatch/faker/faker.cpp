@@ -181,7 +181,9 @@ __GLXextFuncPtr glXGetProcAddressARB(const GLubyte* name) {
   return nullptr;
 }
 
-__GLXextFuncPtr glXGetProcAddress(const GLubyte* name) { return glXGetProcAddressARB(name); }
+__GLXextFuncPtr glXGetProcAddress(const GLubyte* name) {
+  return glXGetProcAddressARB(name);
+}
 
 void* unsupported_export(const char* name) {
   log_once(name, std::string(name) +

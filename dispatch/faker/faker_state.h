@@ -20,7 +20,9 @@ extern constinit thread_local const DispatchTable* tls_current
     __attribute__((tls_model("initial-exec")));
 extern constinit thread_local int tls_real_depth __attribute__((tls_model("initial-exec")));
 
-inline bool in_real_call() { return tls_real_depth > 0; }
+inline bool in_real_call() {
+  return tls_real_depth > 0;
+}
 
 // The head of the process's SPU chain, loaded on first use (CR_SPU_CHAIN, CR_SPU_OPTIONS).
 // A chain that cannot be loaded ends the program with a message saying why.

@@ -8,45 +8,46 @@
 namespace tessera {
 namespace {
 
-template <std::size_t I, class S>
+// Thunks depend only on the signature, not on the slot: the slot's instance pointer says
+// which command it is. Commands that share a signature share the code (about 900 distinct
+// signatures for 3400 commands), which keeps this file quick to compile.
+template <class S>
 struct Thunk;
 
-template <std::size_t I, class R, class... A>
-struct Thunk<I, Slot<R, A...>> {
+template <class R, class... A>
+struct Thunk<Slot<R, A...>> {
   static R refuse(void* self, A...) {
-    static_cast<Refuser*>(self)->refuse(I);
+    Refuser::refuse(static_cast<Refuser::Entry*>(self));
     if constexpr (!std::is_void_v<R>) return R{};
   }
   static R zero(void*, A...) {
     if constexpr (!std::is_void_v<R>) return R{};
   }
   static R forward(void* self, A... a) {
-    auto* f = static_cast<const Forwarder*>(self);
-    return reinterpret_cast<R (*)(A...)>(f->procs[I])(a...);
+    auto* e = static_cast<const Forwarder::Entry*>(self);
+    return reinterpret_cast<R (*)(A...)>(e->proc)(a...);
   }
   static R forward_guarded(void* self, A... a) {
-    auto* f = static_cast<const Forwarder*>(self);
+    auto* e = static_cast<const Forwarder::Entry*>(self);
     struct Scope {
       RealCallGuard* g;
       explicit Scope(RealCallGuard* guard) : g(guard) { g->enter(); }
       ~Scope() { g->leave(); }
-    } scope(f->guard);
-    return reinterpret_cast<R (*)(A...)>(f->procs[I])(a...);
+    } scope(e->guard);
+    return reinterpret_cast<R (*)(A...)>(e->proc)(a...);
   }
 };
 
-template <std::size_t I, class S>
-RawFn as_raw(S fn) {
+template <class F>
+RawFn as_raw(F fn) {
   return reinterpret_cast<RawFn>(fn);
 }
 
-#define TESSERA_REFUSE(i, name) \
-  as_raw<i>(&Thunk<i, decltype(DispatchTable::name)>::refuse),
-#define TESSERA_ZERO(i, name) as_raw<i>(&Thunk<i, decltype(DispatchTable::name)>::zero),
-#define TESSERA_FORWARD(i, name) \
-  as_raw<i>(&Thunk<i, decltype(DispatchTable::name)>::forward),
+#define TESSERA_REFUSE(i, name) as_raw(&Thunk<decltype(DispatchTable::name)>::refuse),
+#define TESSERA_ZERO(i, name) as_raw(&Thunk<decltype(DispatchTable::name)>::zero),
+#define TESSERA_FORWARD(i, name) as_raw(&Thunk<decltype(DispatchTable::name)>::forward),
 #define TESSERA_FORWARD_GUARDED(i, name) \
-  as_raw<i>(&Thunk<i, decltype(DispatchTable::name)>::forward_guarded),
+  as_raw(&Thunk<decltype(DispatchTable::name)>::forward_guarded),
 
 // Built on first use, not at static-initialisation time: the casts make them dynamic
 // initialisers, and the faker fills its no-context table from a load-time constructor that
@@ -71,19 +72,23 @@ const RawFn* guarded_thunks() {
 }  // namespace
 
 Refuser::Refuser(std::string reason)
-    : reason_(std::move(reason)), reported_(new std::atomic<bool>[kCommandCount]) {
-  for (std::size_t i = 0; i < kCommandCount; ++i) reported_[i].store(false);
+    : reason_(std::move(reason)), entries_(new Entry[kCommandCount]) {
+  for (std::size_t i = 0; i < kCommandCount; ++i) {
+    entries_[i].owner = this;
+    entries_[i].slot = i;
+    entries_[i].reported.store(false);
+  }
 }
 
-void Refuser::refuse(std::size_t slot) {
-  if (reported_[slot].exchange(true)) return;
-  log_error(std::string(kCommands[slot].name) + ": " + reason_);
+void Refuser::refuse(Entry* e) {
+  if (e->reported.exchange(true)) return;
+  log_error(std::string(kCommands[e->slot].name) + ": " + e->owner->reason_);
 }
 
 void Refuser::fill(DispatchTable& table) {
   RawSlot* s = raw_slots(table);
   const RawFn* refuse = refuse_thunks();
-  for (std::size_t i = 0; i < kCommandCount; ++i) s[i] = {refuse[i], this};
+  for (std::size_t i = 0; i < kCommandCount; ++i) s[i] = {refuse[i], &entries_[i]};
 }
 
 void Forwarder::fill(DispatchTable& table) {
@@ -93,7 +98,8 @@ void Forwarder::fill(DispatchTable& table) {
   for (std::size_t i = 0; i < kCommandCount; ++i) {
     if (!procs[i]) continue;
     bool glx = kCommands[i].flags & CommandInfo::kGlx;
-    s[i] = {glx && guard ? guarded[i] : plain[i], this};
+    entries_[i] = {procs[i], guard};
+    s[i] = {glx && guard ? guarded[i] : plain[i], &entries_[i]};
   }
 }
 

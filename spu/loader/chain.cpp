@@ -133,8 +133,7 @@ Chain::Chain() : end_("reached the end of the SPU chain: no SPU in it handles th
 }
 
 std::unique_ptr<Chain> Chain::load(const std::vector<ChainEntry>& entries,
-                                   const std::string& spu_dir, SpuHost& host,
-                                   std::string* error) {
+                                   const std::string& spu_dir, SpuHost& host, std::string* error) {
   if (entries.empty()) {
     *error = "the SPU chain is empty";
     return nullptr;
@@ -185,6 +184,8 @@ void Chain::shutdown() {
   for (auto& s : spus_) s->shutdown();
 }
 
-Chain::~Chain() { shutdown(); }
+Chain::~Chain() {
+  shutdown();
+}
 
 }  // namespace tessera

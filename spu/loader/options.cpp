@@ -80,8 +80,7 @@ bool convert(const OptionSpec& s, const std::string& text, OptionValues::Value* 
 }  // namespace
 
 bool OptionValues::parse(const std::string& spu, const OptionSpec* schema, std::size_t count,
-                         const std::map<std::string, std::string>& settings,
-                         std::string* error) {
+                         const std::map<std::string, std::string>& settings, std::string* error) {
   values_.clear();
   for (const auto& [name, text] : settings) {
     const OptionSpec* spec = nullptr;
@@ -91,8 +90,8 @@ bool OptionValues::parse(const std::string& spu, const OptionSpec* schema, std::
     if (!spec) {
       std::vector<std::string> names;
       for (std::size_t i = 0; i < count; ++i) names.push_back(schema[i].name);
-      *error = "SPU '" + spu + "' has no option '" + name + "' (its options: " +
-               (names.empty() ? std::string("none") : join(names, ", ")) + ")";
+      *error = "SPU '" + spu + "' has no option '" + name +
+               "' (its options: " + (names.empty() ? std::string("none") : join(names, ", ")) + ")";
       return false;
     }
   }
@@ -118,9 +117,15 @@ const OptionValues::Value& OptionValues::at(const std::string& name) const {
   return it->second;
 }
 
-bool OptionValues::get_bool(const std::string& n) const { return std::get<bool>(at(n)); }
-long long OptionValues::get_int(const std::string& n) const { return std::get<long long>(at(n)); }
-double OptionValues::get_float(const std::string& n) const { return std::get<double>(at(n)); }
+bool OptionValues::get_bool(const std::string& n) const {
+  return std::get<bool>(at(n));
+}
+long long OptionValues::get_int(const std::string& n) const {
+  return std::get<long long>(at(n));
+}
+double OptionValues::get_float(const std::string& n) const {
+  return std::get<double>(at(n));
+}
 const std::string& OptionValues::get_string(const std::string& n) const {
   return std::get<std::string>(at(n));
 }

@@ -40,10 +40,9 @@ class NullSpu : public Spu {
     t.glGenRenderbuffers = {&gen_names, this};
     t.glGenVertexArrays = {&gen_names, this};
     t.glGenQueries = {&gen_names, this};
-    t.glGenLists = {[](void* s, GLsizei n) -> GLuint {
-                      return self(s)->next_name_.fetch_add(n > 0 ? n : 0);
-                    },
-                    this};
+    t.glGenLists = {
+        [](void* s, GLsizei n) -> GLuint { return self(s)->next_name_.fetch_add(n > 0 ? n : 0); },
+        this};
     t.glCreateShader = {[](void* s, GLenum) -> GLuint { return self(s)->next_name_++; }, this};
     t.glCreateProgram = {[](void* s) -> GLuint { return self(s)->next_name_++; }, this};
     t.glCheckFramebufferStatus = {[](void*, GLenum) -> GLenum { return kGL_FRAMEBUFFER_COMPLETE; },
@@ -64,14 +63,12 @@ class NullSpu : public Spu {
     t.glXQueryExtensionsString = {[](void*, Display*, int) -> const char* { return kGlxExt; },
                                   this};
     t.glXGetClientString = {&glx_string, this};
-    t.glXQueryServerString = {[](void* s, Display* d, int, int name) -> const char* {
-                                return glx_string(s, d, name);
-                              },
-                              this};
-    t.glXChooseVisual = {[](void*, Display* d, int screen, int*) -> XVisualInfo* {
-                           return any_visual(d, screen);
-                         },
-                         this};
+    t.glXQueryServerString = {
+        [](void* s, Display* d, int, int name) -> const char* { return glx_string(s, d, name); },
+        this};
+    t.glXChooseVisual = {
+        [](void*, Display* d, int screen, int*) -> XVisualInfo* { return any_visual(d, screen); },
+        this};
     t.glXGetVisualFromFBConfig = {[](void*, Display* d, GLXFBConfig) -> XVisualInfo* {
                                     return any_visual(d, d ? DefaultScreen(d) : 0);
                                   },
@@ -100,9 +97,11 @@ class NullSpu : public Spu {
                           return self(s)->make_current(d, w, w, c);
                         },
                         this};
-    t.glXMakeContextCurrent = {[](void* s, Display* d, GLXDrawable w, GLXDrawable r,
-                                  GLXContext c) -> Bool { return self(s)->make_current(d, w, r, c); },
-                               this};
+    t.glXMakeContextCurrent = {
+        [](void* s, Display* d, GLXDrawable w, GLXDrawable r, GLXContext c) -> Bool {
+          return self(s)->make_current(d, w, r, c);
+        },
+        this};
     t.glXGetCurrentContext = {[](void* s) -> GLXContext { return self(s)->current().ctx; }, this};
     t.glXGetCurrentDrawable = {[](void* s) -> GLXDrawable { return self(s)->current().draw; },
                                this};
@@ -205,7 +204,9 @@ class NullSpu : public Spu {
   std::unordered_map<std::thread::id, Current> current_;
 };
 
-std::unique_ptr<Spu> create(const SpuArgs&, std::string*) { return std::make_unique<NullSpu>(); }
+std::unique_ptr<Spu> create(const SpuArgs&, std::string*) {
+  return std::make_unique<NullSpu>();
+}
 
 const SpuDescriptor kDescriptor{
     kSpuAbi, kDispatchAbi, "null", "swallows every call; answers queries with harmless values",

@@ -9,11 +9,11 @@ namespace {
 class PassthroughSpu : public Spu {
  public:
   PassthroughSpu(std::unique_ptr<RealGL> gl, SpuHost& host)
-      : gl_(std::move(gl)),
-        missing_("is not provided by the system libGL '" + gl_->path() + "'") {
+      : gl_(std::move(gl)), missing_("is not provided by the system libGL '" + gl_->path() + "'") {
     missing_.fill(table);
     forward_.guard = &host;
-    for (std::size_t i = 0; i < kCommandCount; ++i) forward_.procs[i] = gl_->proc(kCommands[i].name);
+    for (std::size_t i = 0; i < kCommandCount; ++i)
+      forward_.procs[i] = gl_->proc(kCommands[i].name);
     forward_.fill(table);
   }
 
@@ -29,9 +29,13 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   return std::make_unique<PassthroughSpu>(std::move(gl), args.host);
 }
 
-const SpuDescriptor kDescriptor{kSpuAbi,   kDispatchAbi, "passthrough",
+const SpuDescriptor kDescriptor{kSpuAbi,
+                                kDispatchAbi,
+                                "passthrough",
                                 "calls the system libGL and GLX (CR_SYSTEM_GL_PATH)",
-                                true,      nullptr,      0,
+                                true,
+                                nullptr,
+                                0,
                                 &create};
 
 }  // namespace

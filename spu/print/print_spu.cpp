@@ -11,6 +11,12 @@
 
 namespace tessera::print {
 
+Line::Line(const char* name) : text_(name) {
+  text_ += '(';
+}
+
+Line::~Line() = default;
+
 void Line::next_arg() {
   if (!first_) text_ += ", ";
   first_ = false;
@@ -126,14 +132,15 @@ const std::string& Line::finish() {
   return text_;
 }
 
-PrintSpu::PrintSpu(const SpuArgs& args, std::FILE* out, bool owns,
-                   std::vector<std::string> filter)
+PrintSpu::PrintSpu(const SpuArgs& args, std::FILE* out, bool owns, std::vector<std::string> filter)
     : next_(args.next), out_(out), owns_(owns), filter_(std::move(filter)) {
   table = args.next;
   install_print_functions(table, this);
 }
 
-PrintSpu::~PrintSpu() { shutdown(); }
+PrintSpu::~PrintSpu() {
+  shutdown();
+}
 
 void PrintSpu::shutdown() {
   std::lock_guard lock(mu_);
@@ -186,9 +193,14 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   return std::make_unique<PrintSpu>(args, out, owns, std::move(filter));
 }
 
-const SpuDescriptor kDescriptor{kSpuAbi, kDispatchAbi, "print",
+const SpuDescriptor kDescriptor{kSpuAbi,
+                                kDispatchAbi,
+                                "print",
                                 "logs one line per call with its arguments, then passes it on",
-                                false, kOptions, std::size(kOptions), &create};
+                                false,
+                                kOptions,
+                                std::size(kOptions),
+                                &create};
 
 }  // namespace
 }  // namespace tessera::print

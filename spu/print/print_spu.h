@@ -12,7 +12,8 @@ namespace tessera::print {
 // One log line being built: "glName(arg, arg) = result".
 class Line {
  public:
-  explicit Line(const char* name) : text_(name) { text_ += '('; }
+  explicit Line(const char* name);
+  ~Line();
   void enumeration(unsigned int v, const char* group);
   void boolean(unsigned char v);
   void bitfield(unsigned int v, const char* group);

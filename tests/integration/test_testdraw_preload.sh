@@ -42,7 +42,7 @@ for mode in visual fbconfig; do
     require_log "$log" || continue
     expect_lines "$log" '^glDrawArrays\(' '^glDrawElements\(' '^glCallList\(' '^glCallLists\(' \
       '^glNewList\(' '^glTexImage2D\(' '^glTexSubImage2D\(' '^glDrawPixels\(' '^glBitmap\(' \
-      '^glReadPixels\(' '^glBegin\(GL_TRIANGLES\)' '^glGetError\(\)'
+      '^glReadPixels\(' '^glBegin\(GL_TRIANGLES\)$' '^glGetError\(\) = GL_NO_ERROR$'
     swaps=$(grep -c '^glXSwapBuffers(' "$log")
     [ "$swaps" = "$frames" ] || soft_fail "$log: $swaps glXSwapBuffers for $frames frames"
     if [ $mode = fbconfig ]; then

@@ -1,12 +1,12 @@
 // The SPU loader in-process: chains built from the real SPU modules in build/lib/spu.
 
+#include "tessera/spu/chain.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-
-#include "tessera/spu/chain.h"
 
 namespace {
 
@@ -36,9 +36,9 @@ std::unique_ptr<tessera::Chain> load(const std::string& chain, const std::string
 TEST(Chain, SameSpuTwiceKeepsSeparateState) {
   std::string a = testing::TempDir() + "/print_a.log", b = testing::TempDir() + "/print_b.log";
   std::string error;
-  auto chain = load("print,print,null",
-                    "0.file=" + a + ";0.filter=glClear*;1.file=" + b + ";1.filter=glBegin,glEnd",
-                    &error);
+  auto chain =
+      load("print,print,null",
+           "0.file=" + a + ";0.filter=glClear*;1.file=" + b + ";1.filter=glBegin,glEnd", &error);
   ASSERT_TRUE(chain) << error;
   const tessera::DispatchTable& t = chain->head();
   t.glClear(0x4000);

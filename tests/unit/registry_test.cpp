@@ -77,7 +77,8 @@ TEST(Registry, CommandCountMatchesRegistryAndOverlay) {
   std::string glx = slurp(TESSERA_GLX_XML);
   auto count = [](const std::string& xml) {
     size_t n = 0;
-    for (size_t at = xml.find("</proto>"); at != std::string::npos; at = xml.find("</proto>", at + 1))
+    for (size_t at = xml.find("</proto>"); at != std::string::npos;
+         at = xml.find("</proto>", at + 1))
       ++n;
     return n;
   };
@@ -95,8 +96,8 @@ TEST(Registry, EveryGlVersionCommandHasASlot) {
 
 TEST(Registry, MesaExtensionCommandsHaveSlots) {
   for (const char* ext : {"GL_ARB_vertex_buffer_object", "GL_EXT_framebuffer_object",
-                          "GL_ARB_shader_objects", "GL_ARB_direct_state_access",
-                          "GL_KHR_debug", "GL_ARB_bindless_texture", "GL_EXT_direct_state_access"}) {
+                          "GL_ARB_shader_objects", "GL_ARB_direct_state_access", "GL_KHR_debug",
+                          "GL_ARB_bindless_texture", "GL_EXT_direct_state_access"}) {
     std::set<std::string> need =
         commands_of_block(gl_xml(), std::string("<extension name=\"") + ext + "\"[^>]*>");
     EXPECT_FALSE(need.empty()) << ext;
@@ -114,8 +115,8 @@ TEST(Registry, SampleSignaturesMatch) {
     EXPECT_EQ(our_prototype(slot), registry_prototype(gl_xml(), name));
   }
   std::string glx = slurp(TESSERA_GLX_XML);
-  for (const char* name : {"glXCreateContextAttribsARB", "glXChooseFBConfig", "glXMakeContextCurrent",
-                           "glXSwapBuffers", "glXSwapIntervalEXT"}) {
+  for (const char* name : {"glXCreateContextAttribsARB", "glXChooseFBConfig",
+                           "glXMakeContextCurrent", "glXSwapBuffers", "glXSwapIntervalEXT"}) {
     int slot = tessera::find_command(name);
     ASSERT_GE(slot, 0) << name;
     EXPECT_EQ(our_prototype(slot), registry_prototype(glx, name));

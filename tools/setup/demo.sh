@@ -103,6 +103,7 @@ if [[ -n "$geometry" ]]; then
   /usr/bin/python3 tools/setup/xwd2png.py --crop "$geometry" "$OUT/screen.xwd" \
     "$OUT/window.png" >/dev/null
 fi
+rm -f "$OUT/screen.xwd"
 
 echo
 echo "=== demo summary ==="

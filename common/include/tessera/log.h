@@ -11,8 +11,14 @@ enum class LogLevel { kError = 0, kWarn = 1, kInfo = 2, kDebug = 3 };
 void log(LogLevel level, std::string_view message);
 bool log_enabled(LogLevel level);
 
-inline void log_error(std::string_view m) { log(LogLevel::kError, m); }
-inline void log_warn(std::string_view m) { log(LogLevel::kWarn, m); }
-inline void log_info(std::string_view m) { log(LogLevel::kInfo, m); }
+inline void log_error(std::string_view m) {
+  log(LogLevel::kError, m);
+}
+inline void log_warn(std::string_view m) {
+  log(LogLevel::kWarn, m);
+}
+inline void log_info(std::string_view m) {
+  log(LogLevel::kInfo, m);
+}
 
 }  // namespace tessera

@@ -35,7 +35,9 @@ int find_command(std::string_view name);
 // Slot of a command by opcode, or -1.
 int find_opcode(std::uint32_t opcode);
 
-inline RawSlot* raw_slots(DispatchTable& t) { return reinterpret_cast<RawSlot*>(&t); }
+inline RawSlot* raw_slots(DispatchTable& t) {
+  return reinterpret_cast<RawSlot*>(&t);
+}
 inline const RawSlot* raw_slots(const DispatchTable& t) {
   return reinterpret_cast<const RawSlot*>(&t);
 }

@@ -15,13 +15,20 @@ namespace tessera {
 class Refuser {
  public:
   explicit Refuser(std::string reason);
-  void refuse(std::size_t slot);
   void fill(DispatchTable& table);
   const std::string& reason() const { return reason_; }
 
+  // A slot's instance pointer is its Entry, so one thunk per signature serves every slot.
+  struct Entry {
+    Refuser* owner;
+    std::size_t slot;
+    std::atomic<bool> reported;
+  };
+  static void refuse(Entry* e);
+
  private:
   std::string reason_;
-  std::unique_ptr<std::atomic<bool>[]> reported_;
+  std::unique_ptr<Entry[]> entries_;
 };
 
 // Wraps calls into a real library (GLX ones only) so the faker knows its own exports are
@@ -39,6 +46,15 @@ struct Forwarder {
   std::array<void*, kCommandCount> procs{};
   RealCallGuard* guard = nullptr;
   void fill(DispatchTable& table);
+
+  // A slot's instance pointer is its Entry, so one thunk per signature serves every slot.
+  struct Entry {
+    void* proc;
+    RealCallGuard* guard;
+  };
+
+ private:
+  std::array<Entry, kCommandCount> entries_{};
 };
 
 // Fills every slot with a function that does nothing and returns a zero value.

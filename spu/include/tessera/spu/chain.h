@@ -41,8 +41,7 @@ class Chain {
   // Loads and creates the SPUs back to front. The last must be terminal. Calls that still
   // fall off the end are refused with a message naming the command.
   static std::unique_ptr<Chain> load(const std::vector<ChainEntry>& entries,
-                                     const std::string& spu_dir, SpuHost& host,
-                                     std::string* error);
+                                     const std::string& spu_dir, SpuHost& host, std::string* error);
   ~Chain();
   Chain(const Chain&) = delete;
   Chain& operator=(const Chain&) = delete;

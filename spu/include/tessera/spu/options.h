@@ -14,7 +14,7 @@ struct OptionSpec {
   const char* name;
   OptionType type;
   const char* default_value;
-  const char* help;  // one line
+  const char* help;               // one line
   const char* choices = nullptr;  // kEnum: "a|b|c"
 };
 

@@ -57,8 +57,8 @@ struct SpuDescriptor {
 
 }  // namespace tessera
 
-#define TESSERA_SPU_EXPORT(descriptor)                                                  \
-  extern "C" __attribute__((visibility("default"))) const tessera::SpuDescriptor*      \
-  tessera_spu_descriptor() {                                                            \
-    return &(descriptor);                                                               \
+#define TESSERA_SPU_EXPORT(descriptor)                                            \
+  extern "C" __attribute__((visibility("default"))) const tessera::SpuDescriptor* \
+  tessera_spu_descriptor() {                                                      \
+    return &(descriptor);                                                         \
   }

@@ -40,6 +40,7 @@ class Command:
     opcode: int = 0  # stable number from dispatch/spec/opcodes.txt
     sync: bool = False  # must wait for the far side (returns a value or writes output)
     faker_role: str | None = None  # "own", "create_context", "destroy_context", "make_current"
+    ret_group: str | None = None  # registry enum group of the return value
 
     @property
     def returns(self) -> bool:
@@ -134,7 +135,8 @@ class Api:
                 params = [_parse_param_xml(p) for p in c.findall("param")]
                 alias = c.find("alias")
                 by_name[name] = Command(name, ret, params, api,
-                                        alias=alias.get("name") if alias is not None else None)
+                                        alias=alias.get("name") if alias is not None else None,
+                                        ret_group=c.find("proto").get("group"))
             for feat in root.findall("feature"):
                 if feat.get("api") not in ("gl", "glx"):
                     continue

@@ -187,7 +187,9 @@ def gen_enum_names(api: apispec.Api, gl_xml: str) -> str:
                 continue
             for g in e.get("group").split(","):
                 groups.setdefault(g, {}).setdefault(v, []).append(e.get("name"))
-    used = sorted({p.group for c in api.commands for p in c.params if p.group and p.group in groups})
+    used = {p.group for c in api.commands for p in c.params if p.group in groups}
+    used |= {c.ret_group for c in api.commands if c.ret_group in groups}
+    used = sorted(used)
     out = [HEADER, '#include "tessera/dispatch/enum_names.h"\n', "#include <algorithm>",
            "#include <iterator>\n", "namespace tessera {", "namespace {\n",
            "struct EnumName {", "  std::uint64_t value;", "  const char* name;", "};\n",
@@ -315,6 +317,8 @@ def _fmt_call(p: apispec.Param) -> str:
         return f'line_.enumeration({p.name}, "{p.group or ""}");'
     if t == "GLboolean":
         return f"line_.boolean({p.name});"
+    if t == "GLint" and p.group == "InternalFormat":
+        return f"line_.internal_format({p.name});"
     if t == "GLbitfield" and p.group:
         return f'line_.bitfield({p.name}, "{p.group}");'
     if t in _FLOAT_TYPES:
@@ -331,7 +335,7 @@ def _fmt_call(p: apispec.Param) -> str:
 
 
 def _fmt_ret(c: apispec.Command) -> str:
-    p = apispec.Param("ret_", c.ret, c.ret, None, None)
+    p = apispec.Param("ret_", c.ret, c.ret, None, c.ret_group)
     return _fmt_call(p)
 
 

@@ -53,6 +53,12 @@ void Line::bitfield(unsigned int v, const char* group) {
   }
 }
 
+void Line::internal_format(int v) {
+  // GL 1.0 allowed 1..4 (component counts) where later versions take format enums.
+  if (v >= 1 && v <= 4) return integer(v);
+  enumeration(static_cast<unsigned int>(v), "InternalFormat");
+}
+
 void Line::boolean(unsigned char v) {
   next_arg();
   text_ += v == 0 ? "GL_FALSE" : v == 1 ? "GL_TRUE" : std::to_string(v);

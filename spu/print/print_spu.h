@@ -17,6 +17,7 @@ class Line {
   void enumeration(unsigned int v, const char* group);
   void boolean(unsigned char v);
   void bitfield(unsigned int v, const char* group);
+  void internal_format(int v);
   void integer(long long v);
   void uinteger(unsigned long long v);
   void hex(unsigned long long v);

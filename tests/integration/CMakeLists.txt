@@ -7,6 +7,7 @@ set(TESSERA_IT_ENV
     TESSERA_FAKER=${CMAKE_BINARY_DIR}/lib/libcrfaker.so
     TESSERA_GL_DIR=${CMAKE_BINARY_DIR}/lib/gl
     TESSERA_SPU_DIR=${CMAKE_BINARY_DIR}/lib/spu
+    TESSERA_SYSTEM_GL=${TESSERA_SYSTEM_GL}
     TESSERA_TESTDRAW=$<TARGET_FILE:tessera-testdraw>
     TESSERA_IMGCMP=$<TARGET_FILE:crimgcmp>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
@@ -30,4 +31,5 @@ tessera_integration_test(testdraw_preload)
 tessera_integration_test(testdraw_libpath)
 tessera_integration_test(print_filter)
 tessera_integration_test(bad_spu)
+tessera_integration_test(config)
 

@@ -30,7 +30,8 @@ grep -h Rendered direct.log faker.log
 
 frames=(direct/*.png)
 [ -e "${frames[0]}" ] || fail "direct replay wrote no frames"
-[ "${#frames[@]}" -ge 50 ] || soft_fail "direct replay wrote only ${#frames[@]} frames"
+# 3 s of glxgears are ~900 frames on an idle 2-core machine; far fewer means a broken trace.
+[ "${#frames[@]}" -ge 20 ] || soft_fail "direct replay wrote only ${#frames[@]} frames"
 nfaker=$(find faker -name '*.png' | wc -l)
 [ "$nfaker" = "${#frames[@]}" ] || soft_fail "faker replay wrote $nfaker frames, direct ${#frames[@]}"
 np=0

@@ -1,8 +1,8 @@
 // The SPU loader in-process: chains built from the real SPU modules in build/lib/spu.
 
-#include "tessera/spu/chain.h"
-
 #include <gtest/gtest.h>
+
+#include "tessera/spu/chain.h"
 
 #include <cstdio>
 #include <fstream>

@@ -171,7 +171,8 @@ __GLXextFuncPtr glXGetProcAddressARB(const GLubyte* name) {
   if (!name) return nullptr;
   const char* n = reinterpret_cast<const char*>(name);
   int slot = find_command(n);
-  if (slot >= 0) return reinterpret_cast<__GLXextFuncPtr>(kEntryPoints[slot]);
+  // cr* window-system commands have slots but no entry points: they are not GL API.
+  if (slot >= 0 && kEntryPoints[slot]) return reinterpret_cast<__GLXextFuncPtr>(kEntryPoints[slot]);
   for (std::size_t i = 0; i < kUnsupportedExportCount; ++i) {
     if (!std::strcmp(kUnsupportedExports[i], n))
       return reinterpret_cast<__GLXextFuncPtr>(kUnsupportedEntryPoints[i]);

@@ -34,7 +34,7 @@ class Command:
     name: str
     ret: str  # C return type, "void" for none
     params: list[Param]
-    api: str  # "gl" or "glx"
+    api: str  # "gl", "glx", or "cr" (Tessera's window-system commands: never exported)
     categories: list[str] = field(default_factory=list)  # features and extensions adding it
     alias: str | None = None  # registry alias (same behaviour as another command)
     opcode: int = 0  # stable number from dispatch/spec/opcodes.txt
@@ -49,6 +49,10 @@ class Command:
     @property
     def is_glx(self) -> bool:
         return self.api == "glx"
+
+    @property
+    def is_cr(self) -> bool:
+        return self.api == "cr"
 
     def c_params(self) -> str:
         if not self.params:
@@ -167,7 +171,8 @@ class Api:
         for extra in self.overlay.get("command", []):
             lens = extra.get("lens", {})
             params = [_parse_param_decl(d, lens) for d in extra.get("params", [])]
-            api = "glx" if extra["name"].startswith("glX") else "gl"
+            n = extra["name"]
+            api = "glx" if n.startswith("glX") else "cr" if n.startswith("cr") else "gl"
             by_name[extra["name"]] = Command(extra["name"], _norm_type(extra.get("return", "void")),
                                              params, api, categories=[extra["category"]])
 

@@ -106,6 +106,8 @@ def _flags(c: apispec.Command) -> str:
     f = []
     if c.is_glx:
         f.append("kGlx")
+    if c.is_cr:
+        f.append("kWindowSystem")
     if c.sync:
         f.append("kSync")
     if c.returns:
@@ -268,6 +270,8 @@ def gen_faker_entrypoints(api: apispec.Api) -> str:
            "// dispatch table; see dispatch/faker/faker_state.h for what \"current\" means.\n",
            '#include "faker_state.h"\n', "#define TESSERA_EXPORT extern \"C\" __attribute__((visibility(\"default\")))\n"]
     for c in api.commands:
+        if c.is_cr:
+            continue  # wire-level commands, not part of the GL API a program calls
         out.append(f"TESSERA_EXPORT {apispec._decl(c.ret, c.name)}({c.c_params()}) {{")
         out += _entry_body(c)
         out.append("}\n")
@@ -279,7 +283,7 @@ def gen_faker_entrypoints(api: apispec.Api) -> str:
     out.append("// What glXGetProcAddress returns, by slot.")
     out.append("const RawFn kEntryPoints[kCommandCount] = {")
     for c in api.commands:
-        out.append(f"    reinterpret_cast<RawFn>(&::{c.name}),")
+        out.append(f"    reinterpret_cast<RawFn>(&::{c.name})," if not c.is_cr else "    nullptr,")
     out.append("};\n")
     out.append("const RawFn kUnsupportedEntryPoints[] = {")
     for n in api.unsupported_exports:

@@ -25,6 +25,8 @@ def _order(api: "apispec.Api", names: set[str]) -> list[str]:
         v = c.first_version()
         if c.is_glx:
             group = 3
+        elif c.is_cr:
+            group = 4
         elif v:
             group = 0
         elif any(cat.startswith("GL_CR_") for cat in c.categories):

@@ -15,6 +15,7 @@ struct CommandInfo {
     kSync = 1u << 1,     // returns a value or writes output: the caller must wait for it
     kReturns = 1u << 2,  // has a return value
     kFaker = 1u << 3,    // the faker answers or watches it (contexts, GetProcAddress)
+    kWindowSystem = 1u << 4,  // Tessera's cr* commands: contexts, windows, swaps on the wire
   };
   const char* name;
   std::uint32_t opcode;  // stable wire number from dispatch/spec/opcodes.txt

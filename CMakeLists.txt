@@ -38,6 +38,8 @@ enable_testing()
 
 add_subdirectory(common)
 add_subdirectory(dispatch)
+add_subdirectory(packer)
+add_subdirectory(unpacker)
 add_subdirectory(spu)
 add_subdirectory(tools)
 add_subdirectory(tests)

@@ -1,6 +1,7 @@
 # The API description and everything generated from it.
 set(GEN_DIR ${CMAKE_BINARY_DIR}/generated/dispatch)
-set(GEN_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/gen/generate.py ${CMAKE_CURRENT_SOURCE_DIR}/gen/apispec.py)
+set(GEN_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/gen/generate.py ${CMAKE_CURRENT_SOURCE_DIR}/gen/apispec.py
+    ${CMAKE_CURRENT_SOURCE_DIR}/gen/codec.py)
 set(GEN_INPUTS ${KHRONOS_GL_XML} ${KHRONOS_GLX_XML}
     ${CMAKE_CURRENT_SOURCE_DIR}/spec/overlay.toml ${CMAKE_CURRENT_SOURCE_DIR}/spec/opcodes.txt)
 set(GEN_OUTPUTS
@@ -11,7 +12,12 @@ set(GEN_OUTPUTS
     ${GEN_DIR}/enum_names.cpp
     ${GEN_DIR}/get_counts.cpp
     ${GEN_DIR}/faker_entrypoints.cpp
-    ${GEN_DIR}/print_functions.cpp)
+    ${GEN_DIR}/print_functions.cpp
+    ${GEN_DIR}/include/tessera/packer/generated.h
+    ${GEN_DIR}/packer_generated.cpp
+    ${GEN_DIR}/unpacker_generated.cpp
+    ${GEN_DIR}/pack_functions.cpp
+    ${GEN_DIR}/codec_roundtrip_test.cpp)
 add_custom_command(
   OUTPUT ${GEN_OUTPUTS}
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/gen/generate.py --out ${GEN_DIR}

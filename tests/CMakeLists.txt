@@ -1,3 +1,4 @@
 add_subdirectory(unit)
+add_subdirectory(codec)
 add_subdirectory(programs)
 add_subdirectory(integration)

@@ -1,0 +1,54 @@
+#pragma once
+
+// Size arithmetic shared by the encoder and the decoder, so both compute every length the
+// same way (docs/wire-format.md).
+
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+namespace tessera::codec {
+
+// Byte count marking a NULL array.
+inline constexpr std::uint64_t kNullArray = ~std::uint64_t{0};
+// Largest array or output one command may carry; larger is refused, never allocated.
+inline constexpr std::uint64_t kMaxArrayBytes = std::uint64_t{1} << 30;
+// What byte_count returns when the size is over kMaxArrayBytes or overflows.
+inline constexpr std::uint64_t kTooBig = kMaxArrayBytes + 1;
+
+// A count parameter as a number of elements: a negative count is zero elements (GL itself
+// then raises GL_INVALID_VALUE on the server).
+template <class T>
+constexpr std::uint64_t elems(T n) {
+  if constexpr (std::is_signed_v<T>) {
+    return n < 0 ? 0 : static_cast<std::uint64_t>(n);
+  } else {
+    return static_cast<std::uint64_t>(n);
+  }
+}
+
+constexpr std::uint64_t byte_count(std::uint64_t count, std::uint64_t elem) {
+  if (elem != 0 && count > kMaxArrayBytes / elem) return kTooBig;
+  return count * elem;
+}
+
+constexpr std::uint64_t pad8(std::uint64_t n) {
+  return (n + 7) & ~std::uint64_t{7};
+}
+
+// Wire bytes of an array operand: its 8-byte count and its padded bytes.
+constexpr std::uint64_t array_cell(std::uint64_t bytes) {
+  return 8 + (bytes >= kTooBig ? 0 : pad8(bytes));
+}
+
+inline std::uint64_t string_bytes(const char* s) {
+  return s ? std::strlen(s) + 1 : 0;
+}
+
+// Size of a scalar's cell: 8 for 8-byte types, 4 for everything smaller.
+template <class T>
+constexpr std::size_t cell_size() {
+  return sizeof(T) == 8 ? 8 : 4;
+}
+
+}  // namespace tessera::codec

@@ -1,0 +1,196 @@
+// The codec: every generated command survives encode -> decode -> encode unchanged, and
+// malformed command buffers are refused with a message naming what was wrong.
+
+#include <gtest/gtest.h>
+
+#include "codec_test_support.h"
+#include "tessera/packer/generated.h"
+#include "tessera/spu/chain.h"
+
+namespace tessera::codec_test {
+namespace {
+
+TEST(Codec, EveryGenericCommandRoundTrips) {
+  RoundTrip rt;
+  int n = run_all(rt);
+  EXPECT_EQ(n, kRoundTripCases);
+  EXPECT_GT(n, 2000);
+  for (const std::string& f : rt.failures) ADD_FAILURE() << f;
+}
+
+std::vector<std::byte> two_commands() {
+  CaptureSink sink;
+  packer::Packer pk(sink);
+  packer::pack_glClearColor(pk, 0.f, 0.5f, 1.f, 1.f);
+  packer::pack_glBegin(pk, 4);
+  pk.flush();
+  return sink.payloads.at(0);
+}
+
+struct Counting {
+  DispatchTable table{};
+  int clear_color = 0, begin = 0;
+  Counting() {
+    fill_zero(table);
+    table.glClearColor = {[](void* s, GLfloat, GLfloat, GLfloat, GLfloat) {
+                            ++static_cast<Counting*>(s)->clear_color;
+                          },
+                          this};
+    table.glBegin = {[](void* s, GLenum) { ++static_cast<Counting*>(s)->begin; }, this};
+  }
+};
+
+std::string decode_error(const std::vector<std::byte>& p, Counting* c = nullptr) {
+  Counting local;
+  if (!c) c = &local;
+  unpacker::Unpacker u;
+  NoReplies r;
+  std::string error;
+  if (u.decode(p, c->table, r, &error)) return "";
+  return error;
+}
+
+void set_u32(std::vector<std::byte>& p, std::size_t at, std::uint32_t v) {
+  std::memcpy(p.data() + at, &v, 4);
+}
+
+TEST(Codec, ValidBufferDecodes) {
+  Counting c;
+  EXPECT_EQ(decode_error(two_commands(), &c), "");
+  EXPECT_EQ(c.clear_color, 1);
+  EXPECT_EQ(c.begin, 1);
+}
+
+TEST(Codec, TruncatedBufferIsRefused) {
+  auto p = two_commands();
+  p.resize(p.size() - 4);
+  Counting c;
+  std::string e = decode_error(p, &c);
+  EXPECT_NE(e.find("command 1"), std::string::npos) << e;
+  EXPECT_EQ(c.clear_color, 1);  // what came before the bad command ran
+}
+
+TEST(Codec, WrongLengthIsRefused) {
+  auto p = two_commands();
+  set_u32(p, 4, 12);
+  std::string e = decode_error(p);
+  EXPECT_NE(e.find("has length 12"), std::string::npos) << e;
+  set_u32(p, 4, 0x7ffffff8);
+  e = decode_error(p);
+  EXPECT_NE(e.find("has length 2147483640"), std::string::npos) << e;
+}
+
+TEST(Codec, ShortCommandIsRefused) {
+  auto p = two_commands();
+  set_u32(p, 4, 8);  // glClearColor with no operands
+  std::string e = decode_error(p);
+  EXPECT_NE(e.find("glClearColor: command ends before an operand"), std::string::npos) << e;
+}
+
+TEST(Codec, UnknownOpcodeIsRefused) {
+  auto p = two_commands();
+  set_u32(p, 0, 999999);
+  std::string e = decode_error(p);
+  EXPECT_NE(e.find("unknown opcode 999999"), std::string::npos) << e;
+}
+
+TEST(Codec, UndecodableCommandIsNamed) {
+  auto p = two_commands();
+  set_u32(p, 0, kCommands[slot::glTexImage2D].opcode);
+  std::string e = decode_error(p);
+  EXPECT_NE(e.find("glTexImage2D cannot be decoded"), std::string::npos) << e;
+}
+
+TEST(Codec, HugeCountsAreRefusedBeforeAnyAllocation) {
+  CaptureSink sink;
+  packer::Packer pk(sink);
+  GLuint names[2] = {1, 2};
+  packer::pack_glDeleteTextures(pk, 2, names);
+  pk.flush();
+  auto p = sink.payloads.at(0);
+  // n is the first operand; the array's byte count follows at offset 16.
+  set_u32(p, 8, 3);
+  std::string e = decode_error(p);
+  EXPECT_NE(e.find("glDeleteTextures: array textures declares 8 bytes, its other operands say 12"),
+            std::string::npos)
+      << e;
+  set_u32(p, 8, 0x7fffffff);
+  e = decode_error(p);
+  EXPECT_NE(e.find("array textures would be larger than the 1073741824-byte limit"),
+            std::string::npos)
+      << e;
+  // A count that agrees with a huge declared size still cannot read past the command.
+  set_u32(p, 8, 0x10000000);
+  std::uint64_t huge = 0x40000000ull;
+  std::memcpy(p.data() + 16, &huge, 8);
+  e = decode_error(p);
+  EXPECT_NE(e.find("command ends before the end of an array"), std::string::npos) << e;
+}
+
+TEST(Codec, UnterminatedStringIsRefused) {
+  CaptureSink sink;
+  packer::Packer pk(sink);
+  packer::pack_glBindAttribLocation(pk, 1, 2, "pos");
+  pk.flush();
+  auto p = sink.payloads.at(0);
+  p[8 + 8 + 8 + 3] = std::byte{'x'};  // the terminating NUL of "pos"
+  std::string e = decode_error(p);
+  EXPECT_NE(e.find("string name is not terminated"), std::string::npos) << e;
+}
+
+TEST(Codec, SyncCommandsAnswerWithTheirRequestId) {
+  class Host : public SpuHost {
+    void enter() override {}
+    void leave() override {}
+    std::string process_name() const override { return "test"; }
+  } host;
+  std::vector<ChainEntry> entries{{"null", {}}};
+  std::string error;
+  auto chain = Chain::load(entries, TESSERA_SPU_DIR, host, &error);
+  ASSERT_TRUE(chain) << error;
+  CaptureSink sink;
+  packer::Packer pk(sink);
+  packer::pack_glGetIntegerv(pk, 42, 0x0BA2 /* GL_VIEWPORT */, nullptr);
+  pk.flush();
+  unpacker::Unpacker u;
+  NoReplies replies;
+  ASSERT_TRUE(u.decode(sink.payloads.at(0), chain->head(), replies, &error)) << error;
+  ASSERT_EQ(replies.replies.size(), 1u);
+  const auto& r = replies.replies[0];
+  std::uint64_t id = 0;
+  std::memcpy(&id, r.data(), 8);
+  EXPECT_EQ(id, 42u);
+  packer::ReplyReader rr(std::span<const std::byte>(r).subspan(8), "glGetIntegerv");
+  GLint vp[4] = {9, 9, 9, 9};
+  rr.output(vp, sizeof vp);
+  EXPECT_TRUE(rr.ok());
+  EXPECT_EQ(vp[0] + vp[1] + vp[2] + vp[3], 0);
+}
+
+TEST(Codec, LargeArraysGoWithoutACopyAndArriveWhole) {
+  CaptureSink sink;
+  packer::Packer pk(sink, 4096, 1024);
+  std::vector<unsigned char> data = pattern(100001);
+  packer::pack_glBufferData(pk, 0x8892, static_cast<GLsizeiptr>(data.size()), data.data(), 0x88E4);
+  packer::pack_glBegin(pk, 4);
+  pk.flush();
+  ASSERT_EQ(sink.payloads.size(), 2u);  // the direct array left with its command at once
+  struct Seen {
+    DispatchTable t{};
+    std::vector<unsigned char> got;
+  } seen;
+  fill_zero(seen.t);
+  seen.t.glBufferData = {[](void* s, GLenum, GLsizeiptr n, const void* d, GLenum) {
+                           auto* p = static_cast<const unsigned char*>(d);
+                           static_cast<Seen*>(s)->got.assign(p, p + n);
+                         },
+                         &seen};
+  unpacker::Unpacker u;
+  NoReplies r;
+  std::string error;
+  ASSERT_TRUE(u.decode(sink.payloads[0], seen.t, r, &error)) << error;
+  EXPECT_EQ(seen.got, data);
+}
+
+}  // namespace
+}  // namespace tessera::codec_test

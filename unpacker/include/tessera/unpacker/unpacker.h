@@ -1,0 +1,155 @@
+#pragma once
+
+// The decoder. It never trusts the peer: every opcode, length and count is checked against
+// the message before use, and a failure is reported as a string naming the command and what
+// was wrong. The caller drops that one client; nothing else is affected.
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "tessera/dispatch/command_info.h"
+#include "tessera/packer/codec.h"
+
+namespace tessera::unpacker {
+
+// Reads the operands of one command: [begin, end) is the command after its 8-byte header.
+class Reader {
+ public:
+  Reader(const std::byte* base, const std::byte* begin, const std::byte* end, const char* name)
+      : base_(base), p_(begin), end_(end), name_(name) {}
+
+  template <class T>
+  bool get(T& v) {
+    if constexpr (codec::cell_size<T>() == 8) {
+      align8();
+      if (!need(8, "an 8-byte operand")) return false;
+      std::memcpy(&v, p_, 8);
+      p_ += 8;
+    } else {
+      if (!need(4, "an operand")) return false;
+      if constexpr (std::is_floating_point_v<T>) {
+        std::memcpy(&v, p_, 4);
+      } else {
+        std::uint32_t u;
+        std::memcpy(&u, p_, 4);
+        v = static_cast<T>(u);
+      }
+      p_ += 4;
+    }
+    return true;
+  }
+  // An input array of exactly `expected` bytes; points into the message (no copy).
+  template <class T>
+  bool array(const T*& out, std::uint64_t expected, const char* what) {
+    const void* p = nullptr;
+    if (!raw_array(&p, expected, what)) return false;
+    out = static_cast<const T*>(p);
+    return true;
+  }
+  // A NUL-terminated string operand.
+  template <class T>
+  bool string(const T*& out, const char* what) {
+    const void* p = nullptr;
+    if (!raw_string(&p, what)) return false;
+    out = static_cast<const T*>(p);
+    return true;
+  }
+  bool fail(const std::string& why);
+  const std::string& error() const { return error_; }
+  const char* name() const { return name_; }
+
+ private:
+  bool need(std::uint64_t n, const char* what);
+  void align8() {
+    while ((p_ - base_) & 7) ++p_;
+  }
+  bool raw_array(const void** out, std::uint64_t expected, const char* what);
+  bool raw_string(const void** out, const char* what);
+  const std::byte* base_;
+  const std::byte* p_;
+  const std::byte* end_;
+  const char* name_;
+  std::string error_;
+};
+
+// Where replies to sync commands go (the client's connection, or a test).
+class ReplySink {
+ public:
+  virtual ~ReplySink() = default;
+  virtual void send_reply(std::span<const std::byte> payload) = 0;
+};
+
+// Storage for an output parameter; too large a size is refused, never allocated.
+template <class T>
+class Output {
+ public:
+  Output(Reader& r, std::uint64_t bytes, const char* what) : bytes_(bytes) {
+    if (bytes > codec::kMaxArrayBytes) {
+      ok_ = r.fail(std::string("output ") + what + " of " + std::to_string(bytes) +
+                   " bytes is over the limit");
+      return;
+    }
+    // Zeroed, whole 8-byte words, and at least 256 bytes: a glGet of a parameter whose count
+    // the description underestimates (it says 1 when it does not know) cannot write past it.
+    store_.assign(std::max<std::uint64_t>(bytes, 256) / 8 + 2, 0);
+  }
+  bool ok() const { return ok_; }
+  T* data() { return reinterpret_cast<T*>(store_.data()); }
+  std::uint64_t bytes() const { return bytes_; }
+
+ private:
+  std::uint64_t bytes_;
+  std::vector<std::uint64_t> store_;
+  bool ok_ = true;
+};
+
+class ReplyWriter {
+ public:
+  ReplyWriter(ReplySink& sink, std::uint64_t request_id);
+  template <class T>
+  void result(T v) {
+    std::uint64_t cell = 0;
+    std::memcpy(&cell, &v, sizeof(T) <= 8 ? sizeof(T) : 8);
+    append(&cell, 8);
+  }
+  template <class T>
+  void output(Output<T>& o) {
+    raw_output(o.data(), o.bytes());
+  }
+  void raw_output(const void* p, std::uint64_t bytes);
+  void send();
+
+ private:
+  void append(const void* p, std::size_t n);
+  ReplySink& sink_;
+  std::vector<std::byte> buf_;
+};
+
+using DecodeFn = bool (*)(Reader& r, const DispatchTable& t, ReplySink& reply);
+
+// Generated decoders by slot (nullptr: not generic), and why a command has none.
+extern const DecodeFn kGeneratedDecoders[kCommandCount];
+extern const char* const kUndecodableReasons[kCommandCount];
+
+// Decodes a whole COMMANDS payload into `table`. Returns false with *error set at the first
+// bad command; commands before it have been executed.
+class Unpacker {
+ public:
+  Unpacker();
+  // Replaces the decoder of one slot (hand-written decoders register themselves here).
+  void set_decoder(std::size_t slot, DecodeFn fn) { decoders_[slot] = fn; }
+  bool decode(std::span<const std::byte> payload, const DispatchTable& table, ReplySink& reply,
+              std::string* error);
+  std::uint64_t commands_decoded() const { return decoded_; }
+
+ private:
+  std::vector<DecodeFn> decoders_;
+  std::uint64_t decoded_ = 0;
+};
+
+}  // namespace tessera::unpacker

@@ -37,10 +37,12 @@ find_file(TESSERA_SYSTEM_GL libGL.so.1 PATHS /usr/lib/x86_64-linux-gnu /usr/lib6
 enable_testing()
 
 add_subdirectory(common)
+add_subdirectory(net)
 add_subdirectory(dispatch)
 add_subdirectory(packer)
 add_subdirectory(unpacker)
 add_subdirectory(spu)
+add_subdirectory(server)
 add_subdirectory(tools)
 add_subdirectory(tests)
 add_subdirectory(bench)

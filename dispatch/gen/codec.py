@@ -232,7 +232,8 @@ def gen_unpacker(api: apispec.Api, ps: list[Plan]) -> str:
 
 def gen_pack_functions(api: apispec.Api, ps: list[Plan]) -> str:
     """The pack SPU's slot functions: encode, and for sync commands wait for the reply."""
-    out = [HEADER, '#include "pack_functions.h"', '#include "tessera/packer/generated.h"\n',
+    out = [HEADER, '#include "pack_functions.h"', '#include "tessera/dispatch/get_counts.h"',
+           '#include "tessera/packer/generated.h"\n',
            "namespace tessera::pack {", "namespace {\n"]
     for pl in ps:
         if pl.status != "generic":
@@ -254,6 +255,8 @@ def gen_pack_functions(api: apispec.Api, ps: list[Plan]) -> str:
                 out.append(f"  rr_.output({o.param.name}, codec::byte_count({o.count}, {o.elem}));")
             if c.returns:
                 out.append("  return result_;")
+            elif not pl.outputs:
+                out.append("  (void)rr_;  // nothing to read: the round trip is the point")
         out.append("}\n")
     out.append("}  // namespace\n")
     out.append("void install_generated(DispatchTable& table, PackTarget* target) {")

@@ -56,7 +56,12 @@ def gen_types(api: apispec.Api) -> str:
            "// code includes this instead of <GL/gl.h> so that the faker's definitions cannot",
            "// clash with a system header's prototypes.\n",
            "#include <KHR/khrplatform.h>", "#include <X11/Xlib.h>", "#include <X11/Xutil.h>",
-           "#include <cstdint>\n", "extern \"C\" {"]
+           "#include <cstdint>\n",
+           "// Xlib's Status and Bool are macros; as macros they would rename every C++ name",
+           "// spelled the same (net::Status). Typedefs of the same type keep the API intact.",
+           "#ifdef Status", "#undef Status", "typedef int Status;", "#endif",
+           "#ifdef Bool", "#undef Bool", "typedef int Bool;", "#endif\n",
+           "extern \"C\" {"]
     out += api.gl_types
     out += api.glx_types
     out += ["}  // extern \"C\"", ""]

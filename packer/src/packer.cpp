@@ -96,7 +96,14 @@ void Packer::flush() {
 ReplyReader::ReplyReader(std::span<const std::byte> payload, const char* command)
     : p_(payload), command_(command) {}
 
+ReplyReader ReplyReader::none(const char* command) {
+  ReplyReader r({}, command);
+  r.quiet_ = true;
+  return r;
+}
+
 bool ReplyReader::take(void* dst, std::size_t n) {
+  if (quiet_) return false;
   if (!ok_ || at_ + n > p_.size()) {
     if (ok_) log_error(std::string(command_) + ": reply is shorter than its results");
     ok_ = false;
@@ -108,6 +115,10 @@ bool ReplyReader::take(void* dst, std::size_t n) {
 }
 
 void ReplyReader::output(void* dst, std::uint64_t capacity) {
+  if (quiet_) {
+    if (dst && capacity < codec::kTooBig) std::memset(dst, 0, capacity);
+    return;
+  }
   std::uint64_t n = 0;
   if (!take(&n, 8)) return;
   if (n == codec::kNullArray) return;

@@ -10,6 +10,7 @@ set(TESSERA_IT_ENV
     TESSERA_SYSTEM_GL=${TESSERA_SYSTEM_GL}
     TESSERA_TESTDRAW=$<TARGET_FILE:tessera-testdraw>
     TESSERA_IMGCMP=$<TARGET_FILE:crimgcmp>
+    TESSERA_CRSERVER=$<TARGET_FILE:crserver>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
 
 function(tessera_integration_test name)
@@ -32,4 +33,4 @@ tessera_integration_test(testdraw_libpath)
 tessera_integration_test(print_filter)
 tessera_integration_test(bad_spu)
 tessera_integration_test(config)
-
+tessera_integration_test(stream)

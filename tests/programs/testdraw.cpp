@@ -35,6 +35,10 @@ struct Options {
   int width = 256;
   int height = 256;
   bool fbconfig = false;
+  // "basic" leaves out what needs client memory sized by pixel-store state or client-array
+  // state (textures, vertex arrays, glCallLists, glDrawPixels, glBitmap), so the scene can
+  // be drawn through a stream that does not carry those yet.
+  bool basic = false;
 };
 
 [[noreturn]] void fail(const std::string& message) {
@@ -46,7 +50,7 @@ struct Options {
   if (!message.empty()) std::fprintf(stderr, "tessera-testdraw: %s\n", message.c_str());
   std::fprintf(stderr,
                "usage: tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] "
-               "[--fbconfig]\n");
+               "[--fbconfig] [--scene full|basic]\n");
   std::exit(message.empty() ? 0 : 1);
 }
 
@@ -76,6 +80,10 @@ Options parse_options(int argc, char** argv) {
       }
       o.width = static_cast<int>(w);
       o.height = static_cast<int>(h);
+    } else if (arg == "--scene") {
+      std::string v = value();
+      if (v != "full" && v != "basic") usage("--scene wants full or basic, got '" + v + "'");
+      o.basic = v == "basic";
     } else if (arg == "--fbconfig") {
       o.fbconfig = true;
     } else if (arg == "-h" || arg == "--help") {
@@ -254,7 +262,7 @@ struct Resources {
 
 constexpr int kTexSize = 64;
 
-Resources create_resources() {
+Resources create_resources(bool basic) {
   Resources r;
   // Checkerboard with 8-texel squares; NEAREST filtering keeps the result exact.
   std::vector<uint8_t> checker(kTexSize * kTexSize * 4);
@@ -268,16 +276,18 @@ Resources create_resources() {
       p[3] = 255;
     }
   }
-  glGenTextures(1, &r.texture);
-  glBindTexture(GL_TEXTURE_2D, r.texture);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, kTexSize, kTexSize, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-               checker.data());
-  glBindTexture(GL_TEXTURE_2D, 0);
+  if (!basic) {
+    glGenTextures(1, &r.texture);
+    glBindTexture(GL_TEXTURE_2D, r.texture);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, kTexSize, kTexSize, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                 checker.data());
+    glBindTexture(GL_TEXTURE_2D, 0);
+  }
 
   r.lists = glGenLists(5);
   glNewList(r.lists, GL_COMPILE);
@@ -404,13 +414,14 @@ void draw_arrays(int frame) {
   glDisableClientState(GL_VERTEX_ARRAY);
 }
 
-void draw_lists(const Resources& r) {
+void draw_lists(const Resources& r, bool basic) {
   glPushMatrix();
   glTranslatef(-0.8f, -0.15f, 0.0f);
   glCallList(r.lists + 1);
   glTranslatef(0.0f, -0.25f, 0.0f);
   glCallList(r.lists + 1);
   glPopMatrix();
+  if (basic) return;
 
   glPushMatrix();
   glTranslatef(-0.9f, -0.55f, 0.0f);
@@ -533,7 +544,7 @@ void draw_pixels_and_bitmap() {
   glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
 }
 
-void draw_frame(const Resources& r, int frame, int width, int height) {
+void draw_frame(const Resources& r, int frame, int width, int height, bool basic) {
   glViewport(0, 0, width, height);
   glMatrixMode(GL_PROJECTION);
   glLoadIdentity();
@@ -546,12 +557,12 @@ void draw_frame(const Resources& r, int frame, int width, int height) {
 
   draw_scissored(width, height);
   draw_immediate(frame);
-  draw_arrays(frame);
-  draw_lists(r);
-  draw_texture(r, frame);
+  if (!basic) draw_arrays(frame);
+  draw_lists(r, basic);
+  if (!basic) draw_texture(r, frame);
   draw_depth();
   draw_blend();
-  draw_pixels_and_bitmap();
+  if (!basic) draw_pixels_and_bitmap();
   check_gl("drawing");
 }
 
@@ -566,12 +577,13 @@ uint32_t fnv1a(const std::vector<uint8_t>& data) {
 int main(int argc, char** argv) {
   Options o = parse_options(argc, argv);
   GlWindow w = open_window(o);
-  Resources r = create_resources();
+  Resources r = create_resources(o.basic);
 
   tessera::png::Image picture(o.width, o.height);
   for (int frame = 0; frame < o.frames; ++frame) {
-    draw_frame(r, frame, o.width, o.height);
-    if (frame == o.frames - 1) {
+    draw_frame(r, frame, o.width, o.height, o.basic);
+    // Without --out nothing is read back: the picture is wherever the swap sends it.
+    if (frame == o.frames - 1 && !o.out.empty()) {
       // Read before the swap: the back buffer is undefined afterwards.
       glReadBuffer(GL_BACK);
       glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -594,7 +606,7 @@ int main(int argc, char** argv) {
               o.out.empty() ? "-" : o.out.c_str());
   std::fflush(stdout);
 
-  glDeleteTextures(1, &r.texture);
+  if (r.texture) glDeleteTextures(1, &r.texture);
   glDeleteLists(r.lists, 5);
   check_gl("cleanup");
   close_window(w);

@@ -85,10 +85,13 @@ class Packer {
 class ReplyReader {
  public:
   ReplyReader(std::span<const std::byte> payload, const char* command);
+  // A reader with nothing to read, for streams without a server (recordings): every result
+  // and output reads as zero, quietly.
+  static ReplyReader none(const char* command);
   template <class T>
   void result(T& out) {
     std::uint64_t cell = 0;
-    if (take(&cell, 8)) std::memcpy(&out, &cell, sizeof(T) <= 8 ? sizeof(T) : 8);
+    if (take(&cell, 8) || quiet_) std::memcpy(&out, &cell, sizeof(T) <= 8 ? sizeof(T) : 8);
   }
   // Copies an output of at most `capacity` bytes into dst.
   void output(void* dst, std::uint64_t capacity);
@@ -100,6 +103,7 @@ class ReplyReader {
   std::size_t at_ = 0;
   const char* command_;
   bool ok_ = true;
+  bool quiet_ = false;
 };
 
 }  // namespace tessera::packer

@@ -1,0 +1,93 @@
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "tessera/net/buffer.h"
+#include "tessera/net/connection.h"
+#include "tessera/net/status.h"
+
+// The handshake of docs/wire-format.md ("Handshake"): HELLO, CHALLENGE, AUTH, then WELCOME
+// or REFUSED.
+namespace tessera::net {
+
+inline constexpr std::size_t kChallengeSize = 32;
+inline constexpr std::size_t kMaxClientNameLength = 256;
+inline constexpr std::uint32_t kClientWantsZstd = 1u << 0;
+
+// WELCOME keys.
+enum class WelcomeKey : std::uint32_t {
+  kVendor = 1,
+  kRenderer = 2,
+  kVersion = 3,
+  kShadingLanguageVersion = 4,
+  kExtensions = 5,
+  kLimits = 6,
+  kCompression = 7,
+};
+
+struct ServerInfo {
+  std::string vendor;
+  std::string renderer;
+  std::string version;
+  std::string shading_language_version;
+  std::string extensions;  // space-separated
+  std::vector<std::pair<std::uint32_t, std::int32_t>> limits;  // pname, value
+  // Given to server_handshake: whether this server accepts compression when a client asks.
+  // Returned by client_handshake: whether it was agreed.
+  bool compression = false;
+
+  bool operator==(const ServerInfo&) const = default;
+};
+
+struct ClientHello {
+  std::uint32_t protocol_version = kProtocolVersion;
+  bool wants_zstd = false;
+  std::string name;
+  // Set by server_handshake: compression agreed, both directions.
+  bool compression = false;
+
+  bool operator==(const ClientHello&) const = default;
+};
+
+struct HandshakeOptions {
+  // For the whole handshake. A server must not wait forever for a peer that says nothing.
+  std::chrono::milliseconds timeout{10000};
+  // How long a server keeps draining a refused peer so it can read the reason.
+  std::chrono::milliseconds refusal_linger{250};
+};
+
+// Client side. On success compression is set on `connection` as agreed. On failure (the
+// server refused, with its reason in the error, or the exchange broke) the connection is
+// closed. Only tcp and unix connections have a handshake: a recording or null: has no server.
+Result<ServerInfo> client_handshake(Connection& connection, std::span<const std::byte> secret,
+                                    std::string_view client_name, bool wants_zstd,
+                                    const HandshakeOptions& options = {});
+
+// Server side, on a freshly accepted connection and before anything else is received. A
+// peer that sends anything but HELLO, an unsupported version, anything but AUTH after the
+// challenge, or a wrong MAC gets REFUSED with the reason and is closed: nothing it sent
+// after that is decoded. On success WELCOME carries `info` (with compression decided) and
+// compression is set on `connection`.
+Result<ClientHello> server_handshake(Connection& connection, std::span<const std::byte> secret,
+                                     const ServerInfo& info,
+                                     const HandshakeOptions& options = {});
+
+// The shared secret: the bytes of the file, exactly (a trailing newline is part of it).
+// Warns when the file is readable by group or others. At most 64 KiB.
+Result<std::vector<std::byte>> read_secret_file(const std::string& path);
+
+// Payload codecs, used by the helpers above and exposed for tests and tools. The encoders
+// cut an over-long client name at a UTF-8 character boundary.
+Buffer encode_hello(const ClientHello& hello);
+Result<ClientHello> decode_hello(std::span<const std::byte> payload);
+Buffer encode_welcome(const ServerInfo& info);
+Result<ServerInfo> decode_welcome(std::span<const std::byte> payload);
+
+}  // namespace tessera::net

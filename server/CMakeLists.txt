@@ -1,0 +1,3 @@
+add_executable(crserver src/main.cpp src/client_session.cpp src/server_chain.cpp)
+target_link_libraries(crserver PRIVATE tessera_unpacker tessera_spu tessera_net Threads::Threads)
+add_dependencies(crserver renderspu)

@@ -1,0 +1,220 @@
+// crserver: accepts clients, authenticates them, and renders each one's stream through its
+// own server-side SPU chain (render, by default). Until the config file exists, everything
+// is set with flags; see `crserver --help`.
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <list>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "client_session.h"
+#include "server_chain.h"
+#include "tessera/log.h"
+#include "tessera/net/address.h"
+#include "tessera/net/handshake.h"
+#include "tessera/net/listener.h"
+#include "tessera/net/transport.h"
+
+namespace tessera::server {
+namespace {
+
+const char* kUsage =
+    "usage: crserver [--listen ADDR] [--chain SPUS] [--options OPTS] [--secret-file FILE]\n"
+    "                [--spu-dir DIR] [--port-file FILE] [--clients N]\n"
+    "       crserver --replay FILE [--chain SPUS] [--options OPTS]\n"
+    "  --listen ADDR       tcp://HOST:PORT or unix:///PATH (default tcp://127.0.0.1:7000;\n"
+    "                      port 0 lets the system choose, see --port-file)\n"
+    "  --chain SPUS        server-side SPU chain, head first (default render)\n"
+    "  --options OPTS      SPU options, spu.option=value;... (e.g.\n"
+    "                      \"render.frame_dir=/tmp/frames;render.frame_every=1\")\n"
+    "  --secret-file FILE  shared secret clients must prove they know (default: none)\n"
+    "  --port-file FILE    write the listening address here once accepting clients\n"
+    "  --clients N         exit after N clients have come and gone (default: run until\n"
+    "                      SIGINT/SIGTERM)\n"
+    "  --replay FILE       decode a recorded stream (crreplay) instead of listening\n";
+
+struct Flags {
+  std::string listen = "tcp://127.0.0.1:7000";
+  std::string chain = "render";
+  std::string options;
+  std::string secret_file;
+  std::string spu_dir;
+  std::string port_file;
+  std::string replay;
+  long clients = 0;
+};
+
+bool parse_flags(int argc, char** argv, Flags* f) {
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    auto value = [&](std::string* out) {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "crserver: %s needs a value\n%s", a.c_str(), kUsage);
+        return false;
+      }
+      *out = argv[++i];
+      return true;
+    };
+    std::string n;
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (a == "--listen") {
+      if (!value(&f->listen)) return false;
+    } else if (a == "--chain") {
+      if (!value(&f->chain)) return false;
+    } else if (a == "--options") {
+      if (!value(&f->options)) return false;
+    } else if (a == "--secret-file") {
+      if (!value(&f->secret_file)) return false;
+    } else if (a == "--spu-dir") {
+      if (!value(&f->spu_dir)) return false;
+    } else if (a == "--port-file") {
+      if (!value(&f->port_file)) return false;
+    } else if (a == "--replay") {
+      if (!value(&f->replay)) return false;
+    } else if (a == "--clients") {
+      if (!value(&n)) return false;
+      char* end = nullptr;
+      f->clients = std::strtol(n.c_str(), &end, 10);
+      if (*end || f->clients < 0) {
+        std::fprintf(stderr, "crserver: --clients '%s' is not a count\n", n.c_str());
+        return false;
+      }
+    } else {
+      std::fprintf(stderr, "crserver: unknown argument '%s'\n%s", a.c_str(), kUsage);
+      return false;
+    }
+  }
+  return true;
+}
+
+int replay(const Flags& f, const ChainConfig& config) {
+  auto t = net::open_recording(f.replay);
+  if (!t) {
+    log_error("cannot replay '" + f.replay + "': " + t.status().message());
+    return 1;
+  }
+  ClientSession session(std::make_unique<net::Connection>(std::move(t.value())), config,
+                        "replay " + f.replay);
+  return session.run() ? 0 : 1;
+}
+
+std::atomic<net::Listener*> g_listener{nullptr};
+
+void on_signal(int) {
+  // Only async-signal-safe work here: stop() writes to the listener's wake-up pipe.
+  if (net::Listener* l = g_listener.load()) l->stop();
+}
+
+int serve(const Flags& f, const ChainConfig& config) {
+  std::vector<std::byte> secret;
+  if (!f.secret_file.empty()) {
+    auto s = net::read_secret_file(f.secret_file);
+    if (!s) {
+      log_error(s.status().message());
+      return 1;
+    }
+    secret = std::move(s.value());
+  }
+  net::ServerInfo info;
+  std::string error;
+  if (!probe_server_info(config, &info, &error)) {
+    log_error("cannot start: " + error);
+    return 1;
+  }
+  auto addr = net::parse_address(f.listen);
+  if (!addr) {
+    log_error("--listen: " + addr.status().message());
+    return 1;
+  }
+  auto listener = net::listen(addr.value());
+  if (!listener) {
+    log_error("cannot listen on " + f.listen + ": " + listener.status().message());
+    return 1;
+  }
+  g_listener = listener.value().get();
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+  std::string where = listener.value()->address().to_string();
+  if (!f.port_file.empty()) {
+    std::string tmp = f.port_file + ".tmp";
+    std::ofstream(tmp) << where << "\n";
+    std::rename(tmp.c_str(), f.port_file.c_str());
+  }
+  log_info("crserver: " + info.renderer + ", listening on " + where);
+
+  std::mutex mu;
+  std::list<std::thread> threads;
+  std::list<ClientSession*> live;
+  std::atomic<long> finished{0};
+  long accepted = 0;
+  for (;;) {
+    if (f.clients && finished.load() >= f.clients) break;
+    auto c = listener.value()->accept(std::chrono::milliseconds(200));
+    if (!c) {
+      if (c.status().code() == net::Status::Code::kTimeout) continue;
+      if (c.status().code() == net::Status::Code::kClosed) break;
+      log_warn("accept: " + c.status().message());
+      continue;
+    }
+    std::unique_ptr<net::Connection> conn = std::move(c.value());
+    if (f.clients && accepted >= f.clients) {
+      (void)conn->close_with(net::MessageType::kRefused, "this server takes no more clients");
+      continue;
+    }
+    ++accepted;
+    std::string name = "client " + std::to_string(accepted) + " (" + conn->peer() + ")";
+    threads.emplace_back([&, conn = std::move(conn), name]() mutable {
+      auto hello = net::server_handshake(*conn, secret, info);
+      if (!hello) {
+        log_warn(name + ": handshake failed: " + hello.status().message());
+      } else {
+        ClientSession session(std::move(conn), config, name + " '" + hello.value().name + "'");
+        {
+          std::lock_guard lock(mu);
+          live.push_back(&session);
+        }
+        session.run();
+        std::lock_guard lock(mu);
+        live.remove(&session);
+      }
+      ++finished;
+    });
+  }
+  listener.value()->stop();
+  {
+    std::lock_guard lock(mu);
+    for (ClientSession* s : live) s->stop();
+  }
+  for (std::thread& t : threads) t.join();
+  g_listener = nullptr;
+  return 0;
+}
+
+}  // namespace
+}  // namespace tessera::server
+
+int main(int argc, char** argv) {
+  using namespace tessera::server;
+  Flags f;
+  if (!parse_flags(argc, argv, &f)) return 2;
+  ChainConfig config;
+  config.spu_dir = f.spu_dir.empty() ? tessera::default_spu_dir() : f.spu_dir;
+  std::string error;
+  if (!tessera::parse_chain_spec(f.chain, f.options, &config.entries, &error)) {
+    tessera::log_error(error);
+    return 2;
+  }
+  return f.replay.empty() ? serve(f, config) : replay(f, config);
+}

@@ -1,0 +1,45 @@
+#include "server_chain.h"
+
+namespace tessera::server {
+
+std::unique_ptr<Chain> load_chain(const ChainConfig& config, ServerHost& host, std::string* error) {
+  return Chain::load(config.entries, config.spu_dir, host, error);
+}
+
+bool probe_server_info(const ChainConfig& config, net::ServerInfo* info, std::string* error) {
+  ServerHost host;
+  std::unique_ptr<Chain> chain = load_chain(config, host, error);
+  if (!chain) return false;
+  const DispatchTable& t = chain->head();
+  // Ids far from what clients use; this chain is private to the probe anyway.
+  constexpr GLuint kWin = 0xfffffff0u, kCtx = 0xfffffff0u;
+  t.crCreateContext(kCtx, 0, 1 | 2 | 4 | 8, 0, 0, 0);
+  t.crWindowCreate(kWin, 1 | 2 | 4 | 8, 16, 16);
+  t.crMakeCurrent(kWin, kWin, kCtx);
+  auto str = [&](GLenum name) {
+    const GLubyte* s = t.glGetString(name);
+    return s ? std::string(reinterpret_cast<const char*>(s)) : std::string();
+  };
+  info->vendor = str(0x1F00);
+  info->renderer = str(0x1F01);
+  info->version = str(0x1F02);
+  info->shading_language_version = str(0x8B8C);
+  info->extensions = str(0x1F03);
+  for (GLenum pname : {0x0D33u /* MAX_TEXTURE_SIZE */, 0x0D32u /* MAX_LIST_NESTING */,
+                       0x0D3Au /* MAX_VIEWPORT_DIMS */, 0x8073u /* MAX_3D_TEXTURE_SIZE */}) {
+    GLint v[2] = {0, 0};
+    t.glGetIntegerv(pname, v);
+    info->limits.emplace_back(pname, v[0]);
+  }
+  t.crMakeCurrent(0, 0, 0);
+  t.crWindowDestroy(kWin);
+  t.crDestroyContext(kCtx);
+  chain->shutdown();
+  if (info->renderer.empty()) {
+    *error = "the server's SPU chain answered no GL_RENDERER (does it end in render?)";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace tessera::server

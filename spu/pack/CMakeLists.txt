@@ -1,0 +1,5 @@
+tessera_add_spu(pack pack_spu.cpp ${TESSERA_GEN_DIR}/pack_functions.cpp)
+set_source_files_properties(${TESSERA_GEN_DIR}/pack_functions.cpp PROPERTIES GENERATED TRUE)
+add_dependencies(packspu tessera_generated)
+target_include_directories(packspu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(packspu PRIVATE tessera_packer tessera_net X11::X11)

@@ -1,0 +1,78 @@
+#pragma once
+
+// What the render SPU needs from a GL implementation. The SPU keeps the client's ids, which
+// context is current on which thread, swap counts and frames; a backend only makes and binds
+// its own objects. Every call comes with the SPU's lock held, so a backend needs no locking
+// of its own.
+
+#include <memory>
+#include <string>
+
+#include "png_io.h"
+#include "tessera/dispatch_table.h"
+
+namespace tessera::render {
+
+struct ContextRequest {
+  unsigned visual = 0;  // VisualBit
+  int major = 1, minor = 0, profile = 0;
+};
+
+class BackendContext {
+ public:
+  virtual ~BackendContext() = default;
+};
+
+class BackendWindow {
+ public:
+  virtual ~BackendWindow() = default;
+  int width = 0, height = 0;
+  unsigned visual = 0;
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  // Says in messages which implementation this is, e.g. "the osmesa backend".
+  virtual const std::string& description() const = 0;
+  // The implementation's function for GL command `name`, or nullptr when it has none (the SPU
+  // then refuses that command by name).
+  virtual void* gl_proc(const char* name) = 0;
+  // Called once the forwarding slots are filled, for slots the backend must see itself.
+  virtual void install(DispatchTable& table) { (void)table; }
+
+  virtual std::unique_ptr<BackendContext> create_context(const ContextRequest& request,
+                                                         BackendContext* share,
+                                                         std::string* error) = 0;
+  virtual std::unique_ptr<BackendWindow> create_window(unsigned visual, int width, int height,
+                                                       std::string* error) = 0;
+  // Gives `window` a new size. Its contents are undefined afterwards, as a resized GLX
+  // drawable's are. A context bound to it picks the new size up at its next make_current.
+  virtual bool resize_window(BackendWindow& window, int width, int height, std::string* error) = 0;
+  // Binds `ctx` to draw into `draw` and read from `read` on the calling thread. `first` is
+  // true the first time `ctx` is made current at all.
+  virtual bool make_current(BackendContext& ctx, BackendWindow& draw, BackendWindow& read,
+                            bool first, std::string* error) = 0;
+  // Unbinds `current` from the calling thread (if it still is current there: another
+  // instance's backend may have bound its own context since).
+  virtual void release(BackendContext& current) = 0;
+  // Completes the drawing of `current` (the context current on this thread, or nullptr when
+  // `window` is not current here) and copies what `window` shows: 8-bit RGBA, top row first.
+  virtual bool read_frame(BackendContext* current, BackendWindow& window, png::Image* out,
+                          std::string* error) = 0;
+};
+
+// Whether Mesa's dispatch knows a GL command name (both backends are Mesa's).
+class MesaNames {
+ public:
+  MesaNames();
+  bool knows(const char* name) const;
+
+ private:
+  int (*offset_)(const char*) = nullptr;
+};
+
+std::unique_ptr<Backend> make_osmesa_backend(std::string* error);
+std::unique_ptr<Backend> make_egl_backend(std::string* error);
+
+}  // namespace tessera::render

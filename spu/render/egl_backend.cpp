@@ -1,0 +1,868 @@
+// The egl backend: Mesa's EGL on the surfaceless platform (llvmpipe), no display at all.
+//
+// A surfaceless context has no default framebuffer, so a window is storage the backend
+// makes in a private root context: an RGBA8 renderbuffer and, when the visual asks for depth
+// or stencil, a DEPTH24_STENCIL8 texture (llvmpipe cannot import a depth renderbuffer from
+// an EGLImage, a depth texture it can). Both are exported as EGLImages; every client
+// context that binds the window imports them into objects of its own and attaches them to
+// an FBO that stands in for framebuffer 0. So a window's pixels belong to the window: any
+// number of unrelated contexts draw into the same colour and depth, as clients of one
+// server do into its tile.
+//
+// Standing in for framebuffer 0 means the commands that name it are translated while that
+// FBO is bound: binding 0 binds it, glGet of the bindings says 0, GL_BACK/GL_FRONT select
+// its colour attachment (and glGet gives back what the program chose), the default
+// framebuffer's attachment names (GL_BACK_LEFT, GL_DEPTH, GL_COLOR, ...) become its
+// attachments, and the DSA commands take 0 to mean it. The objects it uses in a client's
+// name space have names counting down from kPrivateTop, which no client's counter reaches.
+// (Mesa's glGen* then hands out names above the highest in use, and after the last one
+// searches from 1 up, so it never returns one of these either.)
+// Known gaps: EXT_direct_state_access commands and glGetFramebufferParameteriv are not
+// translated; a program that attaches images to framebuffer 0 (an error in GL) changes the
+// window's FBO; accumulation and multisample visuals are not offered.
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+
+#include <cstring>
+#include <mutex>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "backend.h"
+#include "render_spu.h"
+#include "tessera/log.h"
+
+namespace tessera::render {
+namespace {
+
+// GL enums used here (this file includes no GL header; the generated types are the ones).
+constexpr GLenum kFRAMEBUFFER = 0x8D40, kDRAW_FRAMEBUFFER = 0x8CA9, kREAD_FRAMEBUFFER = 0x8CA8;
+constexpr GLenum kDRAW_FRAMEBUFFER_BINDING = 0x8CA6, kREAD_FRAMEBUFFER_BINDING = 0x8CAA;
+constexpr GLenum kRENDERBUFFER = 0x8D41, kRENDERBUFFER_BINDING = 0x8CA7;
+constexpr GLenum kTEXTURE_2D = 0x0DE1, kTEXTURE_BINDING_2D = 0x8069;
+constexpr GLenum kCOLOR_ATTACHMENT0 = 0x8CE0, kDEPTH_ATTACHMENT = 0x8D00,
+                 kSTENCIL_ATTACHMENT = 0x8D20;
+constexpr GLenum kRGBA8 = 0x8058, kDEPTH24_STENCIL8 = 0x88F0, kDEPTH_STENCIL = 0x84F9,
+                 kUNSIGNED_INT_24_8 = 0x84FA, kRGBA = 0x1908, kUNSIGNED_BYTE = 0x1401;
+constexpr GLenum kNONE = 0, kFRONT_LEFT = 0x0400, kBACK_LEFT = 0x0402, kFRONT = 0x0404,
+                 kBACK = 0x0405, kLEFT = 0x0406, kFRONT_AND_BACK = 0x0408;
+constexpr GLenum kDRAW_BUFFER = 0x0C01, kREAD_BUFFER = 0x0C02, kDRAW_BUFFER0 = 0x8825;
+constexpr GLenum kCOLOR = 0x1800, kDEPTH = 0x1801, kSTENCIL = 0x1802;
+constexpr GLenum kFRAMEBUFFER_ATTACHMENT_OBJECT_TYPE = 0x8CD0,
+                 kFRAMEBUFFER_ATTACHMENT_OBJECT_NAME = 0x8CD1, kFRAMEBUFFER_DEFAULT = 0x8218;
+constexpr GLenum kTEXTURE_MIN_FILTER = 0x2801, kNEAREST = 0x2600;
+constexpr GLenum kFRAMEBUFFER_COMPLETE = 0x8CD5;
+constexpr GLenum kCOLOR_BUFFER_BIT = 0x4000, kDEPTH_BUFFER_BIT = 0x0100,
+                 kSTENCIL_BUFFER_BIT = 0x0400;
+constexpr int kMaxDrawBuffers = 16;
+
+// Names of the backend's objects in client contexts count down from here.
+constexpr GLuint kPrivateTop = 0xFFFFFFF0u, kPrivateBottom = 0xC0000000u;
+
+// The default framebuffer's colour buffer names that select its one colour buffer.
+bool names_window_color(GLenum buf) {
+  switch (buf) {
+    case kFRONT_LEFT:
+    case kBACK_LEFT:
+    case kFRONT:
+    case kBACK:
+    case kLEFT:
+    case kFRONT_AND_BACK:
+      return true;
+  }
+  return false;
+}
+// What a draw/read buffer of the default framebuffer is on the window's FBO. Names that are
+// wrong for the default framebuffer stay as they are, so GL reports them as it would.
+GLenum color_buffer(GLenum buf) {
+  return names_window_color(buf) ? kCOLOR_ATTACHMENT0 : buf;
+}
+// glInvalidate*/glGet*AttachmentParameter names of the default framebuffer's parts.
+GLenum attachment(GLenum a) {
+  if (a == kCOLOR || names_window_color(a)) return kCOLOR_ATTACHMENT0;
+  if (a == kDEPTH) return kDEPTH_ATTACHMENT;
+  if (a == kSTENCIL) return kSTENCIL_ATTACHMENT;
+  return a;
+}
+
+// The GL functions the backend calls itself (in the root context or a client's).
+struct OwnGL {
+  void (*GetIntegerv)(GLenum, GLint*);
+  void (*BindFramebuffer)(GLenum, GLuint);
+  void (*GenFramebuffers)(GLsizei, GLuint*);
+  void (*DeleteFramebuffers)(GLsizei, const GLuint*);
+  void (*FramebufferRenderbuffer)(GLenum, GLenum, GLenum, GLuint);
+  void (*FramebufferTexture2D)(GLenum, GLenum, GLenum, GLuint, GLint);
+  GLenum (*CheckFramebufferStatus)(GLenum);
+  void (*BindRenderbuffer)(GLenum, GLuint);
+  void (*GenRenderbuffers)(GLsizei, GLuint*);
+  void (*DeleteRenderbuffers)(GLsizei, const GLuint*);
+  void (*RenderbufferStorage)(GLenum, GLenum, GLsizei, GLsizei);
+  void (*BindTexture)(GLenum, GLuint);
+  void (*GenTextures)(GLsizei, GLuint*);
+  void (*DeleteTextures)(GLsizei, const GLuint*);
+  void (*TexParameteri)(GLenum, GLenum, GLint);
+  void (*TexImage2D)(GLenum, GLint, GLint, GLsizei, GLsizei, GLint, GLenum, GLenum, const void*);
+  void (*EGLImageTargetRenderbufferStorageOES)(GLenum, GLeglImageOES);
+  void (*EGLImageTargetTexture2DOES)(GLenum, GLeglImageOES);
+  void (*ReadPixels)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void*);
+  void (*Viewport)(GLint, GLint, GLsizei, GLsizei);
+  void (*Scissor)(GLint, GLint, GLsizei, GLsizei);
+  void (*ClearColor)(GLfloat, GLfloat, GLfloat, GLfloat);
+  void (*Clear)(GLbitfield);
+  void (*Finish)();
+};
+
+class EglBackend;
+
+// One size of a window's storage, made in the root context.
+struct Store {
+  GLuint fbo = 0, color = 0, depth = 0;  // root context names
+  EGLImageKHR color_image = EGL_NO_IMAGE_KHR, depth_image = EGL_NO_IMAGE_KHR;
+};
+
+class EglWindow : public BackendWindow {
+ public:
+  explicit EglWindow(EglBackend& b) : backend(b) {}
+  ~EglWindow() override;
+  EglBackend& backend;
+  std::uint64_t serial = 0;
+  std::uint64_t generation = 0;  // of `store`; clients import again when it changes
+  Store store;
+};
+
+// A window as one client context sees it: its FBO and the imported images.
+struct View {
+  GLuint fbo = 0, color = 0, depth = 0;  // names in the client context, kPrivateTop down
+  std::uint64_t generation = ~std::uint64_t{0};
+  GLenum draw_buffer = kBACK, read_buffer = kBACK;  // what the program selected
+  bool has_depth = false, has_stencil = false;
+};
+
+class EglContext : public BackendContext {
+ public:
+  EglContext(EglBackend& b, EGLContext c) : backend(b), ctx(c) {}
+  ~EglContext() override;
+  EglBackend& backend;
+  EGLContext ctx;
+  std::unordered_map<std::uint64_t, View> views;  // by window serial
+  // What framebuffer 0 means now (only touched by the thread that has it current).
+  GLuint draw_fbo = 0, read_fbo = 0;
+  std::uint64_t draw_serial = 0, read_serial = 0;
+
+  // The view whose FBO is `fbo`, or nullptr (for 0 and the program's own FBOs).
+  View* view_of(GLint fbo) {
+    if (fbo == 0) return nullptr;
+    for (auto& [serial, v] : views)
+      if (v.fbo == static_cast<GLuint>(fbo)) return &v;
+    return nullptr;
+  }
+};
+
+class EglBackend : public Backend {
+ public:
+  ~EglBackend() override {
+    // Every context and window is gone (the SPU destroys them first). The display is
+    // shared by every user of EGL in the process, so it is not terminated.
+    if (root_ != EGL_NO_CONTEXT) {
+      if (eglGetCurrentContext() == root_)
+        eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+      eglDestroyContext(dpy_, root_);
+    }
+  }
+
+  bool init(std::string* error) {
+    dpy_ = eglGetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    if (dpy_ == EGL_NO_DISPLAY) return fail(error, "no EGL display for the surfaceless platform");
+    EGLint major = 0, minor = 0;
+    if (!eglInitialize(dpy_, &major, &minor)) return fail(error, "eglInitialize failed");
+    const char* ext = eglQueryString(dpy_, EGL_EXTENSIONS);
+    for (const char* need : {"EGL_KHR_surfaceless_context", "EGL_KHR_no_config_context",
+                             "EGL_KHR_gl_renderbuffer_image", "EGL_KHR_gl_texture_2D_image"}) {
+      if (!ext || !has_word(ext, need))
+        return fail(error, std::string("the EGL display lacks ") + need);
+    }
+    create_image_ =
+        reinterpret_cast<PFNEGLCREATEIMAGEKHRPROC>(eglGetProcAddress("eglCreateImageKHR"));
+    destroy_image_ =
+        reinterpret_cast<PFNEGLDESTROYIMAGEKHRPROC>(eglGetProcAddress("eglDestroyImageKHR"));
+    if (!create_image_ || !destroy_image_) return fail(error, "no eglCreateImageKHR");
+    if (!load_gl()) return fail(error, "Mesa's EGL lacks a GL function the backend needs");
+    std::string why;
+    root_ = new_context(EGL_NO_CONTEXT, 1, 0, &why);
+    if (root_ == EGL_NO_CONTEXT) return fail(error, "no root context: " + why);
+    description_ = "the egl backend (Mesa EGL " + std::to_string(major) + "." +
+                   std::to_string(minor) + ", surfaceless)";
+    return true;
+  }
+
+  const std::string& description() const override { return description_; }
+
+  void* gl_proc(const char* name) override {
+    if (!names_.knows(name)) return nullptr;
+    return reinterpret_cast<void*>(eglGetProcAddress(name));
+  }
+
+  void install(DispatchTable& t) override;
+
+  std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
+                                                 std::string* error) override {
+    EGLContext shared = share ? static_cast<EglContext*>(share)->ctx : EGL_NO_CONTEXT;
+    int major = req.major >= 1 ? req.major : 1;
+    int minor = req.major >= 1 && req.minor >= 0 ? req.minor : 0;
+    EGLContext c = new_context(shared, major, minor, error);
+    if (c == EGL_NO_CONTEXT && (major != 1 || minor != 0)) {
+      log_warn("render: EGL has no GL " + std::to_string(major) + "." + std::to_string(minor) +
+               " compatibility context; using the highest version it has");
+      c = new_context(shared, 1, 0, error);
+    }
+    if (c == EGL_NO_CONTEXT) return nullptr;
+    auto ctx = std::make_unique<EglContext>(*this, c);
+    std::lock_guard lock(map_mu_);
+    by_egl_[c] = ctx.get();
+    return ctx;
+  }
+
+  std::unique_ptr<BackendWindow> create_window(unsigned visual, int width, int height,
+                                               std::string* error) override {
+    if (visual & (kVisualAccum | kVisualMultisample))
+      log_warn(
+          "render: the egl backend has no accumulation or multisample buffers; the window "
+          "gets neither");
+    auto w = std::make_unique<EglWindow>(*this);
+    w->visual = visual;
+    if (!make_store(visual, width, height, &w->store, error)) return nullptr;
+    w->width = width;
+    w->height = height;
+    w->serial = ++last_serial_;
+    live_.insert(w->serial);
+    return w;
+  }
+
+  bool resize_window(BackendWindow& window, int width, int height, std::string* error) override {
+    auto& w = static_cast<EglWindow&>(window);
+    Store fresh;
+    if (!make_store(w.visual, width, height, &fresh, error)) return false;
+    // Contexts that imported the old images keep that storage until they import again.
+    drop_store(w.store);
+    w.store = fresh;
+    ++w.generation;
+    w.width = width;
+    w.height = height;
+    return true;
+  }
+
+  bool make_current(BackendContext& context, BackendWindow& draw_window, BackendWindow& read_window,
+                    bool first, std::string* error) override {
+    auto& c = static_cast<EglContext&>(context);
+    auto& draw = static_cast<EglWindow&>(draw_window);
+    auto& read = static_cast<EglWindow&>(read_window);
+    eglBindAPI(EGL_OPENGL_API);
+    // llvmpipe rasterizes each context on threads of its own: what the outgoing context drew
+    // into a window must be complete before another context draws into or reads it.
+    if (EglContext* prev = ours(eglGetCurrentContext()); prev && prev != &c)
+      if (prev->draw_serial == draw.serial || prev->draw_serial == read.serial) gl_.Finish();
+    EGLContext before = eglGetCurrentContext();
+    if (!eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, c.ctx))
+      return fail(error, "eglMakeCurrent failed (0x" + hex(eglGetError()) + ")");
+    forget_dead_views(c);
+    View* dv = view(c, draw);
+    View* rv = dv ? view(c, read) : nullptr;
+    if (!dv || !rv) {
+      eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, before);  // the binding stays as it was
+      return fail(error, "the window's FBO is not complete in this context");
+    }
+    // Framebuffer 0 (or the FBO standing in for the previous window) moves to this window;
+    // an FBO of the program's own stays bound.
+    GLint bound = 0;
+    gl_.GetIntegerv(kDRAW_FRAMEBUFFER_BINDING, &bound);
+    if (bound == 0 || c.view_of(bound)) gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, dv->fbo);
+    gl_.GetIntegerv(kREAD_FRAMEBUFFER_BINDING, &bound);
+    if (bound == 0 || c.view_of(bound)) gl_.BindFramebuffer(kREAD_FRAMEBUFFER, rv->fbo);
+    c.draw_fbo = dv->fbo;
+    c.read_fbo = rv->fbo;
+    c.draw_serial = draw.serial;
+    c.read_serial = read.serial;
+    if (first) {
+      // What binding a window does to a fresh context in GLX.
+      gl_.Viewport(0, 0, draw.width, draw.height);
+      gl_.Scissor(0, 0, draw.width, draw.height);
+    }
+    return true;
+  }
+
+  void release(BackendContext& current) override {
+    auto& c = static_cast<EglContext&>(current);
+    eglBindAPI(EGL_OPENGL_API);
+    if (eglGetCurrentContext() != c.ctx) return;
+    gl_.Finish();  // the window may be drawn next by a context on another thread
+    eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  }
+
+  bool read_frame(BackendContext* current, BackendWindow& window, png::Image* out,
+                  std::string* error) override {
+    auto& w = static_cast<EglWindow&>(window);
+    eglBindAPI(EGL_OPENGL_API);
+    if (current) {
+      if (eglGetCurrentContext() != static_cast<EglContext*>(current)->ctx)
+        return fail(error,
+                    "its context is no longer current on this thread (another render SPU bound "
+                    "one)");
+      gl_.Finish();
+    }
+    std::vector<unsigned char> rows;
+    try {
+      rows.resize(std::size_t(w.width) * std::size_t(w.height) * 4);
+      *out = png::Image(static_cast<uint32_t>(w.width), static_cast<uint32_t>(w.height));
+    } catch (const std::bad_alloc&) {
+      return fail(error, "no memory for a copy of the frame");
+    }
+    {
+      // The root context's pixel-store and pixel-transfer state are the defaults, whatever
+      // the program has set in its own.
+      Root root(*this);
+      if (!root.ok()) return fail(error, "the root context cannot be made current");
+      gl_.BindFramebuffer(kREAD_FRAMEBUFFER, w.store.fbo);
+      gl_.ReadPixels(0, 0, w.width, w.height, kRGBA, kUNSIGNED_BYTE, rows.data());
+    }
+    const std::size_t stride = std::size_t(w.width) * 4;
+    for (int y = 0; y < w.height; ++y)
+      std::memcpy(out->pixel(0, static_cast<uint32_t>(w.height - 1 - y)), &rows[y * stride],
+                  stride);
+    return true;
+  }
+
+  // Called by the objects' destructors.
+  void destroy_window(EglWindow& w) {
+    drop_store(w.store);
+    live_.erase(w.serial);
+  }
+  void destroy_context(EglContext& c) {
+    {
+      std::lock_guard lock(map_mu_);
+      by_egl_.erase(c.ctx);
+    }
+    eglBindAPI(EGL_OPENGL_API);
+    if (!c.views.empty()) {
+      // Renderbuffers and textures live on in a share group; the SPU destroys a context only
+      // when it is current nowhere, so it can be made current here to delete them.
+      EGLContext prev = eglGetCurrentContext();
+      if (eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, c.ctx)) {
+        for (auto& [serial, v] : c.views) delete_view(v);
+        eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, prev);
+      }
+    }
+    eglDestroyContext(dpy_, c.ctx);
+  }
+
+ private:
+  // Makes the root context current for its lifetime, then puts back what was.
+  class Root {
+   public:
+    explicit Root(EglBackend& b) : b_(b), prev_(eglGetCurrentContext()) {
+      ok_ = eglMakeCurrent(b_.dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, b_.root_);
+    }
+    ~Root() { eglMakeCurrent(b_.dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, prev_); }
+    bool ok() const { return ok_; }
+
+   private:
+    EglBackend& b_;
+    EGLContext prev_;
+    bool ok_ = false;
+  };
+
+  static bool fail(std::string* error, std::string message) {
+    *error = std::move(message);
+    return false;
+  }
+  static std::string hex(unsigned v) {
+    char b[16];
+    std::snprintf(b, sizeof b, "%x", v);
+    return b;
+  }
+  static bool has_word(const char* list, const char* word) {
+    std::size_t n = std::strlen(word);
+    for (const char* p = std::strstr(list, word); p; p = std::strstr(p + 1, word))
+      if ((p == list || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return true;
+    return false;
+  }
+
+  template <class F>
+  bool load(F*& fn, const char* name) {
+    fn = reinterpret_cast<F*>(eglGetProcAddress(name));
+    return fn != nullptr;
+  }
+  bool load_gl() {
+    OwnGL& g = gl_;
+    return load(g.GetIntegerv, "glGetIntegerv") & load(g.BindFramebuffer, "glBindFramebuffer") &
+           load(g.GenFramebuffers, "glGenFramebuffers") &
+           load(g.DeleteFramebuffers, "glDeleteFramebuffers") &
+           load(g.FramebufferRenderbuffer, "glFramebufferRenderbuffer") &
+           load(g.FramebufferTexture2D, "glFramebufferTexture2D") &
+           load(g.CheckFramebufferStatus, "glCheckFramebufferStatus") &
+           load(g.BindRenderbuffer, "glBindRenderbuffer") &
+           load(g.GenRenderbuffers, "glGenRenderbuffers") &
+           load(g.DeleteRenderbuffers, "glDeleteRenderbuffers") &
+           load(g.RenderbufferStorage, "glRenderbufferStorage") &
+           load(g.BindTexture, "glBindTexture") & load(g.GenTextures, "glGenTextures") &
+           load(g.DeleteTextures, "glDeleteTextures") & load(g.TexParameteri, "glTexParameteri") &
+           load(g.TexImage2D, "glTexImage2D") &
+           load(g.EGLImageTargetRenderbufferStorageOES, "glEGLImageTargetRenderbufferStorageOES") &
+           load(g.EGLImageTargetTexture2DOES, "glEGLImageTargetTexture2DOES") &
+           load(g.ReadPixels, "glReadPixels") & load(g.Viewport, "glViewport") &
+           load(g.Scissor, "glScissor") & load(g.ClearColor, "glClearColor") &
+           load(g.Clear, "glClear") & load(g.Finish, "glFinish");
+  }
+
+  EGLContext new_context(EGLContext share, int major, int minor, std::string* error) {
+    eglBindAPI(EGL_OPENGL_API);
+    // Always the compatibility profile: it runs core-profile programs too, and Mesa gives
+    // the highest version it has for any version asked that is not above it.
+    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                              major,
+                              EGL_CONTEXT_MINOR_VERSION,
+                              minor,
+                              EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                              EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
+                              EGL_NONE};
+    EGLContext c = eglCreateContext(dpy_, EGL_NO_CONFIG_KHR, share, attribs);
+    if (c == EGL_NO_CONTEXT) *error = "eglCreateContext failed (0x" + hex(eglGetError()) + ")";
+    return c;
+  }
+
+  EglContext* ours(EGLContext c) {
+    if (c == EGL_NO_CONTEXT) return nullptr;
+    std::lock_guard lock(map_mu_);
+    auto it = by_egl_.find(c);
+    return it == by_egl_.end() ? nullptr : it->second;
+  }
+
+  bool make_store(unsigned visual, int width, int height, Store* s, std::string* error) {
+    eglBindAPI(EGL_OPENGL_API);
+    Root root(*this);
+    if (!root.ok()) return fail(error, "the root context cannot be made current");
+    const bool ds = visual & (kVisualDepth | kVisualStencil);
+    gl_.GenRenderbuffers(1, &s->color);
+    gl_.BindRenderbuffer(kRENDERBUFFER, s->color);
+    gl_.RenderbufferStorage(kRENDERBUFFER, kRGBA8, width, height);
+    gl_.GenFramebuffers(1, &s->fbo);
+    gl_.BindFramebuffer(kFRAMEBUFFER, s->fbo);
+    gl_.FramebufferRenderbuffer(kFRAMEBUFFER, kCOLOR_ATTACHMENT0, kRENDERBUFFER, s->color);
+    if (ds) {
+      gl_.GenTextures(1, &s->depth);
+      gl_.BindTexture(kTEXTURE_2D, s->depth);
+      gl_.TexParameteri(kTEXTURE_2D, kTEXTURE_MIN_FILTER, kNEAREST);
+      gl_.TexImage2D(kTEXTURE_2D, 0, kDEPTH24_STENCIL8, width, height, 0, kDEPTH_STENCIL,
+                     kUNSIGNED_INT_24_8, nullptr);
+      gl_.FramebufferTexture2D(kFRAMEBUFFER, kDEPTH_ATTACHMENT, kTEXTURE_2D, s->depth, 0);
+      gl_.FramebufferTexture2D(kFRAMEBUFFER, kSTENCIL_ATTACHMENT, kTEXTURE_2D, s->depth, 0);
+    }
+    if (gl_.CheckFramebufferStatus(kFRAMEBUFFER) != kFRAMEBUFFER_COMPLETE) {
+      drop_store_current(*s);
+      return fail(error, "cannot make a " + std::to_string(width) + "x" + std::to_string(height) +
+                             " window (out of memory?)");
+    }
+    // New storage is cleared so a window starts the same every time; GL leaves it undefined.
+    gl_.ClearColor(0, 0, 0, 0);
+    gl_.Clear(kCOLOR_BUFFER_BIT | (ds ? kDEPTH_BUFFER_BIT | kSTENCIL_BUFFER_BIT : 0));
+    gl_.Finish();
+    s->color_image =
+        create_image_(dpy_, root_, EGL_GL_RENDERBUFFER_KHR,
+                      reinterpret_cast<EGLClientBuffer>(std::uintptr_t{s->color}), nullptr);
+    if (ds) {
+      const EGLint level[] = {EGL_GL_TEXTURE_LEVEL_KHR, 0, EGL_NONE};
+      s->depth_image =
+          create_image_(dpy_, root_, EGL_GL_TEXTURE_2D_KHR,
+                        reinterpret_cast<EGLClientBuffer>(std::uintptr_t{s->depth}), level);
+    }
+    if (s->color_image == EGL_NO_IMAGE_KHR || (ds && s->depth_image == EGL_NO_IMAGE_KHR)) {
+      EGLint e = eglGetError();
+      drop_store_current(*s);
+      return fail(error, "eglCreateImageKHR failed (0x" + hex(e) + ")");
+    }
+    return true;
+  }
+
+  void drop_store(Store& s) {
+    eglBindAPI(EGL_OPENGL_API);
+    Root root(*this);
+    if (root.ok()) drop_store_current(s);
+  }
+  // With the root context current.
+  void drop_store_current(Store& s) {
+    if (s.color_image != EGL_NO_IMAGE_KHR) destroy_image_(dpy_, s.color_image);
+    if (s.depth_image != EGL_NO_IMAGE_KHR) destroy_image_(dpy_, s.depth_image);
+    if (s.fbo) gl_.DeleteFramebuffers(1, &s.fbo);
+    if (s.color) gl_.DeleteRenderbuffers(1, &s.color);
+    if (s.depth) gl_.DeleteTextures(1, &s.depth);
+    s = Store{};
+  }
+
+  // The client context's view of `w` (the context is current), importing the window's
+  // current images when the view is new or the window was resized.
+  View* view(EglContext& c, EglWindow& w) {
+    auto [it, fresh] = c.views.try_emplace(w.serial);
+    View& v = it->second;
+    if (fresh) {
+      v.fbo = next_name();
+      v.color = next_name();
+      v.depth = next_name();
+      v.draw_buffer = v.read_buffer = w.visual & kVisualDouble ? kBACK : kFRONT;
+      v.has_depth = w.visual & kVisualDepth;
+      v.has_stencil = w.visual & kVisualStencil;
+    }
+    if (v.generation == w.generation) return &v;
+    // Binding the objects to import them changes the program's bindings; they are put back.
+    GLint rb = 0, tex = 0, draw = 0;
+    gl_.GetIntegerv(kRENDERBUFFER_BINDING, &rb);
+    gl_.GetIntegerv(kTEXTURE_BINDING_2D, &tex);
+    gl_.GetIntegerv(kDRAW_FRAMEBUFFER_BINDING, &draw);
+    gl_.BindRenderbuffer(kRENDERBUFFER, v.color);
+    gl_.EGLImageTargetRenderbufferStorageOES(kRENDERBUFFER, w.store.color_image);
+    gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, v.fbo);
+    gl_.FramebufferRenderbuffer(kDRAW_FRAMEBUFFER, kCOLOR_ATTACHMENT0, kRENDERBUFFER, v.color);
+    if (w.store.depth_image != EGL_NO_IMAGE_KHR) {
+      gl_.BindTexture(kTEXTURE_2D, v.depth);
+      gl_.EGLImageTargetTexture2DOES(kTEXTURE_2D, w.store.depth_image);
+      if (v.has_depth)
+        gl_.FramebufferTexture2D(kDRAW_FRAMEBUFFER, kDEPTH_ATTACHMENT, kTEXTURE_2D, v.depth, 0);
+      if (v.has_stencil)
+        gl_.FramebufferTexture2D(kDRAW_FRAMEBUFFER, kSTENCIL_ATTACHMENT, kTEXTURE_2D, v.depth, 0);
+    }
+    bool complete = gl_.CheckFramebufferStatus(kDRAW_FRAMEBUFFER) == kFRAMEBUFFER_COMPLETE;
+    gl_.BindRenderbuffer(kRENDERBUFFER, static_cast<GLuint>(rb));
+    gl_.BindTexture(kTEXTURE_2D, static_cast<GLuint>(tex));
+    gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, static_cast<GLuint>(draw));
+    if (!complete) return nullptr;
+    v.generation = w.generation;
+    return &v;
+  }
+
+  void delete_view(View& v) {
+    gl_.DeleteFramebuffers(1, &v.fbo);
+    gl_.DeleteRenderbuffers(1, &v.color);
+    gl_.DeleteTextures(1, &v.depth);
+  }
+  // Views of destroyed windows, deleted while their context is current.
+  void forget_dead_views(EglContext& c) {
+    for (auto it = c.views.begin(); it != c.views.end();) {
+      if (live_.count(it->first)) {
+        ++it;
+        continue;
+      }
+      delete_view(it->second);
+      it = c.views.erase(it);
+    }
+  }
+
+  GLuint next_name() {
+    GLuint n = next_private_--;
+    if (next_private_ == kPrivateBottom) next_private_ = kPrivateTop;  // a billion names later
+    return n;
+  }
+
+  // The translations of framebuffer 0 (see the top of the file). They run on the program's
+  // thread without the SPU's lock; each looks at the context current on its own thread.
+  struct Current {
+    EglBackend* b;
+    EglContext* c;
+    explicit Current(void* self) : b(static_cast<EglBackend*>(self)), c(b->current()) {}
+    GLint binding(GLenum target) const {
+      GLint v = 0;
+      b->gl_.GetIntegerv(
+          target == kREAD_FRAMEBUFFER ? kREAD_FRAMEBUFFER_BINDING : kDRAW_FRAMEBUFFER_BINDING, &v);
+      return v;
+    }
+    // The window view bound to `target`, or nullptr when a program FBO (or nothing of ours)
+    // is bound.
+    View* bound(GLenum target) const { return c ? c->view_of(binding(target)) : nullptr; }
+    // What a DSA command's framebuffer `fb` is: 0 becomes the window's FBO.
+    GLuint named(GLuint fb, bool read = false) const {
+      if (fb != 0 || !c) return fb;
+      return read ? c->read_fbo : c->draw_fbo;
+    }
+  };
+  EglContext* current() {
+    EGLContext c = eglGetCurrentContext();
+    return ours(c);
+  }
+
+  template <auto Member>
+  static void bind_framebuffer(void* self, GLenum target, GLuint fb) {
+    Current cur(self);
+    auto& next = cur.b->next_.*Member;
+    if (fb == 0 && cur.c) {
+      if (target == kFRAMEBUFFER) {
+        next(kDRAW_FRAMEBUFFER, cur.c->draw_fbo);
+        next(kREAD_FRAMEBUFFER, cur.c->read_fbo);
+        return;
+      }
+      fb = target == kREAD_FRAMEBUFFER ? cur.c->read_fbo : cur.c->draw_fbo;
+    }
+    next(target, fb);
+  }
+  template <auto Member>
+  static void delete_framebuffers(void* self, GLsizei n, const GLuint* names) {
+    Current cur(self);
+    (cur.b->next_.*Member)(n, names);
+    // Deleting the bound FBO binds 0, which must be the window again.
+    if (!cur.c) return;
+    if (cur.binding(kDRAW_FRAMEBUFFER) == 0)
+      cur.b->gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, cur.c->draw_fbo);
+    if (cur.binding(kREAD_FRAMEBUFFER) == 0)
+      cur.b->gl_.BindFramebuffer(kREAD_FRAMEBUFFER, cur.c->read_fbo);
+  }
+  static void draw_buffer(void* self, GLenum buf) {
+    Current cur(self);
+    if (View* v = cur.bound(kDRAW_FRAMEBUFFER)) {
+      v->draw_buffer = buf;
+      buf = color_buffer(buf);
+    }
+    cur.b->next_.glDrawBuffer(buf);
+  }
+  static void read_buffer(void* self, GLenum buf) {
+    Current cur(self);
+    if (View* v = cur.bound(kREAD_FRAMEBUFFER)) {
+      v->read_buffer = buf;
+      buf = color_buffer(buf);
+    }
+    cur.b->next_.glReadBuffer(buf);
+  }
+  template <auto Member>
+  static void draw_buffers(void* self, GLsizei n, const GLenum* bufs) {
+    Current cur(self);
+    View* v = cur.bound(kDRAW_FRAMEBUFFER);
+    if (!v || !bufs || n < 1 || n > kMaxDrawBuffers) return (cur.b->next_.*Member)(n, bufs);
+    GLenum mapped[kMaxDrawBuffers];
+    for (GLsizei i = 0; i < n; ++i) mapped[i] = color_buffer(bufs[i]);
+    v->draw_buffer = bufs[0];
+    (cur.b->next_.*Member)(n, mapped);
+  }
+  static void named_draw_buffer(void* self, GLuint fb, GLenum buf) {
+    Current cur(self);
+    GLuint f = cur.named(fb);
+    if (View* v = fb == 0 && cur.c ? cur.c->view_of(static_cast<GLint>(f)) : nullptr) {
+      v->draw_buffer = buf;
+      buf = color_buffer(buf);
+    }
+    cur.b->next_.glNamedFramebufferDrawBuffer(f, buf);
+  }
+  static void named_draw_buffers(void* self, GLuint fb, GLsizei n, const GLenum* bufs) {
+    Current cur(self);
+    GLuint f = cur.named(fb);
+    View* v = fb == 0 && cur.c ? cur.c->view_of(static_cast<GLint>(f)) : nullptr;
+    if (!v || !bufs || n < 1 || n > kMaxDrawBuffers)
+      return cur.b->next_.glNamedFramebufferDrawBuffers(f, n, bufs);
+    GLenum mapped[kMaxDrawBuffers];
+    for (GLsizei i = 0; i < n; ++i) mapped[i] = color_buffer(bufs[i]);
+    v->draw_buffer = bufs[0];
+    cur.b->next_.glNamedFramebufferDrawBuffers(f, n, mapped);
+  }
+  static void named_read_buffer(void* self, GLuint fb, GLenum buf) {
+    Current cur(self);
+    GLuint f = cur.named(fb, true);
+    if (View* v = fb == 0 && cur.c ? cur.c->view_of(static_cast<GLint>(f)) : nullptr) {
+      v->read_buffer = buf;
+      buf = color_buffer(buf);
+    }
+    cur.b->next_.glNamedFramebufferReadBuffer(f, buf);
+  }
+
+  template <class T, auto Member>
+  static void get(void* self, GLenum pname, T* out) {
+    auto* b = static_cast<EglBackend*>(self);
+    (b->next_.*Member)(pname, out);
+    switch (pname) {
+      case kDRAW_FRAMEBUFFER_BINDING:
+      case kREAD_FRAMEBUFFER_BINDING:
+      case kDRAW_BUFFER:
+      case kDRAW_BUFFER0:
+      case kREAD_BUFFER:
+        break;
+      default:
+        return;  // the common case costs one compare
+    }
+    Current cur(self);
+    if (!out || !cur.c) return;
+    GLint answer = 0;
+    if (pname == kDRAW_FRAMEBUFFER_BINDING || pname == kREAD_FRAMEBUFFER_BINDING) {
+      b->gl_.GetIntegerv(pname, &answer);
+      if (!cur.c->view_of(answer)) return;
+      answer = 0;
+    } else {
+      GLenum target = pname == kREAD_BUFFER ? kREAD_FRAMEBUFFER : kDRAW_FRAMEBUFFER;
+      View* v = cur.bound(target);
+      if (!v) return;
+      answer = static_cast<GLint>(target == kREAD_FRAMEBUFFER ? v->read_buffer : v->draw_buffer);
+    }
+    *out = static_cast<T>(answer);
+  }
+
+  // The answer for the default framebuffer's parts, from the FBO's attachments.
+  static void fix_attachment_answer(GLenum pname, GLint* params) {
+    if (!params) return;
+    if (pname == kFRAMEBUFFER_ATTACHMENT_OBJECT_TYPE && *params != static_cast<GLint>(kNONE))
+      *params = static_cast<GLint>(kFRAMEBUFFER_DEFAULT);
+    if (pname == kFRAMEBUFFER_ATTACHMENT_OBJECT_NAME) *params = 0;
+  }
+  template <auto Member>
+  static void get_attachment(void* self, GLenum target, GLenum a, GLenum pname, GLint* params) {
+    Current cur(self);
+    bool window = cur.bound(target) != nullptr;
+    (cur.b->next_.*Member)(target, window ? attachment(a) : a, pname, params);
+    if (window) fix_attachment_answer(pname, params);
+  }
+  static void get_named_attachment(void* self, GLuint fb, GLenum a, GLenum pname, GLint* params) {
+    Current cur(self);
+    bool window = fb == 0 && cur.c;
+    cur.b->next_.glGetNamedFramebufferAttachmentParameteriv(
+        cur.named(fb), window ? attachment(a) : a, pname, params);
+    if (window) fix_attachment_answer(pname, params);
+  }
+  // Attachment lists of glInvalidate*: GL_COLOR/GL_DEPTH/GL_STENCIL become the FBO's.
+  static bool map_attachments(GLsizei n, const GLenum* in, std::vector<GLenum>* out) {
+    if (!in || n < 1 || n > 64) return false;
+    out->assign(in, in + n);
+    for (GLenum& a : *out) a = attachment(a);
+    return true;
+  }
+  static void invalidate(void* self, GLenum target, GLsizei n, const GLenum* atts) {
+    Current cur(self);
+    std::vector<GLenum> mapped;
+    if (cur.bound(target) && map_attachments(n, atts, &mapped))
+      return cur.b->next_.glInvalidateFramebuffer(target, n, mapped.data());
+    cur.b->next_.glInvalidateFramebuffer(target, n, atts);
+  }
+  static void invalidate_sub(void* self, GLenum target, GLsizei n, const GLenum* atts, GLint x,
+                             GLint y, GLsizei w, GLsizei h) {
+    Current cur(self);
+    std::vector<GLenum> mapped;
+    if (cur.bound(target) && map_attachments(n, atts, &mapped))
+      return cur.b->next_.glInvalidateSubFramebuffer(target, n, mapped.data(), x, y, w, h);
+    cur.b->next_.glInvalidateSubFramebuffer(target, n, atts, x, y, w, h);
+  }
+  static void invalidate_named(void* self, GLuint fb, GLsizei n, const GLenum* atts) {
+    Current cur(self);
+    std::vector<GLenum> mapped;
+    if (fb == 0 && cur.c && map_attachments(n, atts, &mapped))
+      return cur.b->next_.glInvalidateNamedFramebufferData(cur.named(fb), n, mapped.data());
+    cur.b->next_.glInvalidateNamedFramebufferData(fb, n, atts);
+  }
+  static void invalidate_named_sub(void* self, GLuint fb, GLsizei n, const GLenum* atts, GLint x,
+                                   GLint y, GLsizei w, GLsizei h) {
+    Current cur(self);
+    std::vector<GLenum> mapped;
+    if (fb == 0 && cur.c && map_attachments(n, atts, &mapped))
+      return cur.b->next_.glInvalidateNamedFramebufferSubData(cur.named(fb), n, mapped.data(), x, y,
+                                                              w, h);
+    cur.b->next_.glInvalidateNamedFramebufferSubData(fb, n, atts, x, y, w, h);
+  }
+
+  DispatchTable next_{};  // the slots before install() replaced any
+  std::string description_;
+  MesaNames names_;
+  OwnGL gl_{};
+  EGLDisplay dpy_ = EGL_NO_DISPLAY;
+  EGLContext root_ = EGL_NO_CONTEXT;
+  PFNEGLCREATEIMAGEKHRPROC create_image_ = nullptr;
+  PFNEGLDESTROYIMAGEKHRPROC destroy_image_ = nullptr;
+  std::uint64_t last_serial_ = 0;
+  std::unordered_set<std::uint64_t> live_;  // serials of windows that exist
+  GLuint next_private_ = kPrivateTop;
+  std::mutex map_mu_;  // by_egl_ is read by the translations, outside the SPU's lock
+  std::unordered_map<EGLContext, EglContext*> by_egl_;
+};
+
+EglWindow::~EglWindow() {
+  backend.destroy_window(*this);
+}
+
+EglContext::~EglContext() {
+  backend.destroy_context(*this);
+}
+
+void EglBackend::install(DispatchTable& t) {
+  next_ = t;
+  t.glBindFramebuffer = {&bind_framebuffer<&DispatchTable::glBindFramebuffer>, this};
+  t.glBindFramebufferEXT = {&bind_framebuffer<&DispatchTable::glBindFramebufferEXT>, this};
+  t.glDeleteFramebuffers = {&delete_framebuffers<&DispatchTable::glDeleteFramebuffers>, this};
+  t.glDeleteFramebuffersEXT = {&delete_framebuffers<&DispatchTable::glDeleteFramebuffersEXT>, this};
+  t.glDrawBuffer = {&draw_buffer, this};
+  t.glReadBuffer = {&read_buffer, this};
+  t.glDrawBuffers = {&draw_buffers<&DispatchTable::glDrawBuffers>, this};
+  t.glDrawBuffersARB = {&draw_buffers<&DispatchTable::glDrawBuffersARB>, this};
+  t.glDrawBuffersATI = {&draw_buffers<&DispatchTable::glDrawBuffersATI>, this};
+  t.glNamedFramebufferDrawBuffer = {&named_draw_buffer, this};
+  t.glNamedFramebufferDrawBuffers = {&named_draw_buffers, this};
+  t.glNamedFramebufferReadBuffer = {&named_read_buffer, this};
+  t.glGetBooleanv = {&get<GLboolean, &DispatchTable::glGetBooleanv>, this};
+  t.glGetIntegerv = {&get<GLint, &DispatchTable::glGetIntegerv>, this};
+  t.glGetInteger64v = {&get<GLint64, &DispatchTable::glGetInteger64v>, this};
+  t.glGetFloatv = {&get<GLfloat, &DispatchTable::glGetFloatv>, this};
+  t.glGetDoublev = {&get<GLdouble, &DispatchTable::glGetDoublev>, this};
+  t.glGetFramebufferAttachmentParameteriv = {
+      &get_attachment<&DispatchTable::glGetFramebufferAttachmentParameteriv>, this};
+  t.glGetFramebufferAttachmentParameterivEXT = {
+      &get_attachment<&DispatchTable::glGetFramebufferAttachmentParameterivEXT>, this};
+  t.glGetNamedFramebufferAttachmentParameteriv = {&get_named_attachment, this};
+  t.glInvalidateFramebuffer = {&invalidate, this};
+  t.glInvalidateSubFramebuffer = {&invalidate_sub, this};
+  t.glInvalidateNamedFramebufferData = {&invalidate_named, this};
+  t.glInvalidateNamedFramebufferSubData = {&invalidate_named_sub, this};
+  t.glClearNamedFramebufferiv = {[](void* s, GLuint fb, GLenum buffer, GLint db, const GLint* v) {
+                                   Current cur(s);
+                                   cur.b->next_.glClearNamedFramebufferiv(cur.named(fb), buffer, db,
+                                                                          v);
+                                 },
+                                 this};
+  t.glClearNamedFramebufferuiv = {[](void* s, GLuint fb, GLenum buffer, GLint db, const GLuint* v) {
+                                    Current cur(s);
+                                    cur.b->next_.glClearNamedFramebufferuiv(cur.named(fb), buffer,
+                                                                            db, v);
+                                  },
+                                  this};
+  t.glClearNamedFramebufferfv = {[](void* s, GLuint fb, GLenum buffer, GLint db, const GLfloat* v) {
+                                   Current cur(s);
+                                   cur.b->next_.glClearNamedFramebufferfv(cur.named(fb), buffer, db,
+                                                                          v);
+                                 },
+                                 this};
+  t.glClearNamedFramebufferfi = {
+      [](void* s, GLuint fb, GLenum buffer, GLint db, GLfloat depth, GLint stencil) {
+        Current cur(s);
+        cur.b->next_.glClearNamedFramebufferfi(cur.named(fb), buffer, db, depth, stencil);
+      },
+      this};
+  t.glBlitNamedFramebuffer = {
+      [](void* s, GLuint read, GLuint draw, GLint sx0, GLint sy0, GLint sx1, GLint sy1, GLint dx0,
+         GLint dy0, GLint dx1, GLint dy1, GLbitfield mask, GLenum filter) {
+        Current cur(s);
+        cur.b->next_.glBlitNamedFramebuffer(cur.named(read, true), cur.named(draw), sx0, sy0, sx1,
+                                            sy1, dx0, dy0, dx1, dy1, mask, filter);
+      },
+      this};
+  t.glCheckNamedFramebufferStatus = {[](void* s, GLuint fb, GLenum target) -> GLenum {
+                                       Current cur(s);
+                                       return cur.b->next_.glCheckNamedFramebufferStatus(
+                                           cur.named(fb, target == kREAD_FRAMEBUFFER), target);
+                                     },
+                                     this};
+  t.glGetNamedFramebufferParameteriv = {[](void* s, GLuint fb, GLenum pname, GLint* v) {
+                                          Current cur(s);
+                                          cur.b->next_.glGetNamedFramebufferParameteriv(
+                                              cur.named(fb), pname, v);
+                                        },
+                                        this};
+}
+
+}  // namespace
+
+std::unique_ptr<Backend> make_egl_backend(std::string* error) {
+  auto b = std::make_unique<EglBackend>();
+  if (!b->init(error)) return nullptr;
+  return b;
+}
+
+}  // namespace tessera::render

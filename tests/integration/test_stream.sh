@@ -1,0 +1,77 @@
+#!/bin/bash
+# The stream end to end: programs run unmodified through the faker with CR_SPU_CHAIN=pack,
+# their calls travel over loopback TCP to a real crserver, which renders them with OSMesa
+# and writes each frame as a PNG.
+#  - tessera-testdraw --scene basic: the server's frame equals the program's direct frame
+#    exactly (both are Mesa llvmpipe; nothing in the scene depends on the window system).
+#  - glxinfo -B through the stream names the server's renderer.
+#  - glxgears runs and the server writes frames.
+#  - a stream recorded to a file and replayed by crserver --replay gives the same frame.
+source "$(dirname "$0")/lib.sh"
+setup stream
+require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP" "$TESSERA_CRSERVER"
+require_faker
+start_xvfb
+
+# start_server NAME: a crserver on a free loopback port writing frames to NAME/; sets ADDR.
+start_server() {
+  mkdir -p "$1"
+  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
+    --options "render.frame_dir=$PWD/$1" >"$1.log" 2>&1 </dev/null &
+  it_pids+=("$!")
+  for _ in $(seq 100); do
+    [ -s "$1.port" ] && break
+    sleep 0.1
+  done
+  [ -s "$1.port" ] || { show_tail "$1.log"; fail "crserver did not start"; }
+  ADDR=$(cat "$1.port")
+  say "crserver $1 on $ADDR"
+}
+
+start_server frames
+timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
+check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
+
+faked pack "pack.server=$ADDR"
+timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >pack.out 2>pack.err
+check_exit $? ok "tessera-testdraw through the stream" || show_tail pack.err
+check_faker_stderr pack.err
+for _ in $(seq 50); do [ -e frames/frame-w1-000000.png ] && break; sleep 0.1; done
+if [ -e frames/frame-w1-000000.png ]; then
+  same_image direct.png frames/frame-w1-000000.png --diff diff-stream.png
+else
+  soft_fail "the server wrote no frame (frames/frame-w1-000000.png)"
+  show_tail frames.log
+fi
+
+direct_renderer=$(glxinfo -B | grep 'OpenGL renderer string')
+timeout -k 5 20 "${FAKED[@]}" glxinfo -B >glxinfo.out 2>glxinfo.err
+check_exit $? ok "glxinfo through the stream" || show_tail glxinfo.err
+check_faker_stderr glxinfo.err
+grep -qF "$direct_renderer" glxinfo.out ||
+  soft_fail "glxinfo through the stream does not show the server's renderer ($direct_renderer)"
+
+start_server gears
+faked pack "pack.server=$ADDR"
+timeout -k 5 2 "${FAKED[@]}" glxgears >gears.out 2>gears.err
+check_exit $? timeout "glxgears through the stream"
+check_faker_stderr gears.err
+n=$(find gears -name 'frame-w1-*.png' | wc -l)
+[ "$n" -ge 2 ] || soft_fail "glxgears through the stream: the server wrote $n frames"
+say "glxgears: $n frames on the server"
+
+# Record to a file, then replay it into a server of our own.
+faked pack "pack.server=file://$PWD/testdraw.tsr"
+timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >rec.out 2>rec.err
+check_exit $? ok "tessera-testdraw recorded to a file" || show_tail rec.err
+check_faker_stderr rec.err
+mkdir -p replay
+timeout -k 5 20 "$TESSERA_CRSERVER" --replay testdraw.tsr --options "render.frame_dir=$PWD/replay" \
+  >replay.log 2>&1
+check_exit $? ok "crserver --replay" || show_tail replay.log
+if [ -e replay/frame-w1-000000.png ]; then
+  same_image direct.png replay/frame-w1-000000.png --diff diff-replay.png
+else
+  soft_fail "the replay wrote no frame"
+fi
+finish

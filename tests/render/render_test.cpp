@@ -1,0 +1,651 @@
+// The render SPU in-process: loaded from build/lib/spu like any chain, drawing with Mesa.
+
+#include <gtest/gtest.h>
+
+#include "render_spu.h"
+#include "tessera/spu/chain.h"
+
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <future>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using tessera::render::kVisualDepth;
+using tessera::render::kVisualDouble;
+using tessera::render::RenderSpu;
+
+constexpr GLenum kGL_COLOR_BUFFER_BIT = 0x4000, kGL_DEPTH_BUFFER_BIT = 0x0100;
+constexpr GLenum kGL_TRIANGLES = 0x0004, kGL_SMOOTH = 0x1D01;
+constexpr GLenum kGL_RGBA = 0x1908, kGL_UNSIGNED_BYTE = 0x1401;
+constexpr GLenum kGL_FRONT = 0x0404, kGL_BACK = 0x0405;
+constexpr GLenum kGL_RENDERER = 0x1F01, kGL_VERSION = 0x1F02;
+constexpr GLenum kGL_DRAW_BUFFER = 0x0C01, kGL_DOUBLEBUFFER = 0x0C32, kGL_VIEWPORT = 0x0BA2;
+constexpr GLenum kGL_COMPILE = 0x1300, kGL_TEXTURE_2D = 0x0DE1;
+constexpr GLenum kGL_FRAMEBUFFER = 0x8D40, kGL_RENDERBUFFER = 0x8D41,
+                 kGL_COLOR_ATTACHMENT0 = 0x8CE0, kGL_RGBA8 = 0x8058;
+constexpr GLenum kGL_DRAW_FRAMEBUFFER = 0x8CA9, kGL_READ_FRAMEBUFFER = 0x8CA8,
+                 kGL_FRAMEBUFFER_BINDING = 0x8CA6, kGL_FRAMEBUFFER_COMPLETE = 0x8CD5;
+constexpr GLenum kGL_BACK_LEFT = 0x0402, kGL_DEPTH = 0x1801, kGL_QUADS = 0x0007,
+                 kGL_NEAREST = 0x2600, kGL_DEPTH_TEST = 0x0B71;
+constexpr GLenum kGL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE = 0x8CD0, kGL_FRAMEBUFFER_DEFAULT = 0x8218,
+                 kGL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE = 0x8216;
+
+class TestHost : public tessera::SpuHost {
+ public:
+  void enter() override {}
+  void leave() override {}
+  std::string process_name() const override { return "render_test"; }
+};
+
+struct Rgba {
+  int r, g, b, a;
+};
+
+::testing::AssertionResult near(Rgba got, Rgba want, int tol = 1) {
+  if (std::abs(got.r - want.r) <= tol && std::abs(got.g - want.g) <= tol &&
+      std::abs(got.b - want.b) <= tol && std::abs(got.a - want.a) <= tol)
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure()
+         << "got (" << got.r << ", " << got.g << ", " << got.b << ", " << got.a << "), want ("
+         << want.r << ", " << want.g << ", " << want.b << ", " << want.a << ")";
+}
+
+class Render : public ::testing::TestWithParam<std::string> {
+ protected:
+  // A chain of one render SPU with `settings` (besides the backend under test).
+  std::unique_ptr<tessera::Chain> load(std::map<std::string, std::string> settings = {}) {
+    settings["backend"] = GetParam();
+    std::vector<tessera::ChainEntry> entries{{"render", settings}};
+    std::string error;
+    auto chain = tessera::Chain::load(entries, TESSERA_SPU_DIR, host_, &error);
+    EXPECT_TRUE(chain) << error;
+    return chain;
+  }
+  static RenderSpu& spu(tessera::Chain& chain) { return static_cast<RenderSpu&>(chain.spu(0)); }
+
+  static Rgba pixel(const tessera::DispatchTable& t, int x, int y) {
+    unsigned char p[4] = {1, 2, 3, 4};
+    t.glReadPixels(x, y, 1, 1, kGL_RGBA, kGL_UNSIGNED_BYTE, p);
+    return {p[0], p[1], p[2], p[3]};
+  }
+  static Rgba pixel(const tessera::png::Image& image, int x, int y_from_bottom) {
+    const uint8_t* p = image.pixel(x, image.height - 1 - y_from_bottom);
+    return {p[0], p[1], p[2], p[3]};
+  }
+
+  // A context and a window of `w`x`h`, current.
+  static void open(const tessera::DispatchTable& t, GLuint id, int w, int h,
+                   GLuint visual = kVisualDouble | kVisualDepth) {
+    t.crCreateContext(id, 0, visual, 2, 1, 0);
+    t.crWindowCreate(id, visual, w, h);
+    t.crMakeCurrent(id, id, id);
+  }
+  static void clear(const tessera::DispatchTable& t, float r, float g, float b) {
+    t.glClearColor(r, g, b, 1);
+    t.glClear(kGL_COLOR_BUFFER_BIT | kGL_DEPTH_BUFFER_BIT);
+  }
+  // A triangle with red, green and blue corners over the whole viewport's lower left half.
+  static void triangle(const tessera::DispatchTable& t) {
+    t.glShadeModel(kGL_SMOOTH);
+    t.glBegin(kGL_TRIANGLES);
+    t.glColor3f(1, 0, 0);
+    t.glVertex2f(-1, -1);
+    t.glColor3f(0, 1, 0);
+    t.glVertex2f(1, -1);
+    t.glColor3f(0, 0, 1);
+    t.glVertex2f(-1, 1);
+    t.glEnd();
+  }
+
+  std::string temp_dir(const std::string& name) {
+    std::string d = ::testing::TempDir() + "/render_test_" + std::to_string(getpid()) + "_" +
+                    GetParam() + "_" + name;
+    std::filesystem::remove_all(d);
+    return d;
+  }
+
+  TestHost host_;
+};
+
+TEST_P(Render, ClearsAndReadsBack) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 64, 48);
+  t.glViewport(0, 0, 64, 48);
+  clear(t, 0.25f, 0.5f, 0.75f);
+  EXPECT_TRUE(near(pixel(t, 0, 0), {64, 128, 191, 255}));
+  EXPECT_TRUE(near(pixel(t, 63, 47), {64, 128, 191, 255}));
+  t.glReadBuffer(kGL_BACK);
+  EXPECT_TRUE(near(pixel(t, 30, 20), {64, 128, 191, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+  t.crMakeCurrent(0, 0, 0);
+}
+
+TEST_P(Render, RendererIsLlvmpipe) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 16, 16);
+  const char* renderer = reinterpret_cast<const char*>(t.glGetString(kGL_RENDERER));
+  ASSERT_NE(renderer, nullptr);
+  EXPECT_NE(std::strstr(renderer, "llvmpipe"), nullptr) << renderer;
+  const char* version = reinterpret_cast<const char*>(t.glGetString(kGL_VERSION));
+  ASSERT_NE(version, nullptr);
+  EXPECT_NE(std::strstr(version, "Compatibility"), nullptr) << version;
+  EXPECT_STREQ(spu(*chain).backend_name(), GetParam().c_str());
+}
+
+TEST_P(Render, DoubleBufferedWindowLooksDoubleBuffered) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 16, 16);
+  GLint v = 0;
+  t.glGetIntegerv(kGL_DRAW_BUFFER, &v);
+  EXPECT_EQ(static_cast<GLenum>(v), kGL_BACK);
+  GLboolean db = 0;
+  t.glGetBooleanv(kGL_DOUBLEBUFFER, &db);
+  EXPECT_EQ(db, 1);
+  open(t, 2, 16, 16, kVisualDepth);
+  t.glGetIntegerv(kGL_DRAW_BUFFER, &v);
+  EXPECT_EQ(static_cast<GLenum>(v), kGL_FRONT);
+  t.glGetBooleanv(kGL_DOUBLEBUFFER, &db);
+  EXPECT_EQ(db, 0);
+  // Both names select the one buffer drawn to.
+  clear(t, 1, 0, 0);
+  t.glReadBuffer(kGL_BACK);
+  EXPECT_TRUE(near(pixel(t, 3, 3), {255, 0, 0, 255}));
+  t.glReadBuffer(kGL_FRONT);
+  EXPECT_TRUE(near(pixel(t, 3, 3), {255, 0, 0, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+TEST_P(Render, SmoothShadedTriangle) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 100, 100);
+  t.glViewport(0, 0, 100, 100);
+  clear(t, 0, 0, 0);
+  triangle(t);
+  // Near each corner its colour dominates; the far corner is the clear colour.
+  Rgba red = pixel(t, 1, 1), green = pixel(t, 97, 1), blue = pixel(t, 1, 97);
+  EXPECT_GT(red.r, 240);
+  EXPECT_LT(red.g + red.b, 15);
+  EXPECT_GT(green.g, 240);
+  EXPECT_LT(green.r + green.b, 15);
+  EXPECT_GT(blue.b, 240);
+  EXPECT_LT(blue.r + blue.g, 15);
+  EXPECT_TRUE(near(pixel(t, 90, 90), {0, 0, 0, 255}, 0));
+  // Inside, all three mix: at (25, 25) the weights are about 0.5, 0.25, 0.25.
+  Rgba mid = pixel(t, 25, 25);
+  EXPECT_NEAR(mid.r, 128, 8);
+  EXPECT_NEAR(mid.g, 66, 8);
+  EXPECT_NEAR(mid.b, 66, 8);
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+TEST_P(Render, SwapWritesThePngOfWhatWasDrawn) {
+  std::string dir = temp_dir("swap");
+  auto chain = load({{"frame_dir", dir}});
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 3, 40, 30);
+  t.glViewport(0, 0, 40, 30);
+  clear(t, 0, 0, 0);
+  triangle(t);
+  std::vector<unsigned char> drawn(40 * 30 * 4);
+  t.glReadPixels(0, 0, 40, 30, kGL_RGBA, kGL_UNSIGNED_BYTE, drawn.data());
+  EXPECT_EQ(spu(*chain).swap_count(3), 0u);
+  t.crSwapBuffers(3, 0);
+  EXPECT_EQ(spu(*chain).swap_count(3), 1u);
+
+  tessera::png::Image file;
+  std::string error;
+  ASSERT_TRUE(tessera::png::read(dir + "/frame-w3-000000.png", &file, &error)) << error;
+  ASSERT_EQ(file.width, 40u);
+  ASSERT_EQ(file.height, 30u);
+  tessera::png::Image last;
+  ASSERT_TRUE(spu(*chain).last_frame(3, &last));
+  ASSERT_EQ(last.width, 40u);
+  ASSERT_EQ(last.height, 30u);
+  int differ = 0;
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 40; ++x) {
+      const unsigned char* d = &drawn[(y * 40 + x) * 4];
+      Rgba f = pixel(file, x, y), l = pixel(last, x, y);
+      // The file is RGB (alpha comes back as 255); last_frame keeps alpha.
+      if (f.r != d[0] || f.g != d[1] || f.b != d[2] || f.a != 255) ++differ;
+      if (l.r != d[0] || l.g != d[1] || l.b != d[2] || l.a != d[3]) ++differ;
+    }
+  EXPECT_EQ(differ, 0);
+  // The file is top row first: its top left is the blue corner, its bottom left the red.
+  EXPECT_GT(file.pixel(0, 0)[2], 200);
+  EXPECT_GT(file.pixel(0, 29)[0], 200);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_P(Render, FrameEveryAndPrefix) {
+  std::string dir = temp_dir("every");
+  auto chain = load({{"frame_dir", dir}, {"frame_every", "2"}, {"frame_prefix", "tile"}});
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 7, 8, 8);
+  for (int i = 0; i < 5; ++i) {
+    clear(t, i / 4.0f, 0, 0);
+    t.crSwapBuffers(7, 0);
+  }
+  EXPECT_EQ(spu(*chain).swap_count(7), 5u);
+  for (const char* n : {"000000", "000002", "000004"})
+    EXPECT_TRUE(std::filesystem::exists(dir + "/tile-w7-" + n + ".png")) << n;
+  for (const char* n : {"000001", "000003"})
+    EXPECT_FALSE(std::filesystem::exists(dir + "/tile-w7-" + n + ".png")) << n;
+  tessera::png::Image file;
+  ASSERT_TRUE(tessera::png::read(dir + "/tile-w7-000004.png", &file));
+  EXPECT_TRUE(near(pixel(file, 4, 4), {255, 0, 0, 255}));
+  tessera::png::Image last;
+  ASSERT_TRUE(spu(*chain).last_frame(7, &last));
+  EXPECT_TRUE(near(pixel(last, 4, 4), {255, 0, 0, 255}));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_P(Render, BadFrameOptionsAreRefusedAtCreate) {
+  std::vector<tessera::ChainEntry> entries{
+      {"render", {{"backend", GetParam()}, {"frame_every", "0"}}}};
+  std::string error;
+  EXPECT_FALSE(tessera::Chain::load(entries, TESSERA_SPU_DIR, host_, &error));
+  EXPECT_NE(error.find("frame_every"), std::string::npos) << error;
+  entries[0].settings = {{"backend", GetParam()}, {"frame_prefix", "a/b"}};
+  EXPECT_FALSE(tessera::Chain::load(entries, TESSERA_SPU_DIR, host_, &error));
+  EXPECT_NE(error.find("frame_prefix"), std::string::npos) << error;
+  entries[0].settings = {{"backend", "x11"}};
+  EXPECT_FALSE(tessera::Chain::load(entries, TESSERA_SPU_DIR, host_, &error));
+  EXPECT_NE(error.find("osmesa|egl"), std::string::npos) << error;
+}
+
+TEST_P(Render, ResizeChangesTheFrameSize) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 20, 10);
+  clear(t, 0, 1, 0);
+  t.crSwapBuffers(1, 0);
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_EQ(frame.width, 20u);
+  EXPECT_EQ(frame.height, 10u);
+
+  t.crWindowSize(1, 50, 40);
+  // As with GLX, the viewport stays what the program set until it sets another.
+  GLint vp[4] = {};
+  t.glGetIntegerv(kGL_VIEWPORT, vp);
+  EXPECT_EQ(vp[2], 20);
+  t.glViewport(0, 0, 50, 40);
+  clear(t, 0, 0, 1);
+  EXPECT_TRUE(near(pixel(t, 49, 39), {0, 0, 255, 255}));
+  t.crSwapBuffers(1, 0);
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_EQ(frame.width, 50u);
+  EXPECT_EQ(frame.height, 40u);
+  EXPECT_TRUE(near(pixel(frame, 49, 39), {0, 0, 255, 255}));
+  EXPECT_TRUE(near(pixel(frame, 0, 0), {0, 0, 255, 255}));
+
+  // Smaller again; the same size is no change at all.
+  t.crWindowSize(1, 5, 6);
+  t.crWindowSize(1, 5, 6);
+  t.glViewport(0, 0, 5, 6);
+  clear(t, 1, 1, 0);
+  t.crSwapBuffers(1, 0);
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_EQ(frame.width, 5u);
+  EXPECT_EQ(frame.height, 6u);
+  EXPECT_TRUE(near(pixel(frame, 4, 5), {255, 255, 0, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+TEST_P(Render, TwoContextsRenderIndependently) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 32, 32);
+  clear(t, 1, 0, 0);
+  t.glNewList(5, kGL_COMPILE);
+  t.glClearColor(0, 1, 1, 1);
+  t.glEndList();
+  GLuint tex = 0;
+  t.glGenTextures(1, &tex);
+  t.glBindTexture(kGL_TEXTURE_2D, tex);
+  EXPECT_TRUE(t.glIsList(5));
+
+  open(t, 2, 16, 16);
+  EXPECT_FALSE(t.glIsList(5));  // nothing shared
+  EXPECT_FALSE(t.glIsTexture(tex));
+  clear(t, 0, 1, 0);
+  t.crSwapBuffers(2, 0);
+
+  t.crMakeCurrent(1, 1, 1);
+  EXPECT_TRUE(t.glIsList(5));
+  EXPECT_TRUE(near(pixel(t, 5, 5), {255, 0, 0, 255}));
+  t.crSwapBuffers(1, 0);
+
+  tessera::png::Image one, two;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &one));
+  ASSERT_TRUE(spu(*chain).last_frame(2, &two));
+  EXPECT_EQ(one.width, 32u);
+  EXPECT_EQ(two.width, 16u);
+  EXPECT_TRUE(near(pixel(one, 20, 20), {255, 0, 0, 255}));
+  EXPECT_TRUE(near(pixel(two, 10, 10), {0, 255, 0, 255}));
+  EXPECT_EQ(spu(*chain).swap_count(1), 1u);
+  EXPECT_EQ(spu(*chain).swap_count(2), 1u);
+
+  // A context made to share sees the first one's display list.
+  t.crCreateContext(3, 1, kVisualDouble, 2, 1, 0);
+  t.crMakeCurrent(2, 2, 3);
+  EXPECT_TRUE(t.glIsList(5));
+  t.glCallList(5);
+  t.glClear(kGL_COLOR_BUFFER_BIT);
+  EXPECT_TRUE(near(pixel(t, 1, 1), {0, 255, 255, 255}));
+  t.crMakeCurrent(0, 0, 0);
+}
+
+TEST_P(Render, SwapWithAnFboBoundShowsTheWindow) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 16, 16);
+  clear(t, 1, 0, 1);
+  GLuint fbo = 0, rb = 0;
+  t.glGenFramebuffers(1, &fbo);
+  t.glGenRenderbuffers(1, &rb);
+  t.glBindRenderbuffer(kGL_RENDERBUFFER, rb);
+  t.glRenderbufferStorage(kGL_RENDERBUFFER, kGL_RGBA8, 16, 16);
+  t.glBindFramebuffer(kGL_FRAMEBUFFER, fbo);
+  t.glFramebufferRenderbuffer(kGL_FRAMEBUFFER, kGL_COLOR_ATTACHMENT0, kGL_RENDERBUFFER, rb);
+  clear(t, 0, 1, 0);
+  t.crSwapBuffers(1, 0);
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_TRUE(near(pixel(frame, 8, 8), {255, 0, 255, 255}));
+  // The program's binding is what it was.
+  GLint bound = 0;
+  t.glGetIntegerv(0x8CA6 /* GL_DRAW_FRAMEBUFFER_BINDING */, &bound);
+  EXPECT_EQ(static_cast<GLuint>(bound), fbo);
+  EXPECT_TRUE(near(pixel(t, 8, 8), {0, 255, 0, 255}));
+  t.glBindFramebuffer(kGL_FRAMEBUFFER, 0);
+  EXPECT_TRUE(near(pixel(t, 8, 8), {255, 0, 255, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+TEST_P(Render, BadIdsAreLoggedAndIgnored) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  // Nothing current yet: calls go nowhere harmful.
+  t.glClear(kGL_COLOR_BUFFER_BIT);
+  t.crSwapBuffers(1, 0);
+  t.crMakeCurrent(1, 1, 1);
+  t.crMakeCurrent(0, 0, 0);
+  t.crDestroyContext(9);
+  t.crWindowDestroy(9);
+  t.crWindowSize(9, 10, 10);
+  t.crCreateContext(0, 0, 0, 1, 0, 0);
+  t.crWindowCreate(0, 0, 10, 10);
+  t.crWindowCreate(2, 0, 0, 10);
+  t.crWindowCreate(2, 0, 10, -5);
+  t.crWindowCreate(2, 0, 16385, 10);
+  t.crWindowCreate(2, 0, 100000, 100000);
+  EXPECT_EQ(spu(*chain).swap_count(2), 0u);
+
+  open(t, 1, 8, 8);
+  clear(t, 1, 1, 1);
+  t.crCreateContext(1, 0, 0, 1, 0, 0);   // exists
+  t.crWindowCreate(1, 0, 4, 4);          // exists
+  t.crCreateContext(4, 77, 0, 1, 0, 0);  // unknown share: made unshared
+  t.crMakeCurrent(1, 1, 42);             // unknown context
+  t.crMakeCurrent(42, 42, 1);            // unknown window
+  t.crMakeCurrent(1, 42, 1);             // unknown read window
+  t.crWindowSize(1, 0, 0);
+  t.crWindowSize(1, 20000, 8);
+  t.crSwapBuffers(42, 0);
+  tessera::png::Image frame;
+  EXPECT_FALSE(spu(*chain).last_frame(42, &frame));
+  EXPECT_FALSE(spu(*chain).last_frame(1, &frame));  // not swapped yet
+  // The binding survived all of that.
+  EXPECT_TRUE(near(pixel(t, 7, 7), {255, 255, 255, 255}));
+  t.crSwapBuffers(1, 0);
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_EQ(frame.width, 8u);
+
+  // Destroyed while current: both live on until released, as in GLX.
+  t.crDestroyContext(1);
+  t.crWindowDestroy(1);
+  clear(t, 0, 0, 1);
+  EXPECT_TRUE(near(pixel(t, 2, 2), {0, 0, 255, 255}));
+  t.crSwapBuffers(1, 0);  // no window 1 any more
+  t.crMakeCurrent(1, 1, 1);
+  t.crMakeCurrent(0, 0, 0);
+  t.crMakeCurrent(0, 0, 0);
+  t.glClear(kGL_COLOR_BUFFER_BIT);
+
+  // GLX is not for the server side: refused, zero.
+  EXPECT_EQ(t.glXGetCurrentContext(), nullptr);
+  // Tessera's own barrier commands belong to crserver.
+  t.glBarrierCreateCR(1, 2);
+  // The ids can be used again.
+  open(t, 1, 4, 4);
+  clear(t, 0, 1, 0);
+  EXPECT_TRUE(near(pixel(t, 1, 1), {0, 255, 0, 255}));
+}
+
+TEST_P(Render, ContextCurrentOnAnotherThreadIsRefused) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 8, 8);
+  clear(t, 1, 0, 0);
+  Rgba seen{};
+  std::thread other([&] {
+    t.crWindowCreate(2, kVisualDouble, 8, 8);
+    t.crMakeCurrent(2, 2, 1);  // ctx 1 is current on the main thread
+    t.crCreateContext(2, 0, kVisualDouble, 1, 0, 0);
+    t.crMakeCurrent(2, 2, 2);
+    clear(t, 0, 0, 1);
+    seen = pixel(t, 4, 4);
+    t.crSwapBuffers(2, 0);
+    t.crMakeCurrent(0, 0, 0);
+  });
+  other.join();
+  EXPECT_TRUE(near(seen, {0, 0, 255, 255}));
+  EXPECT_TRUE(near(pixel(t, 4, 4), {255, 0, 0, 255}));
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(2, &frame));
+  EXPECT_TRUE(near(pixel(frame, 4, 4), {0, 0, 255, 255}));
+}
+
+TEST_P(Render, ResizeFromAnotherThreadIsPickedUpAtSwap) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  t.crCreateContext(1, 0, kVisualDouble, 1, 0, 0);
+  t.crWindowCreate(1, kVisualDouble, 10, 10);
+  std::promise<void> bound, resized;
+  tessera::png::Image frame;
+  std::thread drawer([&] {
+    t.crMakeCurrent(1, 1, 1);
+    bound.set_value();
+    resized.get_future().wait();
+    t.glViewport(0, 0, 30, 20);
+    clear(t, 0, 1, 0);
+    t.crSwapBuffers(1, 0);
+    t.crMakeCurrent(0, 0, 0);
+  });
+  bound.get_future().wait();
+  t.crWindowSize(1, 30, 20);
+  resized.set_value();
+  drawer.join();
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_EQ(frame.width, 30u);
+  EXPECT_EQ(frame.height, 20u);
+}
+
+TEST_P(Render, ThreadsRenderTheirOwnWindowsAtOnce) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  constexpr int kThreads = 4, kFrames = 20;
+  std::vector<std::thread> threads;
+  std::vector<int> wrong(kThreads, 0);
+  for (int i = 0; i < kThreads; ++i) {
+    threads.emplace_back([&, i] {
+      GLuint id = static_cast<GLuint>(i + 1);
+      open(t, id, 16 + i, 16);
+      for (int f = 0; f < kFrames; ++f) {
+        float v = static_cast<float>((i * kFrames + f) % 255) / 255.0f;
+        clear(t, v, 1 - v, 0.5f);
+        Rgba p = pixel(t, 3, 3);
+        int want = static_cast<int>(v * 255 + 0.5f);
+        if (std::abs(p.r - want) > 1) ++wrong[i];
+        t.crSwapBuffers(id, 0);
+      }
+      t.crMakeCurrent(0, 0, 0);
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  for (int i = 0; i < kThreads; ++i) {
+    EXPECT_EQ(wrong[i], 0) << "thread " << i;
+    EXPECT_EQ(spu(*chain).swap_count(static_cast<GLuint>(i + 1)), static_cast<uint64_t>(kFrames));
+    tessera::png::Image frame;
+    ASSERT_TRUE(spu(*chain).last_frame(static_cast<GLuint>(i + 1), &frame));
+    EXPECT_EQ(frame.width, static_cast<uint32_t>(16 + i));
+  }
+}
+
+TEST_P(Render, InstancesKeepTheirOwnIds) {
+  auto a = load();
+  auto b = load();
+  ASSERT_TRUE(a && b);
+  open(a->head(), 1, 8, 8);
+  clear(a->head(), 1, 0, 0);
+  a->head().crSwapBuffers(1, 0);
+  open(b->head(), 1, 4, 4);
+  clear(b->head(), 0, 1, 0);
+  b->head().crSwapBuffers(1, 0);
+  tessera::png::Image fa, fb;
+  ASSERT_TRUE(spu(*a).last_frame(1, &fa));
+  ASSERT_TRUE(spu(*b).last_frame(1, &fb));
+  EXPECT_EQ(fa.width, 8u);
+  EXPECT_EQ(fb.width, 4u);
+  EXPECT_TRUE(near(pixel(fa, 1, 1), {255, 0, 0, 255}));
+  EXPECT_TRUE(near(pixel(fb, 1, 1), {0, 255, 0, 255}));
+}
+
+TEST_P(Render, FramebufferZeroIsTheWindow) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 32, 24);
+  // A fresh context's viewport is the window, as with GLX.
+  GLint vp[4] = {};
+  t.glGetIntegerv(kGL_VIEWPORT, vp);
+  EXPECT_EQ(vp[2], 32);
+  EXPECT_EQ(vp[3], 24);
+  GLint bound = -1;
+  t.glGetIntegerv(kGL_FRAMEBUFFER_BINDING, &bound);
+  EXPECT_EQ(bound, 0);
+  EXPECT_EQ(t.glCheckFramebufferStatus(kGL_FRAMEBUFFER), kGL_FRAMEBUFFER_COMPLETE);
+  GLint type = 0;
+  t.glGetFramebufferAttachmentParameteriv(kGL_FRAMEBUFFER, kGL_BACK_LEFT,
+                                          kGL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE, &type);
+  EXPECT_EQ(static_cast<GLenum>(type), kGL_FRAMEBUFFER_DEFAULT);
+  GLint depth_bits = 0;
+  t.glGetFramebufferAttachmentParameteriv(kGL_FRAMEBUFFER, kGL_DEPTH,
+                                          kGL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE, &depth_bits);
+  EXPECT_EQ(depth_bits, 24);
+  t.glDrawBuffer(kGL_FRONT);
+  GLint v = 0;
+  t.glGetIntegerv(kGL_DRAW_BUFFER, &v);
+  EXPECT_EQ(static_cast<GLenum>(v), kGL_FRONT);
+  t.glDrawBuffer(kGL_BACK);
+  clear(t, 1, 0, 0);
+
+  // A program FBO, drawn green, blitted to the window's right half.
+  GLuint fbo = 0, rb = 0;
+  t.glGenFramebuffers(1, &fbo);
+  t.glGenRenderbuffers(1, &rb);
+  t.glBindRenderbuffer(kGL_RENDERBUFFER, rb);
+  t.glRenderbufferStorage(kGL_RENDERBUFFER, kGL_RGBA8, 32, 24);
+  t.glBindFramebuffer(kGL_FRAMEBUFFER, fbo);
+  t.glFramebufferRenderbuffer(kGL_FRAMEBUFFER, kGL_COLOR_ATTACHMENT0, kGL_RENDERBUFFER, rb);
+  t.glGetIntegerv(kGL_FRAMEBUFFER_BINDING, &bound);
+  EXPECT_EQ(static_cast<GLuint>(bound), fbo);
+  clear(t, 0, 1, 0);
+  t.glBindFramebuffer(kGL_DRAW_FRAMEBUFFER, 0);
+  t.glBlitFramebuffer(16, 0, 32, 24, 16, 0, 32, 24, kGL_COLOR_BUFFER_BIT, kGL_NEAREST);
+  t.glBindFramebuffer(kGL_READ_FRAMEBUFFER, 0);
+  EXPECT_TRUE(near(pixel(t, 4, 4), {255, 0, 0, 255}));
+  EXPECT_TRUE(near(pixel(t, 28, 4), {0, 255, 0, 255}));
+
+  // Deleting the bound FBO leaves the window bound.
+  t.glBindFramebuffer(kGL_FRAMEBUFFER, fbo);
+  t.glDeleteFramebuffers(1, &fbo);
+  t.glGetIntegerv(kGL_FRAMEBUFFER_BINDING, &bound);
+  EXPECT_EQ(bound, 0);
+  EXPECT_TRUE(near(pixel(t, 28, 4), {0, 255, 0, 255}));
+  clear(t, 0, 0, 1);
+  EXPECT_TRUE(near(pixel(t, 4, 4), {0, 0, 255, 255}));
+  t.crSwapBuffers(1, 0);
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_TRUE(near(pixel(frame, 4, 4), {0, 0, 255, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+TEST_P(Render, ContextsShareTheWindowTheyDrawTo) {
+  if (GetParam() == "osmesa")
+    GTEST_SKIP() << "OSMesa keeps the pixels with the context, not the window";
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  // Context 1 clears and draws a near triangle; context 2, sharing nothing, draws a far quad
+  // over everything with the depth test on: only what context 1 left at depth 1 takes it.
+  open(t, 1, 32, 32);
+  t.glEnable(kGL_DEPTH_TEST);
+  clear(t, 1, 0, 0);
+  t.glColor3f(0, 1, 0);
+  t.glBegin(kGL_TRIANGLES);
+  t.glVertex3f(-1, -1, 0);
+  t.glVertex3f(1, -1, 0);
+  t.glVertex3f(-1, 1, 0);
+  t.glEnd();
+  t.crCreateContext(2, 0, kVisualDouble | kVisualDepth, 2, 1, 0);
+  t.crMakeCurrent(1, 1, 2);
+  EXPECT_TRUE(near(pixel(t, 2, 2), {0, 255, 0, 255}));
+  t.glEnable(kGL_DEPTH_TEST);
+  t.glColor3f(0, 0, 1);
+  t.glBegin(kGL_QUADS);
+  t.glVertex3f(-1, -1, 0.5f);
+  t.glVertex3f(1, -1, 0.5f);
+  t.glVertex3f(1, 1, 0.5f);
+  t.glVertex3f(-1, 1, 0.5f);
+  t.glEnd();
+  t.crSwapBuffers(1, 0);
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_TRUE(near(pixel(frame, 2, 2), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(frame, 30, 30), {0, 0, 255, 255}));
+  t.crMakeCurrent(1, 1, 1);
+  EXPECT_TRUE(near(pixel(t, 30, 30), {0, 0, 255, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, Render, ::testing::Values("osmesa", "egl"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace

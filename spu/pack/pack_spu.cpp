@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "client_arrays.h"
 #include "pack_functions.h"
 #include "tessera/log.h"
 #include "tessera/packer/generated.h"
@@ -81,6 +82,7 @@ class PackSpu : public Spu, public PackTarget {
     r.fill(table);
     install_generated(table, this);
     install_special();
+    arrays_.install(table, &table);
     install_glx();
   }
   ~PackSpu() override { shutdown(); }
@@ -451,6 +453,7 @@ class PackSpu : public Spu, public PackTarget {
   GLuint next_ctx_ = 0, next_window_ = 0;
   GLuint next_list_ = 1, next_texture_ = 1, next_buffer_ = 1;
   std::vector<std::string> extension_list_;
+  ClientArrays arrays_;
   std::map<GLXDrawable, ServerWindow> windows_;
   int config_tag_ = 0;
   Display* cur_dpy_ = nullptr;

@@ -35,9 +35,8 @@ struct Options {
   int width = 256;
   int height = 256;
   bool fbconfig = false;
-  // "basic" leaves out what needs client memory sized by pixel-store state or client-array
-  // state (textures, vertex arrays, glCallLists, glDrawPixels, glBitmap), so the scene can
-  // be drawn through a stream that does not carry those yet.
+  // "basic" leaves out pixel transfer (textures, glDrawPixels, glBitmap), so the scene can be
+  // drawn through a stream that does not carry images yet.
   bool basic = false;
 };
 
@@ -414,14 +413,13 @@ void draw_arrays(int frame) {
   glDisableClientState(GL_VERTEX_ARRAY);
 }
 
-void draw_lists(const Resources& r, bool basic) {
+void draw_lists(const Resources& r) {
   glPushMatrix();
   glTranslatef(-0.8f, -0.15f, 0.0f);
   glCallList(r.lists + 1);
   glTranslatef(0.0f, -0.25f, 0.0f);
   glCallList(r.lists + 1);
   glPopMatrix();
-  if (basic) return;
 
   glPushMatrix();
   glTranslatef(-0.9f, -0.55f, 0.0f);
@@ -557,8 +555,8 @@ void draw_frame(const Resources& r, int frame, int width, int height, bool basic
 
   draw_scissored(width, height);
   draw_immediate(frame);
-  if (!basic) draw_arrays(frame);
-  draw_lists(r, basic);
+  draw_arrays(frame);
+  draw_lists(r);
   if (!basic) draw_texture(r, frame);
   draw_depth();
   draw_blend();

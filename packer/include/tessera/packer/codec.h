@@ -51,4 +51,30 @@ constexpr std::size_t cell_size() {
   return sizeof(T) == 8 ? 8 : 4;
 }
 
+// glCallLists: n names of `type` (GL_BYTE ... GL_4_BYTES); 0 for a type GL refuses anyway.
+constexpr std::uint64_t call_lists_bytes(std::int32_t n, std::uint32_t type) {
+  std::uint64_t size = 0;
+  switch (type) {
+    case 0x1400:  // GL_BYTE
+    case 0x1401:  // GL_UNSIGNED_BYTE
+      size = 1;
+      break;
+    case 0x1402:  // GL_SHORT
+    case 0x1403:  // GL_UNSIGNED_SHORT
+    case 0x1407:  // GL_2_BYTES
+      size = 2;
+      break;
+    case 0x1408:  // GL_3_BYTES
+      size = 3;
+      break;
+    case 0x1404:  // GL_INT
+    case 0x1405:  // GL_UNSIGNED_INT
+    case 0x1406:  // GL_FLOAT
+    case 0x1409:  // GL_4_BYTES
+      size = 4;
+      break;
+  }
+  return byte_count(elems(n), size);
+}
+
 }  // namespace tessera::codec

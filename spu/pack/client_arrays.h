@@ -1,0 +1,54 @@
+#pragma once
+
+// Client-side vertex arrays for the pack SPU. Array pointers name the program's memory, which
+// the server cannot see, so a draw that uses client arrays is sent as what GL 2.1 defines it
+// to be (section 2.8): one ArrayElement per index between Begin and End, each a run of
+// immediate-mode attribute calls. The server then renders exactly what the arrays say.
+// Arrays in buffer objects, whose data is on the server already, are not carried yet: such a
+// draw is reported once by name and dropped.
+
+#include <array>
+#include <map>
+
+#include "tessera/dispatch/command_info.h"
+
+namespace tessera::pack {
+
+class ClientArrays {
+ public:
+  // Overrides the array slots of `table`; `out` is the table ArrayElement expands into (the
+  // pack SPU's own, so the expanded calls are encoded like any other).
+  void install(DispatchTable& table, const DispatchTable* out);
+
+ private:
+  struct Array {
+    bool enabled = false;
+    GLint size = 4;
+    GLenum type = 0x1406;  // GL_FLOAT
+    GLsizei stride = 0;
+    const void* pointer = nullptr;
+    GLuint buffer = 0;  // GL_ARRAY_BUFFER when the pointer was set: nonzero = server data
+    bool normalized = false;
+  };
+  static constexpr int kTextureUnits = 8;
+  static constexpr int kAttribs = 16;
+
+  Array* array_for(GLenum cap);
+  bool any_enabled() const;
+  bool uses_buffers(const char* what);
+  void element(GLint i);
+  void draw(GLenum mode, GLint first, GLsizei count);
+  void draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices);
+  void set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p);
+
+  const DispatchTable* out_ = nullptr;
+  DispatchTable next_{};  // the slots as they were: draws without client arrays go there
+  Array vertex_, normal_, color_, secondary_, fog_, edge_, index_;
+  std::array<Array, kTextureUnits> tex_{};
+  std::array<Array, kAttribs> attrib_{};
+  GLuint client_active_ = 0;
+  GLuint array_buffer_ = 0, element_buffer_ = 0;
+  bool reported_ = false;
+};
+
+}  // namespace tessera::pack

@@ -1,4 +1,5 @@
 add_subdirectory(unit)
+add_subdirectory(net)
 add_subdirectory(codec)
 add_subdirectory(programs)
 add_subdirectory(integration)

@@ -71,10 +71,14 @@ Result<Address> parse_path(std::string_view text, std::string_view rest, Transpo
 
 std::string_view transport_kind_name(TransportKind kind) {
   switch (kind) {
-    case TransportKind::kTcp: return "tcp";
-    case TransportKind::kUnix: return "unix";
-    case TransportKind::kFile: return "file";
-    case TransportKind::kNull: return "null";
+    case TransportKind::kTcp:
+      return "tcp";
+    case TransportKind::kUnix:
+      return "unix";
+    case TransportKind::kFile:
+      return "file";
+    case TransportKind::kNull:
+      return "null";
   }
   return "unknown";
 }
@@ -86,9 +90,12 @@ std::string Address::to_string() const {
         return "tcp://[" + host + "]:" + std::to_string(port);
       }
       return "tcp://" + host + ":" + std::to_string(port);
-    case TransportKind::kUnix: return "unix://" + path;
-    case TransportKind::kFile: return "file://" + path;
-    case TransportKind::kNull: return "null:";
+    case TransportKind::kUnix:
+      return "unix://" + path;
+    case TransportKind::kFile:
+      return "file://" + path;
+    case TransportKind::kNull:
+      return "null:";
   }
   return "unknown:";
 }
@@ -103,14 +110,15 @@ Result<Address> parse_address(std::string_view text) {
     if (rest.empty() || rest == "//") return Address{};
     return bad(text, "null: takes nothing after the colon");
   }
+  if (scheme != "tcp" && scheme != "unix" && scheme != "file") {
+    return bad(text, "unknown scheme \"" + std::string(scheme) + "\"");
+  }
   if (!rest.starts_with("//")) {
     return bad(text, "\"" + std::string(scheme) + ":\" must be followed by //");
   }
   rest.remove_prefix(2);
   if (scheme == "tcp") return parse_tcp(text, rest);
-  if (scheme == "unix") return parse_path(text, rest, TransportKind::kUnix);
-  if (scheme == "file") return parse_path(text, rest, TransportKind::kFile);
-  return bad(text, "unknown scheme \"" + std::string(scheme) + "\"");
+  return parse_path(text, rest, scheme == "unix" ? TransportKind::kUnix : TransportKind::kFile);
 }
 
 }  // namespace tessera::net

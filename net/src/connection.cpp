@@ -118,8 +118,7 @@ Status Connection::fail(const Status& status, bool sending) {
   return failure();
 }
 
-bool Connection::compress(std::span<const std::span<const std::byte>> parts,
-                          std::uint64_t total) {
+bool Connection::compress(std::span<const std::span<const std::byte>> parts, std::uint64_t total) {
   if (!compressor_) compressor_ = std::make_unique<Compressor>();
   ZSTD_CCtx* ctx = compressor_->ctx;
   if (ctx == nullptr) return false;
@@ -262,8 +261,8 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
       if (s.code() == Status::Code::kEndOfStream) {
         if (rx_header_got_ == 0) return s;
         return fail_rx(Status::error(ended() + " inside a message header (" +
-                                  std::to_string(rx_header_got_) + " of " +
-                                  std::to_string(kHeaderSize) + " bytes)"));
+                                     std::to_string(rx_header_got_) + " of " +
+                                     std::to_string(kHeaderSize) + " bytes)"));
       }
       if (s.code() == Status::Code::kTimeout || s.code() == Status::Code::kClosed) return s;
       return fail_rx(s);
@@ -287,10 +286,9 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
   Status s = fill(wire.span(), rx_payload_got_, deadline);
   if (!s.is_ok()) {
     if (s.code() == Status::Code::kEndOfStream) {
-      return fail_rx(Status::error(ended() + " inside a " +
-                                type_name(rx_header_.type) + " message (" +
-                                std::to_string(rx_payload_got_) + " of " +
-                                std::to_string(rx_header_.length) + " payload bytes)"));
+      return fail_rx(Status::error(ended() + " inside a " + type_name(rx_header_.type) +
+                                   " message (" + std::to_string(rx_payload_got_) + " of " +
+                                   std::to_string(rx_header_.length) + " payload bytes)"));
     }
     if (s.code() == Status::Code::kTimeout || s.code() == Status::Code::kClosed) return s;
     return fail_rx(s);
@@ -300,19 +298,17 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
     if (!decompressor_) decompressor_ = std::make_unique<Decompressor>();
     if (decompressor_->ctx == nullptr) return fail_rx(Status::error("out of memory for zstd"));
     rx_payload_.resize_discarding(rx_header_.raw_length);
-    std::size_t n = ZSTD_decompressDCtx(decompressor_->ctx, rx_payload_.data(),
-                                        rx_payload_.size(), rx_compressed_.data(),
-                                        rx_compressed_.size());
+    std::size_t n = ZSTD_decompressDCtx(decompressor_->ctx, rx_payload_.data(), rx_payload_.size(),
+                                        rx_compressed_.data(), rx_compressed_.size());
     if (ZSTD_isError(n)) {
       return fail_rx(Status::error("bad zstd payload in a " + type_name(rx_header_.type) +
-                                " message (raw length " + std::to_string(rx_header_.raw_length) +
-                                "): " + ZSTD_getErrorName(n)));
+                                   " message (raw length " + std::to_string(rx_header_.raw_length) +
+                                   "): " + ZSTD_getErrorName(n)));
     }
     if (n != rx_header_.raw_length) {
-      return fail_rx(Status::error("zstd payload of a " + type_name(rx_header_.type) +
-                                " message decompressed to " + std::to_string(n) +
-                                " bytes, the header says " +
-                                std::to_string(rx_header_.raw_length)));
+      return fail_rx(Status::error(
+          "zstd payload of a " + type_name(rx_header_.type) + " message decompressed to " +
+          std::to_string(n) + " bytes, the header says " + std::to_string(rx_header_.raw_length)));
     }
   }
 

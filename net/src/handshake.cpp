@@ -134,10 +134,12 @@ std::optional<std::chrono::milliseconds> time_left(Deadline deadline) {
 // What went wrong while waiting for `what`, for the error text.
 std::string wait_failure(const Status& s, std::string_view what) {
   switch (s.code()) {
-    case Status::Code::kTimeout: return "no " + std::string(what) + " in time";
+    case Status::Code::kTimeout:
+      return "no " + std::string(what) + " in time";
     case Status::Code::kEndOfStream:
       return "the peer closed the connection instead of sending " + std::string(what);
-    default: return "expected " + std::string(what) + ": " + s.message();
+    default:
+      return "expected " + std::string(what) + ": " + s.message();
   }
 }
 
@@ -163,16 +165,16 @@ Result<ClientHello> decode_hello(std::span<const std::byte> payload) {
   }
   if (hello.protocol_version != kProtocolVersion) {
     return Status::error("protocol version " + std::to_string(hello.protocol_version) +
-                         " not supported (this server speaks " +
-                         std::to_string(kProtocolVersion) + ")");
+                         " not supported (this server speaks " + std::to_string(kProtocolVersion) +
+                         ")");
   }
   if ((flags & ~kKnownClientFlags) != 0) {
     return Status::error("unknown client flags " + std::to_string(flags & ~kKnownClientFlags));
   }
   hello.wants_zstd = (flags & kClientWantsZstd) != 0;
   if (name_length > kMaxClientNameLength) {
-    return Status::error("client name of " + std::to_string(name_length) +
-                         " bytes (at most " + std::to_string(kMaxClientNameLength) + ")");
+    return Status::error("client name of " + std::to_string(name_length) + " bytes (at most " +
+                         std::to_string(kMaxClientNameLength) + ")");
   }
   std::span<const std::byte> name;
   if (!r.bytes(name_length, name) || r.left() != 0) {
@@ -214,17 +216,25 @@ Result<ServerInfo> decode_welcome(std::span<const std::byte> payload) {
       return Status::error("WELCOME is cut inside an entry");
     }
     auto bad = [&](const std::string& why) {
-      return Status::error("WELCOME entry " + std::to_string(key) + " of " +
-                           std::to_string(size) + " bytes: " + why);
+      return Status::error("WELCOME entry " + std::to_string(key) + " of " + std::to_string(size) +
+                           " bytes: " + why);
     };
     switch (static_cast<WelcomeKey>(key)) {
-      case WelcomeKey::kVendor: info.vendor = as_string(value); break;
-      case WelcomeKey::kRenderer: info.renderer = as_string(value); break;
-      case WelcomeKey::kVersion: info.version = as_string(value); break;
+      case WelcomeKey::kVendor:
+        info.vendor = as_string(value);
+        break;
+      case WelcomeKey::kRenderer:
+        info.renderer = as_string(value);
+        break;
+      case WelcomeKey::kVersion:
+        info.version = as_string(value);
+        break;
       case WelcomeKey::kShadingLanguageVersion:
         info.shading_language_version = as_string(value);
         break;
-      case WelcomeKey::kExtensions: info.extensions = as_string(value); break;
+      case WelcomeKey::kExtensions:
+        info.extensions = as_string(value);
+        break;
       case WelcomeKey::kLimits: {
         Reader limits(value);
         std::uint32_t count = 0;
@@ -282,8 +292,7 @@ Result<ServerInfo> client_handshake(Connection& connection, std::span<const std:
     if (!s.is_ok()) return give_up(wait_failure(s, what));
     if (m.type == MessageType::kRefused) {
       connection.close();
-      return Status::error(connection.peer() + " refused the connection: " +
-                           std::string(m.text()));
+      return Status::error(connection.peer() + " refused the connection: " + std::string(m.text()));
     }
     if (m.type != type) return give_up("expected " + std::string(what) + ", got " + describe(m));
     return Status::ok();
@@ -358,13 +367,11 @@ Result<ClientHello> server_handshake(Connection& connection, std::span<const std
 Result<std::vector<std::byte>> read_secret_file(const std::string& path) {
   UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (!fd.valid()) {
-    return Status::error("cannot open the secret file " + path + ": " +
-                         detail::errno_text(errno));
+    return Status::error("cannot open the secret file " + path + ": " + detail::errno_text(errno));
   }
   struct stat st {};
   if (::fstat(fd.get(), &st) != 0) {
-    return Status::error("cannot stat the secret file " + path + ": " +
-                         detail::errno_text(errno));
+    return Status::error("cannot stat the secret file " + path + ": " + detail::errno_text(errno));
   }
   if (!S_ISREG(st.st_mode)) return Status::error("the secret file " + path + " is no file");
   if ((st.st_mode & 077) != 0) {

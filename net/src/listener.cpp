@@ -80,8 +80,7 @@ class SocketListener final : public Listener {
           case ENETUNREACH:
             continue;
           default:
-            return Status::error("accept on " + address_.to_string() + ": " +
-                                 errno_text(errno));
+            return Status::error("accept on " + address_.to_string() + ": " + errno_text(errno));
         }
       }
       UniqueFd owned(fd);
@@ -116,8 +115,7 @@ Result<UniqueFd> make_wake_fd() {
   return wake;
 }
 
-Result<std::unique_ptr<Listener>> listen_tcp(const Address& address,
-                                             const ListenOptions& options) {
+Result<std::unique_ptr<Listener>> listen_tcp(const Address& address, const ListenOptions& options) {
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_STREAM;
@@ -182,9 +180,11 @@ Result<std::unique_ptr<Listener>> listen_unix(const Address& address,
     if (probe.valid() && ::connect(probe.get(), sa, sizeof sun) == 0) {
       return refuse("another server is listening there");
     }
-    if (errno != ECONNREFUSED) return refuse("cannot tell whether it is in use: " + errno_text(errno));
+    if (errno != ECONNREFUSED)
+      return refuse("cannot tell whether it is in use: " + errno_text(errno));
     // Nobody answers: the socket file of a server that is gone.
-    if (::unlink(path.c_str()) != 0) return refuse("cannot remove the stale socket: " + errno_text(errno));
+    if (::unlink(path.c_str()) != 0)
+      return refuse("cannot remove the stale socket: " + errno_text(errno));
   }
   UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
   if (!fd.valid()) return refuse("socket: " + errno_text(errno));
@@ -209,8 +209,10 @@ Result<std::unique_ptr<Listener>> listen_unix(const Address& address,
 
 Result<std::unique_ptr<Listener>> listen(const Address& address, const ListenOptions& options) {
   switch (address.kind) {
-    case TransportKind::kTcp: return listen_tcp(address, options);
-    case TransportKind::kUnix: return listen_unix(address, options);
+    case TransportKind::kTcp:
+      return listen_tcp(address, options);
+    case TransportKind::kUnix:
+      return listen_unix(address, options);
     case TransportKind::kFile:
     case TransportKind::kNull:
       return Status::error("cannot listen on " + address.to_string() +

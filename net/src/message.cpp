@@ -41,15 +41,24 @@ bool is_known_message_type(std::uint16_t type) {
 
 std::string_view message_type_name(MessageType type) {
   switch (type) {
-    case MessageType::kHello: return "HELLO";
-    case MessageType::kChallenge: return "CHALLENGE";
-    case MessageType::kAuth: return "AUTH";
-    case MessageType::kWelcome: return "WELCOME";
-    case MessageType::kRefused: return "REFUSED";
-    case MessageType::kCommands: return "COMMANDS";
-    case MessageType::kReply: return "REPLY";
-    case MessageType::kError: return "ERROR";
-    case MessageType::kBye: return "BYE";
+    case MessageType::kHello:
+      return "HELLO";
+    case MessageType::kChallenge:
+      return "CHALLENGE";
+    case MessageType::kAuth:
+      return "AUTH";
+    case MessageType::kWelcome:
+      return "WELCOME";
+    case MessageType::kRefused:
+      return "REFUSED";
+    case MessageType::kCommands:
+      return "COMMANDS";
+    case MessageType::kReply:
+      return "REPLY";
+    case MessageType::kError:
+      return "ERROR";
+    case MessageType::kBye:
+      return "BYE";
   }
   return "unknown";
 }
@@ -92,8 +101,8 @@ Status validate_header(const MessageHeader& h, std::uint64_t max_length,
   }
   if (h.version != kProtocolVersion) {
     return Status::error("protocol version " + std::to_string(h.version) +
-                         " not supported (this side speaks " +
-                         std::to_string(kProtocolVersion) + ")");
+                         " not supported (this side speaks " + std::to_string(kProtocolVersion) +
+                         ")");
   }
   if (!is_known_message_type(h.type)) {
     return Status::error("unknown message type " + std::to_string(h.type));
@@ -108,8 +117,8 @@ Status validate_header(const MessageHeader& h, std::uint64_t max_length,
                          std::to_string(max_length));
   }
   if (h.raw_length > max_length) {
-    return Status::error("message raw length " + std::to_string(h.raw_length) +
-                         " exceeds limit " + std::to_string(max_length));
+    return Status::error("message raw length " + std::to_string(h.raw_length) + " exceeds limit " +
+                         std::to_string(max_length));
   }
   if ((h.flags & kFlagZstd) == 0 && h.raw_length != h.length) {
     return Status::error("uncompressed message with raw length " + std::to_string(h.raw_length) +

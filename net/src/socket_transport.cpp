@@ -205,8 +205,8 @@ Result<std::unique_ptr<Transport>> connect_unix(const Address& address,
     return Status::error("cannot connect to " + address.to_string() + ": path too long");
   }
   std::memcpy(sun.sun_path, address.path.c_str(), address.path.size() + 1);
-  auto fd = connect_with_timeout(AF_UNIX, reinterpret_cast<const sockaddr*>(&sun), sizeof sun,
-                                 timeout);
+  auto fd =
+      connect_with_timeout(AF_UNIX, reinterpret_cast<const sockaddr*>(&sun), sizeof sun, timeout);
   if (!fd) return Status::error("cannot connect to " + address.to_string() + ": " + fd.error());
   return detail::make_unix_transport(std::move(*fd), address.path);
 }
@@ -232,9 +232,9 @@ std::unique_ptr<Transport> make_tcp_transport(UniqueFd fd) {
         local = reinterpret_cast<sockaddr_in*>(&peer)->sin_addr.s_addr ==
                 reinterpret_cast<sockaddr_in*>(&self)->sin_addr.s_addr;
       } else if (peer.ss_family == AF_INET6) {
-        local = std::memcmp(&reinterpret_cast<sockaddr_in6*>(&peer)->sin6_addr,
-                            &reinterpret_cast<sockaddr_in6*>(&self)->sin6_addr,
-                            sizeof(in6_addr)) == 0;
+        local =
+            std::memcmp(&reinterpret_cast<sockaddr_in6*>(&peer)->sin6_addr,
+                        &reinterpret_cast<sockaddr_in6*>(&self)->sin6_addr, sizeof(in6_addr)) == 0;
       }
     }
   }
@@ -263,9 +263,12 @@ Result<std::unique_ptr<Transport>> connect_transport(const Address& address,
         return Status::error("cannot connect to " + address.to_string() + ": port 0");
       }
       return connect_tcp(address, timeout);
-    case TransportKind::kUnix: return connect_unix(address, timeout);
-    case TransportKind::kFile: return create_recording(address.path);
-    case TransportKind::kNull: return make_null_transport();
+    case TransportKind::kUnix:
+      return connect_unix(address, timeout);
+    case TransportKind::kFile:
+      return create_recording(address.path);
+    case TransportKind::kNull:
+      return make_null_transport();
   }
   return Status::error("unknown transport kind");
 }

@@ -29,8 +29,7 @@ std::uint64_t alignment_of(GLint a) {
   return a == 2 || a == 4 || a == 8 ? static_cast<std::uint64_t>(a) : 1;
 }
 
-bool is_tight(const PixelGroup& g, const PixelStore& s, GLsizei w, GLsizei h, GLsizei d,
-              int dims) {
+bool is_tight(const PixelGroup& g, const PixelStore& s, GLsizei w, GLsizei h, GLsizei d, int dims) {
   if ((s.swap_bytes && g.swap_unit > 1) || (g.bitmap && s.lsb_first)) return false;
   Layout a = layout(g, s, w, h, d, dims), b = layout(g, kTight, w, h, d, dims);
   if (a.skip_bytes != 0 || a.skip_bits != 0) return false;
@@ -177,9 +176,8 @@ Layout layout(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei h
     l.skip_bytes = mul(skip_pixels, g.bytes);
     first_row_bytes = l.row_bytes;
   }
-  const std::uint64_t image_rows = dims == 3 && s.image_height > 0
-                                       ? static_cast<std::uint64_t>(s.image_height)
-                                       : h;
+  const std::uint64_t image_rows =
+      dims == 3 && s.image_height > 0 ? static_cast<std::uint64_t>(s.image_height) : h;
   l.image_stride = mul(l.row_stride, image_rows);
   l.skip_bytes = add(l.skip_bytes, mul(codec::elems(s.skip_rows), l.row_stride));
   if (dims == 3) l.skip_bytes = add(l.skip_bytes, mul(codec::elems(s.skip_images), l.image_stride));
@@ -192,15 +190,15 @@ Layout layout(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei h
   return l;
 }
 
-std::optional<std::uint64_t> tight_bytes(GLenum format, GLenum type, GLsizei width,
-                                         GLsizei height, GLsizei depth) {
+std::optional<std::uint64_t> tight_bytes(GLenum format, GLenum type, GLsizei width, GLsizei height,
+                                         GLsizei depth) {
   std::optional<PixelGroup> g = pixel_group(format, type);
   if (!g) return std::nullopt;
   return layout(*g, kTight, width, height, depth, 3).extent;
 }
 
-void gather(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height,
-            GLsizei depth, int dims, const void* src, void* dst) {
+void gather(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height, GLsizei depth,
+            int dims, const void* src, void* dst) {
   auto* in = static_cast<const unsigned char*>(src);
   auto* out = static_cast<unsigned char*>(dst);
   const bool lsb = s.lsb_first != 0;
@@ -217,8 +215,8 @@ void gather(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei hei
            });
 }
 
-void scatter(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height,
-             GLsizei depth, int dims, const void* src, void* dst) {
+void scatter(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height, GLsizei depth,
+             int dims, const void* src, void* dst) {
   auto* in = static_cast<const unsigned char*>(src);
   auto* out = static_cast<unsigned char*>(dst);
   const bool lsb = s.lsb_first != 0;
@@ -258,8 +256,8 @@ void put_store(packer::Packer& pk, const PixelStore& s) {
     pk.put<GLint>(v);
 }
 
-void put_source(packer::Packer& pk, const Source& src, Prepared& p, GLsizei w, GLsizei h,
-                GLsizei d, int dims) {
+void put_source(packer::Packer& pk, const Source& src, Prepared& p, GLsizei w, GLsizei h, GLsizei d,
+                int dims) {
   if (src.buffer) {
     pk.put<std::uint32_t>(kSourceBuffer);
     pk.put<std::uint64_t>(src.offset);

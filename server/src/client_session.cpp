@@ -1,6 +1,7 @@
 #include "client_session.h"
 
 #include "tessera/log.h"
+#include "tessera/unpacker/pixel_decoders.h"
 #include "tessera/unpacker/unpacker.h"
 
 namespace tessera::server {
@@ -34,6 +35,7 @@ bool ClientSession::run() {
     return false;
   }
   unpacker::Unpacker unpacker;
+  unpacker::register_pixel_decoders(unpacker);
   ConnectionReplies replies(*connection_);
   net::Message msg;
   bool ok = true;

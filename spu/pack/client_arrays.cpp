@@ -4,6 +4,7 @@
 #include <string>
 
 #include "tessera/log.h"
+#include "tessera/packer/generated.h"
 
 namespace tessera::pack {
 namespace {
@@ -45,6 +46,22 @@ void ClientArrays::set(Array& a, GLint size, GLenum type, GLsizei stride, const 
   a.stride = stride;
   a.pointer = p;
   a.buffer = array_buffer_;
+  if (!a.buffer) return;
+  // In a buffer object the pointer is an offset: the server sets its array from it now.
+  GLintptr offset = reinterpret_cast<GLintptr>(p);
+  for (int k = 0; k < kAttribs; ++k) {
+    if (&a == &attrib_[k]) {
+      packer::pack_crVertexAttribPointerOffset(*pk_, k, size, type, a.normalized, stride, offset);
+      return;
+    }
+  }
+  GLenum cap = &a == &vertex_      ? kVERTEX_ARRAY
+               : &a == &normal_    ? kNORMAL_ARRAY
+               : &a == &color_     ? kCOLOR_ARRAY
+               : &a == &secondary_ ? kSECONDARY_COLOR_ARRAY
+               : &a == &fog_       ? kFOG_COORD_ARRAY
+                                   : kTEXTURE_COORD_ARRAY;
+  packer::pack_crArrayPointerOffset(*pk_, cap, size, type, stride, offset);
 }
 
 ClientArrays::Array* ClientArrays::array_for(GLenum cap) {
@@ -69,31 +86,27 @@ ClientArrays::Array* ClientArrays::array_for(GLenum cap) {
   return nullptr;
 }
 
-bool ClientArrays::any_enabled() const {
-  if (vertex_.enabled || normal_.enabled || color_.enabled || secondary_.enabled || fog_.enabled ||
-      edge_.enabled || index_.enabled)
-    return true;
-  for (const Array& a : tex_)
-    if (a.enabled) return true;
-  for (const Array& a : attrib_)
-    if (a.enabled) return true;
-  return false;
+ClientArrays::Source ClientArrays::source() const {
+  bool client = false, buffers = false;
+  auto see = [&](const Array& a) {
+    if (!a.enabled) return;
+    (a.buffer ? buffers : client) = true;
+  };
+  for (const Array* a : {&vertex_, &normal_, &color_, &secondary_, &fog_, &edge_, &index_}) see(*a);
+  for (const Array& a : tex_) see(a);
+  for (const Array& a : attrib_) see(a);
+  if (client && buffers) return Source::kMixed;
+  return client ? Source::kClient : buffers ? Source::kBuffers : Source::kNone;
 }
 
-bool ClientArrays::uses_buffers(const char* what) {
-  bool any = false;
-  auto check = [&](const Array& a) { any |= a.enabled && a.buffer != 0; };
-  for (const Array* a : {&vertex_, &normal_, &color_, &secondary_, &fog_, &edge_, &index_})
-    check(*a);
-  for (const Array& a : tex_) check(a);
-  for (const Array& a : attrib_) check(a);
-  if (any && !reported_) {
+bool ClientArrays::refuse_mixed(const char* what) {
+  if (!reported_) {
     reported_ = true;
     log_error(std::string(what) +
-              ": vertex arrays in buffer objects cannot be sent through the stream yet; "
-              "the draw is dropped");
+              ": a draw from both client arrays and buffer objects cannot be sent through the "
+              "stream yet; the draw is dropped");
   }
-  return any;
+  return true;
 }
 
 namespace {
@@ -263,16 +276,38 @@ void ClientArrays::element(GLint i) {
 }
 
 void ClientArrays::draw(GLenum mode, GLint first, GLsizei count) {
-  if (!any_enabled()) return next_.glDrawArrays(mode, first, count);
-  if (uses_buffers("glDrawArrays") || count <= 0) return;
+  Source src = source();
+  if (src == Source::kNone || src == Source::kBuffers)
+    return next_.glDrawArrays(mode, first, count);
+  if (src == Source::kMixed) {
+    refuse_mixed("glDrawArrays");
+    return;
+  }
+  if (count <= 0) return;
   out_->glBegin(mode);
   for (GLint i = first; i < first + count; ++i) element(i);
   out_->glEnd();
 }
 
 void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices) {
-  if (!any_enabled()) return next_.glDrawElements(mode, count, type, indices);
-  if (uses_buffers("glDrawElements") || count <= 0) return;
+  Source src = source();
+  if (src == Source::kMixed) {
+    refuse_mixed("glDrawElements");
+    return;
+  }
+  std::size_t size = type_size(type);
+  if (src != Source::kClient) {
+    // The vertices are on the server; the indices are an offset into its element buffer,
+    // or travel with the draw.
+    if (element_buffer_) {
+      packer::pack_crDrawElementsOffset(*pk_, mode, count, type,
+                                        reinterpret_cast<GLintptr>(indices));
+    } else {
+      GLsizei bytes = count > 0 ? static_cast<GLsizei>(count * size) : 0;
+      packer::pack_crDrawElementsData(*pk_, mode, count, type, bytes, indices);
+    }
+    return;
+  }
   if (element_buffer_) {
     if (!reported_) {
       reported_ = true;
@@ -282,8 +317,7 @@ void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const v
     }
     return;
   }
-  std::size_t size = type_size(type);
-  if (!indices || (size != 1 && size != 2 && size != 4)) return;
+  if (!indices || (size != 1 && size != 2 && size != 4) || count <= 0) return;
   out_->glBegin(mode);
   for (GLsizei k = 0; k < count; ++k) {
     const unsigned char* e = static_cast<const unsigned char*>(indices) + k * size;
@@ -300,8 +334,9 @@ void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const v
   out_->glEnd();
 }
 
-void ClientArrays::install(DispatchTable& t, const DispatchTable* out) {
+void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::Packer* pk) {
   out_ = out;
+  pk_ = pk;
   next_ = t;
   t.glVertexPointer = {[](void* s, GLint size, GLenum type, GLsizei stride, const void* p) {
                          self(s)->set(self(s)->vertex_, size, type, stride, p);
@@ -336,16 +371,18 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out) {
                                 GLboolean normalized, GLsizei stride, const void* p) {
                                auto* c = self(s);
                                if (index >= kAttribs) return;
-                               c->set(c->attrib_[index], size, type, stride, p);
                                c->attrib_[index].normalized = normalized;
+                               c->set(c->attrib_[index], size, type, stride, p);
                              },
                              this};
   t.glEnableVertexAttribArray = {[](void* s, GLuint index) {
                                    if (index < kAttribs) self(s)->attrib_[index].enabled = true;
+                                   self(s)->next_.glEnableVertexAttribArray(index);
                                  },
                                  this};
   t.glDisableVertexAttribArray = {[](void* s, GLuint index) {
                                     if (index < kAttribs) self(s)->attrib_[index].enabled = false;
+                                    self(s)->next_.glDisableVertexAttribArray(index);
                                   },
                                   this};
   t.glClientActiveTexture = {[](void* s, GLenum unit) {
@@ -354,12 +391,16 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out) {
                                self(s)->next_.glClientActiveTexture(unit);
                              },
                              this};
+  // Enables go to the server too: draws from buffer objects need them there, and the
+  // expansion of client-array draws (Begin/End) does not look at them.
   t.glEnableClientState = {[](void* s, GLenum cap) {
                              if (Array* a = self(s)->array_for(cap)) a->enabled = true;
+                             self(s)->next_.glEnableClientState(cap);
                            },
                            this};
   t.glDisableClientState = {[](void* s, GLenum cap) {
                               if (Array* a = self(s)->array_for(cap)) a->enabled = false;
+                              self(s)->next_.glDisableClientState(cap);
                             },
                             this};
   t.glBindBuffer = {[](void* s, GLenum target, GLuint buffer) {
@@ -368,7 +409,14 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out) {
                       self(s)->next_.glBindBuffer(target, buffer);
                     },
                     this};
-  t.glArrayElement = {[](void* s, GLint i) { self(s)->element(i); }, this};
+  t.glArrayElement = {[](void* s, GLint i) {
+                        auto* c = self(s);
+                        Source src = c->source();
+                        if (src == Source::kClient) return c->element(i);
+                        if (src == Source::kMixed) c->refuse_mixed("glArrayElement");
+                        if (src != Source::kMixed) c->next_.glArrayElement(i);
+                      },
+                      this};
   t.glDrawArrays = {
       [](void* s, GLenum mode, GLint first, GLsizei count) { self(s)->draw(mode, first, count); },
       this};

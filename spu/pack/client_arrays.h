@@ -4,13 +4,15 @@
 // the server cannot see, so a draw that uses client arrays is sent as what GL 2.1 defines it
 // to be (section 2.8): one ArrayElement per index between Begin and End, each a run of
 // immediate-mode attribute calls. The server then renders exactly what the arrays say.
-// Arrays in buffer objects, whose data is on the server already, are not carried yet: such a
-// draw is reported once by name and dropped.
+// Arrays in buffer objects, whose data is on the server already, go as offsets
+// (crArrayPointerOffset, crVertexAttribPointerOffset) and their draws as they are. A draw that
+// mixes the two kinds is reported once and dropped.
 
 #include <array>
 #include <map>
 
 #include "tessera/dispatch/command_info.h"
+#include "tessera/packer/packer.h"
 
 namespace tessera::pack {
 
@@ -18,7 +20,7 @@ class ClientArrays {
  public:
   // Overrides the array slots of `table`; `out` is the table ArrayElement expands into (the
   // pack SPU's own, so the expanded calls are encoded like any other).
-  void install(DispatchTable& table, const DispatchTable* out);
+  void install(DispatchTable& table, const DispatchTable* out, packer::Packer* pk);
 
  private:
   struct Array {
@@ -34,14 +36,17 @@ class ClientArrays {
   static constexpr int kAttribs = 16;
 
   Array* array_for(GLenum cap);
-  bool any_enabled() const;
-  bool uses_buffers(const char* what);
+  // What the enabled arrays are: in client memory, in buffer objects, or both (refused).
+  enum class Source { kNone, kClient, kBuffers, kMixed };
+  Source source() const;
+  bool refuse_mixed(const char* what);
   void element(GLint i);
   void draw(GLenum mode, GLint first, GLsizei count);
   void draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices);
   void set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p);
 
   const DispatchTable* out_ = nullptr;
+  packer::Packer* pk_ = nullptr;
   DispatchTable next_{};  // the slots as they were: draws without client arrays go there
   Array vertex_, normal_, color_, secondary_, fog_, edge_, index_;
   std::array<Array, kTextureUnits> tex_{};

@@ -18,6 +18,7 @@
 
 #include "client_arrays.h"
 #include "pack_functions.h"
+#include "pixel_commands.h"
 #include "tessera/log.h"
 #include "tessera/packer/generated.h"
 #include "tessera/spu/spu.h"
@@ -82,7 +83,8 @@ class PackSpu : public Spu, public PackTarget {
     r.fill(table);
     install_generated(table, this);
     install_special();
-    arrays_.install(table, &table);
+    install_pixel_commands(table, this, &pixels_);
+    arrays_.install(table, &table, &packer_);
     install_glx();
   }
   ~PackSpu() override { shutdown(); }
@@ -152,6 +154,23 @@ class PackSpu : public Spu, public PackTarget {
                             for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->next_buffer_++;
                           },
                           this};
+    // The strings go as one block of NUL-terminated strings (crShaderSource).
+    table.glShaderSource = {[](void* s, GLuint shader, GLsizei count, const GLchar* const* strings,
+                               const GLint* lengths) {
+                              std::string joined;
+                              for (GLsizei i = 0; strings && i < count; ++i) {
+                                if (!strings[i]) continue;
+                                if (lengths && lengths[i] >= 0)
+                                  joined.append(strings[i], static_cast<std::size_t>(lengths[i]));
+                                else
+                                  joined.append(strings[i]);
+                                joined.push_back('\0');
+                              }
+                              packer::pack_crShaderSource(self(s)->packer_, shader, count,
+                                                          static_cast<GLsizei>(joined.size()),
+                                                          joined.data());
+                            },
+                            this};
     table.glFlush = {[](void* s) {
                        packer::pack_glFlush(self(s)->packer_);
                        self(s)->packer_.flush();
@@ -454,6 +473,7 @@ class PackSpu : public Spu, public PackTarget {
   GLuint next_list_ = 1, next_texture_ = 1, next_buffer_ = 1;
   std::vector<std::string> extension_list_;
   ClientArrays arrays_;
+  PixelState pixels_;
   std::map<GLXDrawable, ServerWindow> windows_;
   int config_tag_ = 0;
   Display* cur_dpy_ = nullptr;

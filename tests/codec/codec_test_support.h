@@ -43,6 +43,11 @@ class RoundTrip {
   RoundTrip() : first_(a_), second_(b_) {
     fill_zero(table_);
     install_repack(table_, &second_);
+    // The trip tests the generated codec, so the hand-written protocol decoders that would
+    // call GL to check bindings are swapped back for the generated ones.
+    for (std::size_t i = 0; i < kCommandCount; ++i)
+      if (unpacker::kGeneratedDecoders[i])
+        unpacker_.set_decoder(i, unpacker::kGeneratedDecoders[i]);
   }
   packer::Packer& first() { return first_; }
   void check(const char* name) {

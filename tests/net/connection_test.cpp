@@ -279,8 +279,11 @@ TEST(Connection, ZstdSkipsSmallAndIncompressiblePayloads) {
   a->set_compression(true);
   auto small = testing::repetitive_payload(100);
   auto noise = testing::random_payload(kMiB, 9);
-  ASSERT_TRUE(a->send(MessageType::kCommands, small).is_ok());
-  ASSERT_TRUE(a->send(MessageType::kCommands, noise).is_ok());
+  // 1 MiB is more than a socketpair holds: the other side must be reading meanwhile.
+  std::jthread sender([&] {
+    EXPECT_TRUE(a->send(MessageType::kCommands, small).is_ok());
+    EXPECT_TRUE(a->send(MessageType::kCommands, noise).is_ok());
+  });
   Message m;
   ASSERT_TRUE(b->receive(m, 5s).is_ok());
   EXPECT_FALSE(m.compressed);
@@ -288,6 +291,7 @@ TEST(Connection, ZstdSkipsSmallAndIncompressiblePayloads) {
   ASSERT_TRUE(b->receive(m, 5s).is_ok());
   EXPECT_FALSE(m.compressed);
   EXPECT_TRUE(same_bytes(m.bytes(), noise));
+  sender.join();
   EXPECT_EQ(a->stats().messages_sent_compressed, 0u);
 }
 

@@ -239,7 +239,8 @@ TEST(Handshake, OnlyOverSockets) {
   ASSERT_TRUE(conn);
   auto info = client_handshake(**conn, {}, "app", false);
   ASSERT_FALSE(info);
-  EXPECT_EQ(info.error(), "no handshake over a null connection: there is no server on the other side");
+  EXPECT_EQ(info.error(),
+            "no handshake over a null connection: there is no server on the other side");
 }
 
 TEST(HandshakeCodec, HelloRoundTripAndLimits) {

@@ -24,8 +24,8 @@ TEST(MessageHeader, RoundTripsAndIsLittleEndian) {
   HeaderBytes b = encode_header(h);
   EXPECT_EQ(decode_header(b), h);
   // "TSRA" as bytes, version 1, type 6, flags 1.
-  const unsigned char expected_start[] = {0x54, 0x53, 0x52, 0x41, 1, 0, 6, 0, 1, 0, 0, 0,
-                                          0x04, 0x03, 0x02, 0x01};
+  const unsigned char expected_start[] = {0x54, 0x53, 0x52, 0x41, 1,    0,    6,    0,
+                                          1,    0,    0,    0,    0x04, 0x03, 0x02, 0x01};
   EXPECT_EQ(std::memcmp(b.data(), expected_start, sizeof expected_start), 0);
   EXPECT_EQ(std::to_integer<int>(b[16]), 0x88);
   EXPECT_EQ(std::to_integer<int>(b[23]), 0x11);
@@ -63,7 +63,8 @@ TEST(MessageHeader, BadMagic) {
   h.magic = 0x20544547;  // "GET "
   EXPECT_EQ(check(h), "bad magic 0x20544547 \"GET \" (expected 0x41525354 \"TSRA\")");
   h.magic = 0x00000001;
-  EXPECT_EQ(check(h), "bad magic 0x00000001 \"\\x01\\x00\\x00\\x00\" (expected 0x41525354 \"TSRA\")");
+  EXPECT_EQ(check(h),
+            "bad magic 0x00000001 \"\\x01\\x00\\x00\\x00\" (expected 0x41525354 \"TSRA\")");
 }
 
 TEST(MessageHeader, BadVersion) {

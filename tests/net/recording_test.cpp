@@ -87,8 +87,8 @@ TEST(Recording, ForeignFilesAreRefused) {
   spit(path, std::string("TSRAREC1\x02\x00\x00\x00\x00\x00\x00\x00", 16));
   r = open_replay(path);
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error(), "the recording " + path +
-                           " is of protocol version 2; this build reads version 1");
+  EXPECT_EQ(r.error(),
+            "the recording " + path + " is of protocol version 2; this build reads version 1");
 
   spit(path, "TSRAREC1\x01");
   r = open_replay(path);

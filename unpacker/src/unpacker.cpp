@@ -72,7 +72,13 @@ void ReplyWriter::send() {
   sink_.send_reply(buf_);
 }
 
-Unpacker::Unpacker() : decoders_(kGeneratedDecoders, kGeneratedDecoders + kCommandCount) {}
+void register_protocol_decoders(Unpacker& u);
+
+Unpacker::Unpacker() : decoders_(kGeneratedDecoders, kGeneratedDecoders + kCommandCount) {
+  // Tessera's own stand-ins for pointer-carrying GL calls are part of the protocol: every
+  // decoder has them.
+  register_protocol_decoders(*this);
+}
 
 bool Unpacker::decode(std::span<const std::byte> payload, const DispatchTable& table,
                       ReplySink& reply, std::string* error) {

@@ -37,7 +37,7 @@ struct ServerInfo {
   std::string renderer;
   std::string version;
   std::string shading_language_version;
-  std::string extensions;  // space-separated
+  std::string extensions;                                      // space-separated
   std::vector<std::pair<std::uint32_t, std::int32_t>> limits;  // pname, value
   // Given to server_handshake: whether this server accepts compression when a client asks.
   // Returned by client_handshake: whether it was agreed.
@@ -76,8 +76,7 @@ Result<ServerInfo> client_handshake(Connection& connection, std::span<const std:
 // after that is decoded. On success WELCOME carries `info` (with compression decided) and
 // compression is set on `connection`.
 Result<ClientHello> server_handshake(Connection& connection, std::span<const std::byte> secret,
-                                     const ServerInfo& info,
-                                     const HandshakeOptions& options = {});
+                                     const ServerInfo& info, const HandshakeOptions& options = {});
 
 // The shared secret: the bytes of the file, exactly (a trailing newline is part of it).
 // Warns when the file is readable by group or others. At most 64 KiB.

@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <optional>
 
-#include "tessera/gl_types.h"
 #include "tessera/dispatch/command_info.h"
+#include "tessera/gl_types.h"
 #include "tessera/packer/packer.h"
 
 namespace tessera::pixels {
@@ -72,17 +72,17 @@ Layout layout(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei h
 
 // Bytes of the image tightly packed; nothing for an unknown format/type; codec::kTooBig
 // when too large.
-std::optional<std::uint64_t> tight_bytes(GLenum format, GLenum type, GLsizei width,
-                                         GLsizei height, GLsizei depth);
+std::optional<std::uint64_t> tight_bytes(GLenum format, GLenum type, GLsizei width, GLsizei height,
+                                         GLsizei depth);
 
 // Copies an image laid out per `s` at `src` into `dst` tightly packed, byte-swapping as
 // `s` says. dst holds tight_bytes(...) bytes.
-void gather(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height,
-            GLsizei depth, int dims, const void* src, void* dst);
+void gather(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height, GLsizei depth,
+            int dims, const void* src, void* dst);
 // The reverse: writes the tight image `src` into `dst` laid out per `s`. Bytes of `dst`
 // between rows (alignment padding, row length) are left as they were, as GL does.
-void scatter(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height,
-             GLsizei depth, int dims, const void* src, void* dst);
+void scatter(const PixelGroup& g, const PixelStore& s, GLsizei width, GLsizei height, GLsizei depth,
+             int dims, const void* src, void* dst);
 
 // Where the pixels of one call come from: client memory (data) or, when a pixel buffer is
 // bound, an offset into it (laid out per `store`, which then travels with the call).

@@ -1,0 +1,49 @@
+#!/bin/bash
+# Pixel transfer through the stream: the full tessera-testdraw scene (textures with
+# glTexImage2D/glTexSubImage2D, a 37-pixel-wide glDrawPixels image with unpack alignment 1,
+# glBitmap, client vertex arrays, display lists) runs through the faker with CR_SPU_CHAIN=pack
+# to a real crserver. Both the server's frame and the program's own --out PNG, which it reads
+# back with glReadPixels (a round trip), must equal the direct run's PNG exactly.
+source "$(dirname "$0")/lib.sh"
+setup stream_pixels
+require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP" "$TESSERA_CRSERVER"
+require_faker
+start_xvfb
+
+# start_server NAME: a crserver on a free loopback port writing frames to NAME/; sets ADDR.
+start_server() {
+  mkdir -p "$1"
+  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
+    --options "render.frame_dir=$PWD/$1" >"$1.log" 2>&1 </dev/null &
+  it_pids+=("$!")
+  for _ in $(seq 100); do
+    [ -s "$1.port" ] && break
+    sleep 0.1
+  done
+  [ -s "$1.port" ] || { show_tail "$1.log"; fail "crserver did not start"; }
+  ADDR=$(cat "$1.port")
+  say "crserver $1 on $ADDR"
+}
+
+start_server frames
+timeout -k 5 20 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
+check_exit $? ok "direct tessera-testdraw (full scene)" || show_tail direct.out
+
+faked pack "pack.server=$ADDR"
+timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out stream.png >pack.out 2>pack.err
+check_exit $? ok "tessera-testdraw (full scene) through the stream" || show_tail pack.err
+check_faker_stderr pack.err
+for _ in $(seq 50); do [ -e frames/frame-w1-000000.png ] && break; sleep 0.1; done
+if [ -e frames/frame-w1-000000.png ]; then
+  same_image direct.png frames/frame-w1-000000.png --diff diff-server.png
+else
+  soft_fail "the server wrote no frame (frames/frame-w1-000000.png)"
+  show_tail frames.log
+fi
+# The program's own read-back: glReadPixels came back through the stream.
+if [ -e stream.png ]; then
+  same_image direct.png stream.png --diff diff-readback.png
+else
+  soft_fail "tessera-testdraw through the stream wrote no --out PNG"
+fi
+finish

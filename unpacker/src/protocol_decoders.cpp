@@ -1,0 +1,153 @@
+// Decoders of Tessera's own commands that stand in for GL calls whose pointers cannot travel
+// (docs/wire-format.md, "Client vertex arrays" and "Buffer offsets"). An offset becomes a
+// pointer only when a buffer object is bound on the server: otherwise GL would read the
+// server's own memory at an address the peer chose.
+
+#include <vector>
+
+#include "tessera/unpacker/unpacker.h"
+
+namespace tessera::unpacker {
+namespace {
+
+constexpr GLenum kARRAY_BUFFER_BINDING = 0x8894, kELEMENT_ARRAY_BUFFER_BINDING = 0x8895;
+constexpr GLenum kVERTEX_ARRAY = 0x8074, kNORMAL_ARRAY = 0x8075, kCOLOR_ARRAY = 0x8076,
+                 kTEXTURE_COORD_ARRAY = 0x8078, kFOG_COORD_ARRAY = 0x8457,
+                 kSECONDARY_COLOR_ARRAY = 0x845E;
+
+bool bound(const DispatchTable& t, GLenum binding) {
+  GLint b[4] = {0, 0, 0, 0};
+  t.glGetIntegerv(binding, b);
+  return b[0] != 0;
+}
+
+const void* as_pointer(GLintptr offset) {
+  return reinterpret_cast<const void*>(offset);
+}
+
+bool offset_ok(Reader& r, const DispatchTable& t, GLenum binding, GLintptr offset) {
+  if (offset < 0) return r.fail("negative buffer offset " + std::to_string(offset));
+  if (!bound(t, binding))
+    return r.fail("an offset was sent but no buffer object is bound on the server");
+  return true;
+}
+
+bool d_vertex_attrib_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLuint index;
+  GLint size;
+  GLenum type;
+  GLboolean normalized;
+  GLsizei stride;
+  GLintptr offset;
+  if (!r.get(index) || !r.get(size) || !r.get(type) || !r.get(normalized) || !r.get(stride) ||
+      !r.get(offset))
+    return false;
+  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset)) return false;
+  t.glVertexAttribPointer(index, size, type, normalized, stride, as_pointer(offset));
+  return true;
+}
+
+bool d_array_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum array, type;
+  GLint size;
+  GLsizei stride;
+  GLintptr offset;
+  if (!r.get(array) || !r.get(size) || !r.get(type) || !r.get(stride) || !r.get(offset))
+    return false;
+  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset)) return false;
+  const void* p = as_pointer(offset);
+  switch (array) {
+    case kVERTEX_ARRAY:
+      t.glVertexPointer(size, type, stride, p);
+      return true;
+    case kNORMAL_ARRAY:
+      t.glNormalPointer(type, stride, p);
+      return true;
+    case kCOLOR_ARRAY:
+      t.glColorPointer(size, type, stride, p);
+      return true;
+    case kTEXTURE_COORD_ARRAY:
+      t.glTexCoordPointer(size, type, stride, p);
+      return true;
+    case kSECONDARY_COLOR_ARRAY:
+      t.glSecondaryColorPointer(size, type, stride, p);
+      return true;
+    case kFOG_COORD_ARRAY:
+      t.glFogCoordPointer(type, stride, p);
+      return true;
+  }
+  return r.fail("array 0x" + std::to_string(array) + " is not a vertex array");
+}
+
+bool d_draw_elements_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum mode, type;
+  GLsizei count;
+  GLintptr offset;
+  if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(offset)) return false;
+  if (!offset_ok(r, t, kELEMENT_ARRAY_BUFFER_BINDING, offset)) return false;
+  t.glDrawElements(mode, count, type, as_pointer(offset));
+  return true;
+}
+
+std::uint64_t index_size(GLenum type) {
+  switch (type) {
+    case 0x1401:  // GL_UNSIGNED_BYTE
+      return 1;
+    case 0x1403:  // GL_UNSIGNED_SHORT
+      return 2;
+    case 0x1405:  // GL_UNSIGNED_INT
+      return 4;
+  }
+  return 0;
+}
+
+bool d_draw_elements_data(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum mode, type;
+  GLsizei count, bytes;
+  if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(bytes)) return false;
+  const void* indices = nullptr;
+  if (!r.array(indices, codec::elems(bytes), "indices")) return false;
+  std::uint64_t need = codec::byte_count(codec::elems(count), index_size(type));
+  if (index_size(type) && (need != codec::elems(bytes) || !indices))
+    return r.fail("indices hold " + std::to_string(bytes) + " bytes, count and type say " +
+                  std::to_string(need));
+  // With an element buffer bound, GL would take the pointer for an offset.
+  if (bound(t, kELEMENT_ARRAY_BUFFER_BINDING))
+    return r.fail("indices were sent but an element buffer is bound on the server");
+  t.glDrawElements(mode, count, type, indices);
+  return true;
+}
+
+bool d_shader_source(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLuint shader;
+  GLsizei count, bytes;
+  if (!r.get(shader) || !r.get(count) || !r.get(bytes)) return false;
+  const GLchar* joined = nullptr;
+  if (!r.array(joined, codec::elems(bytes), "joined")) return false;
+  if (count < 0 || count > 65536) return r.fail("string count " + std::to_string(count));
+  // `count` NUL-terminated strings, one after the other, and nothing else.
+  std::vector<const GLchar*> strings;
+  strings.reserve(static_cast<std::size_t>(count));
+  GLsizei at = 0;
+  for (GLsizei i = 0; i < count; ++i) {
+    strings.push_back(joined + at);
+    while (at < bytes && joined[at]) ++at;
+    if (at >= bytes) return r.fail("string " + std::to_string(i) + " is not terminated");
+    ++at;
+  }
+  if (at != bytes) return r.fail("bytes left after the last string");
+  t.glShaderSource(shader, count, strings.data(), nullptr);
+  return true;
+}
+
+}  // namespace
+
+void register_protocol_decoders(Unpacker& u) {
+  u.set_decoder(slot::crVertexAttribPointerOffset, &d_vertex_attrib_offset);
+  u.set_decoder(slot::crArrayPointerOffset, &d_array_offset);
+  u.set_decoder(slot::crDrawElementsOffset, &d_draw_elements_offset);
+  u.set_decoder(slot::crDrawElementsData, &d_draw_elements_data);
+  u.set_decoder(slot::crShaderSource, &d_shader_source);
+}
+
+}  // namespace tessera::unpacker

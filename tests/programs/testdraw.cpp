@@ -11,6 +11,8 @@
 //   tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] [--fbconfig]
 //
 // Exit status 0 on success; 1 on a GL error, an X/GLX failure or a bad argument.
+// GL 1.5 buffer objects are called directly: libGL exports them, as every program expects.
+#define GL_GLEXT_PROTOTYPES 1
 #include <GL/gl.h>
 #include <GL/glx.h>
 #include <X11/Xlib.h>
@@ -408,6 +410,35 @@ void draw_arrays(int frame) {
   glScalef(0.5f, 0.5f, 1.0f);
   glDrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_BYTE, kQuadIndices);
   glPopMatrix();
+
+  // The same strip from buffer objects: the arrays are offsets into a vertex buffer, and the
+  // indices once an offset into an element buffer and once in client memory.
+  static GLuint buffers[2] = {0, 0};
+  if (!buffers[0]) {
+    glGenBuffers(2, buffers);
+    glBindBuffer(GL_ARRAY_BUFFER, buffers[0]);
+    glBufferData(GL_ARRAY_BUFFER, sizeof kStrip + sizeof kStripColors, nullptr, GL_STATIC_DRAW);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, sizeof kStrip, kStrip);
+    glBufferSubData(GL_ARRAY_BUFFER, sizeof kStrip, sizeof kStripColors, kStripColors);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers[1]);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof kQuadIndices, kQuadIndices, GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  }
+  glBindBuffer(GL_ARRAY_BUFFER, buffers[0]);
+  glVertexPointer(3, GL_FLOAT, 0, nullptr);
+  glColorPointer(4, GL_UNSIGNED_BYTE, 0, reinterpret_cast<const void*>(sizeof kStrip));
+  glPushMatrix();
+  glTranslatef(-0.35f, 0.1f, 0.0f);
+  glScalef(0.4f, 0.4f, 1.0f);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers[1]);
+  glDrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_BYTE, nullptr);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  glTranslatef(0.0f, -0.6f, 0.0f);
+  glDrawElements(GL_TRIANGLES, 3, GL_UNSIGNED_BYTE, kQuadIndices + 3);
+  glTranslatef(0.5f, 0.0f, 0.0f);
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  glPopMatrix();
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
 
   glDisableClientState(GL_COLOR_ARRAY);
   glDisableClientState(GL_VERTEX_ARRAY);

@@ -194,3 +194,89 @@ TEST(Codec, LargeArraysGoWithoutACopyAndArriveWhole) {
 
 }  // namespace
 }  // namespace tessera::codec_test
+
+namespace tessera::codec_test {
+namespace {
+
+// A table whose glGetIntegerv reports `bound` for every binding, and that records the
+// pointers the protocol decoders hand to GL.
+struct Bindings {
+  DispatchTable t{};
+  GLint bound = 0;
+  const void* attrib_pointer = nullptr;
+  std::vector<std::string> shader;
+  Bindings() {
+    fill_zero(t);
+    t.glGetIntegerv = {[](void* s, GLenum, GLint* v) { v[0] = static_cast<Bindings*>(s)->bound; },
+                       this};
+    t.glVertexAttribPointer = {[](void* s, GLuint, GLint, GLenum, GLboolean, GLsizei,
+                                  const void* p) { static_cast<Bindings*>(s)->attrib_pointer = p; },
+                               this};
+    t.glShaderSource = {[](void* s, GLuint, GLsizei n, const GLchar* const* str, const GLint*) {
+                          for (GLsizei i = 0; i < n; ++i)
+                            static_cast<Bindings*>(s)->shader.push_back(str[i]);
+                        },
+                        this};
+  }
+  std::string decode(const std::vector<std::byte>& p) {
+    unpacker::Unpacker u;
+    NoReplies r;
+    std::string error;
+    return u.decode(p, t, r, &error) ? "" : error;
+  }
+};
+
+std::vector<std::byte> packed(void (*fn)(packer::Packer&)) {
+  CaptureSink sink;
+  packer::Packer pk(sink);
+  fn(pk);
+  pk.flush();
+  return sink.payloads.at(0);
+}
+
+TEST(ProtocolDecoders, OffsetsNeedABoundBuffer) {
+  auto p = packed([](packer::Packer& pk) {
+    packer::pack_crVertexAttribPointerOffset(pk, 1, 3, 0x1406, 0, 12, 64);
+  });
+  Bindings b;
+  std::string e = b.decode(p);
+  EXPECT_NE(e.find("no buffer object is bound on the server"), std::string::npos) << e;
+  EXPECT_EQ(b.attrib_pointer, nullptr);
+  b.bound = 7;
+  EXPECT_EQ(b.decode(p), "");
+  EXPECT_EQ(b.attrib_pointer, reinterpret_cast<const void*>(64));
+  auto neg = packed([](packer::Packer& pk) {
+    packer::pack_crVertexAttribPointerOffset(pk, 1, 3, 0x1406, 0, 12, -8);
+  });
+  e = b.decode(neg);
+  EXPECT_NE(e.find("negative buffer offset -8"), std::string::npos) << e;
+}
+
+TEST(ProtocolDecoders, IndicesMustMatchTheirCount) {
+  auto p = packed([](packer::Packer& pk) {
+    static const GLushort idx[3] = {0, 1, 2};
+    packer::pack_crDrawElementsData(pk, 4, 3, 0x1403, 4, idx);  // says 4 bytes, needs 6
+  });
+  Bindings b;
+  std::string e = b.decode(p);
+  EXPECT_NE(e.find("indices hold 4 bytes, count and type say 6"), std::string::npos) << e;
+}
+
+TEST(ProtocolDecoders, ShaderSourceStringsAreCheckedAndSplit) {
+  Bindings b;
+  auto good = packed([](packer::Packer& pk) {
+    static const char joined[] = "void main()\0{ }\0";
+    packer::pack_crShaderSource(pk, 5, 2, sizeof joined - 1, joined);
+  });
+  EXPECT_EQ(b.decode(good), "");
+  EXPECT_EQ(b.shader, (std::vector<std::string>{"void main()", "{ }"}));
+  auto bad = packed([](packer::Packer& pk) {
+    static const char joined[] = "abc";  // count 2, one unterminated string
+    packer::pack_crShaderSource(pk, 5, 2, 3, joined);
+  });
+  std::string e = b.decode(bad);
+  EXPECT_NE(e.find("string 0 is not terminated"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace tessera::codec_test

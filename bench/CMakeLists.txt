@@ -23,3 +23,11 @@ endif()
 target_compile_definitions(bench_faker_call PRIVATE
   TESSERA_FAKER_PATH="${bench_faker_path}"
   TESSERA_BASELINE_PATH="$<TARGET_FILE:bench_baseline>")
+
+# The stream: pack -> loopback tcp -> crserver (null chain), against raw loopback TCP.
+add_executable(bench_stream bench_stream.cpp)
+target_link_libraries(bench_stream PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+add_dependencies(bench_stream crfaker packspu nullspu crserver)
+target_compile_definitions(bench_stream PRIVATE
+  TESSERA_FAKER_PATH="$<TARGET_FILE:crfaker>"
+  TESSERA_CRSERVER_PATH="$<TARGET_FILE:crserver>")

@@ -1,5 +1,6 @@
 #include "tessera/unpacker/unpacker.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace tessera::unpacker {
@@ -75,6 +76,12 @@ void ReplyWriter::send() {
 void register_protocol_decoders(Unpacker& u);
 
 Unpacker::Unpacker() : decoders_(kGeneratedDecoders, kGeneratedDecoders + kCommandCount) {
+  // Opcodes are dense (1, 2, 3, ...): a direct table keeps the lookup off the per-command cost.
+  std::uint32_t max = 0;
+  for (const CommandInfo& c : kCommands) max = std::max(max, c.opcode);
+  by_opcode_.assign(max + 1, -1);
+  for (std::size_t i = 0; i < kCommandCount; ++i)
+    by_opcode_[kCommands[i].opcode] = static_cast<int>(i);
   // Tessera's own stand-ins for pointer-carrying GL calls are part of the protocol: every
   // decoder has them.
   register_protocol_decoders(*this);
@@ -102,7 +109,7 @@ bool Unpacker::decode(std::span<const std::byte> payload, const DispatchTable& t
                " bytes left; lengths are multiples of 8, at least 8)";
       return false;
     }
-    int slot = find_opcode(opcode);
+    int slot = opcode < by_opcode_.size() ? by_opcode_[opcode] : -1;
     if (slot < 0) {
       *error = where() + "unknown opcode " + std::to_string(opcode);
       return false;

@@ -149,6 +149,7 @@ class Unpacker {
 
  private:
   std::vector<DecodeFn> decoders_;
+  std::vector<int> by_opcode_;  // slot by opcode, -1 for none
   std::uint64_t decoded_ = 0;
 };
 

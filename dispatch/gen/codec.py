@@ -103,6 +103,10 @@ def plan_command(c: apispec.Command, special: set[str], lens: dict | None = None
             count = _count_expr(p, names)
             if count is None:
                 return Plan(c, "unpackable", f"the size of {p.name} ({p.len}) is not known")
+            if p.base == "void" and not re.search(r"(size|Size|bytes|length)$", p.len or ""):
+                # A void array counted in elements of a type another operand names (indices
+                # by "count"): its bytes are not known from the description alone.
+                return Plan(c, "unpackable", f"the byte size of {p.name} ({p.len} elements) is not known")
             arrays.append(Operand("array", p, ELEM_SIZE[p.base], count))
         else:
             count = _count_expr(p, names)
@@ -136,16 +140,14 @@ def _cell(p: apispec.Param) -> str:
     return p.ctype.replace("const ", "").strip()
 
 
-def gen_packer(api: apispec.Api, ps: list[Plan]) -> str:
-    out = [HEADER, "// Encoders for every generic command: scalars first, then arrays (docs/wire-format.md).",
-           '#include "tessera/packer/packer.h"', '#include "tessera/dispatch/get_counts.h"\n',
-           "namespace tessera::packer {\n"]
+def _encoder_bodies(ps: list[Plan]) -> list[str]:
+    out = []
     for pl in ps:
         if pl.status != "generic":
             continue
         c = pl.command
         sync = c.sync
-        out.append(f"void pack_{c.name}(Packer& pk_{', std::uint64_t request_id_' if sync else ''}{_args(c, _outputs(pl))}) {{")
+        out.append(f"inline void pack_{c.name}(Packer& pk_{', std::uint64_t request_id_' if sync else ''}{_args(c, _outputs(pl))}) {{")
         sizes = []
         for a in pl.arrays:
             if a.kind == "string":
@@ -158,24 +160,29 @@ def gen_packer(api: apispec.Api, ps: list[Plan]) -> str:
         out.append(f"  pk_.begin({c.opcode}, {size});")
         if sync:
             out.append("  pk_.put<std::uint64_t>(request_id_);")
-        for s in pl.scalars:
-            out.append(f"  pk_.put<{_cell(s.param)}>({s.param.name});")
+        for s_ in pl.scalars:
+            out.append(f"  pk_.put<{_cell(s_.param)}>({s_.param.name});")
         for a in pl.arrays:
             out.append(f"  pk_.array({a.param.name}, n_{a.param.name});")
         out.append("  pk_.end();")
         out.append("}\n")
-    out.append("}  // namespace tessera::packer\n")
-    return "\n".join(out)
+    return out
+
+
+def gen_packer(api: apispec.Api, ps: list[Plan]) -> str:
+    # The encoders are inline in generated.h, so each caller gets the fast path without a
+    # call; this file only checks that the header compiles on its own.
+    return "\n".join([HEADER, '#include "tessera/packer/generated.h"', ""])
 
 
 def gen_packer_header(api: apispec.Api, ps: list[Plan]) -> str:
-    out = [HEADER, "#pragma once\n", '#include "tessera/packer/packer.h"\n', "namespace tessera::packer {\n"]
-    for pl in ps:
-        if pl.status != "generic":
-            continue
-        c = pl.command
-        out.append(f"void pack_{c.name}(Packer& pk_{', std::uint64_t request_id_' if c.sync else ''}{_args(c)});")
-    out.append("\n}  // namespace tessera::packer\n")
+    out = [HEADER, "#pragma once\n",
+           "// Encoders for every generic command: scalars first, then arrays (docs/wire-format.md).",
+           "// Inline: a call through the pack SPU is then a bounds check and a few stores.\n",
+           '#include "tessera/dispatch/get_counts.h"', '#include "tessera/packer/packer.h"\n',
+           "namespace tessera::packer {\n"]
+    out += _encoder_bodies(ps)
+    out.append("}  // namespace tessera::packer\n")
     return "\n".join(out)
 
 
@@ -250,10 +257,10 @@ def gen_pack_functions(api: apispec.Api, ps: list[Plan]) -> str:
         out.append(f"{c.ret} s_{c.name}(void* self_{_args(c)}) {{")
         out.append("  PackTarget& pt_ = *static_cast<PackTarget*>(self_);")
         if not c.sync:
-            out.append(f"  packer::pack_{c.name}(pt_.packer(){', ' if args else ''}{args});")
+            out.append(f"  packer::pack_{c.name}(*pt_.packer_{', ' if args else ''}{args});")
         else:
             out.append("  const std::uint64_t id_ = pt_.next_request_id();")
-            out.append(f"  packer::pack_{c.name}(pt_.packer(), id_{', ' if args else ''}{args});")
+            out.append(f"  packer::pack_{c.name}(*pt_.packer_, id_{', ' if args else ''}{args});")
             out.append(f"  ReplyReader rr_ = pt_.round_trip(id_, \"{c.name}\");")
             if c.returns:
                 out.append(f"  {c.ret} result_{{}};")

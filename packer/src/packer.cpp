@@ -14,7 +14,7 @@ Packer::Packer(Sink& sink, std::size_t capacity, std::size_t direct_threshold)
   buf_.resize(capacity_);
 }
 
-void Packer::begin(std::uint32_t opcode, std::uint64_t max_bytes) {
+void Packer::begin_slow(std::uint32_t opcode, std::uint64_t max_bytes) {
   opcode_ = opcode;
   drop_ = false;
   if (max_bytes > codec::kMaxArrayBytes) {
@@ -56,7 +56,7 @@ void Packer::array(const void* p, std::uint64_t bytes) {
   align8();
 }
 
-void Packer::end() {
+void Packer::end_slow() {
   if (drop_) {
     drop_ = false;
     used_ = cmd_start_;

@@ -15,7 +15,9 @@ using packer::ReplyReader;
 class PackTarget {
  public:
   virtual ~PackTarget() = default;
-  virtual packer::Packer& packer() = 0;
+  // Not behind a virtual call: every generated slot function goes through it.
+  packer::Packer* packer_ = nullptr;
+  packer::Packer& packer() { return *packer_; }
   virtual std::uint64_t next_request_id() = 0;
   // Flushes, waits for the reply to `id` and returns a reader over its results. Without a
   // server (a recording, null:) the reader is empty and every result reads as zero.

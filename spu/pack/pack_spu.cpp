@@ -79,6 +79,7 @@ class PackSpu : public Spu, public PackTarget {
         has_server_(has_server),
         info_(std::move(info)),
         swap_sync_(swap_sync) {
+    PackTarget::packer_ = &packer_;
     Refuser& r = refuser_;
     r.fill(table);
     install_generated(table, this);
@@ -99,7 +100,6 @@ class PackSpu : public Spu, public PackTarget {
     }
   }
 
-  packer::Packer& packer() override { return packer_; }
   std::uint64_t next_request_id() override { return ++request_id_; }
 
   ReplyReader round_trip(std::uint64_t id, const char* command) override {

@@ -278,5 +278,23 @@ TEST(ProtocolDecoders, ShaderSourceStringsAreCheckedAndSplit) {
   EXPECT_NE(e.find("string 0 is not terminated"), std::string::npos) << e;
 }
 
+TEST(ProtocolDecoders, DrawsFromClientArraysAreRefusedNotRead) {
+  // The peer enabled the vertex array and draws: with no buffer object behind the array the
+  // server's GL would read its own memory at the array's address.
+  auto p = packed([](packer::Packer& pk) { packer::pack_glDrawArrays(pk, 4, 0, 3); });
+  Bindings b;
+  bool drew = false;
+  b.t.glIsEnabled = {[](void*, GLenum cap) -> GLboolean { return cap == 0x8074; }, &b};
+  b.t.glDrawArrays = {[](void* d, GLenum, GLint, GLsizei) { *static_cast<bool*>(d) = true; },
+                      &drew};
+  std::string e = b.decode(p);
+  EXPECT_NE(e.find("the vertex array is enabled but not in a buffer object"), std::string::npos)
+      << e;
+  EXPECT_FALSE(drew);
+  b.bound = 3;  // now every binding query answers a buffer
+  EXPECT_EQ(b.decode(p), "");
+  EXPECT_TRUE(drew);
+}
+
 }  // namespace
 }  // namespace tessera::codec_test

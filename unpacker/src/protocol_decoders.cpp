@@ -3,6 +3,8 @@
 // pointer only when a buffer object is bound on the server: otherwise GL would read the
 // server's own memory at an address the peer chose.
 
+#include <algorithm>
+#include <string_view>
 #include <vector>
 
 #include "tessera/unpacker/unpacker.h"
@@ -29,6 +31,72 @@ bool offset_ok(Reader& r, const DispatchTable& t, GLenum binding, GLintptr offse
   if (offset < 0) return r.fail("negative buffer offset " + std::to_string(offset));
   if (!bound(t, binding))
     return r.fail("an offset was sent but no buffer object is bound on the server");
+  return true;
+}
+
+// Every enabled vertex array must come from a buffer object: an array in client memory has
+// no meaning on the server, and GL would read the server's memory at whatever address the
+// array holds (NULL, or a stale offset after its buffer was deleted).
+bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
+  struct Cap {
+    GLenum cap, binding;
+    const char* name;
+  };
+  static const Cap kCaps[] = {
+      {kVERTEX_ARRAY, 0x8896, "vertex"},
+      {kNORMAL_ARRAY, 0x8897, "normal"},
+      {kCOLOR_ARRAY, 0x8898, "color"},
+      {0x8077, 0x8899, "index"},
+      {0x8079, 0x889B, "edge flag"},
+      {kSECONDARY_COLOR_ARRAY, 0x889C, "secondary color"},
+      {kFOG_COORD_ARRAY, 0x889D, "fog coordinate"},
+  };
+  auto get = [&](GLenum pname) {
+    GLint v[4] = {0, 0, 0, 0};
+    t.glGetIntegerv(pname, v);
+    return v[0];
+  };
+  for (const Cap& c : kCaps) {
+    if (t.glIsEnabled(c.cap) && get(c.binding) == 0)
+      return r.fail(std::string("the ") + c.name + " array is enabled but not in a buffer object");
+  }
+  GLint units = std::min<GLint>(get(0x8871 /* MAX_TEXTURE_COORDS */), 32);
+  GLint active = get(0x84E1 /* CLIENT_ACTIVE_TEXTURE */);
+  bool ok = true;
+  for (GLint u = 0; u < units && ok; ++u) {
+    t.glClientActiveTexture(0x84C0 + u);
+    if (t.glIsEnabled(0x8078) && get(0x889A) == 0)
+      ok = r.fail("texture coordinate array " + std::to_string(u) +
+                  " is enabled but not in a buffer object");
+  }
+  if (units > 0) t.glClientActiveTexture(static_cast<GLenum>(active));
+  if (!ok) return false;
+  GLint attribs = std::min<GLint>(get(0x8869 /* MAX_VERTEX_ATTRIBS */), 64);
+  for (GLint i = 0; i < attribs; ++i) {
+    GLint enabled = 0, buffer = 0;
+    t.glGetVertexAttribiv(static_cast<GLuint>(i), 0x8622, &enabled);
+    if (!enabled) continue;
+    t.glGetVertexAttribiv(static_cast<GLuint>(i), 0x889F, &buffer);
+    if (!buffer)
+      return r.fail("vertex attribute array " + std::to_string(i) +
+                    " is enabled but not in a buffer object");
+  }
+  return true;
+}
+
+// Draws that read vertex arrays: the generated decoder runs only when the arrays are safe.
+bool d_guarded_draw(Reader& r, const DispatchTable& t, ReplySink& reply) {
+  if (!arrays_from_buffers(r, t)) return false;
+  int slot = find_command(r.name());
+  return slot >= 0 && kGeneratedDecoders[slot] && kGeneratedDecoders[slot](r, t, reply);
+}
+
+bool reads_vertex_arrays(std::string_view n) {
+  if (n.find("ArrayElement") != std::string_view::npos) return true;
+  if (n.find("Draw") == std::string_view::npos) return false;
+  for (const char* not_arrays :
+       {"DrawBuffer", "DrawTex", "DrawVkImage", "DrawTexture", "DrawMeshTasks"})
+    if (n.find(not_arrays) != std::string_view::npos) return false;
   return true;
 }
 
@@ -85,6 +153,7 @@ bool d_draw_elements_offset(Reader& r, const DispatchTable& t, ReplySink&) {
   GLintptr offset;
   if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(offset)) return false;
   if (!offset_ok(r, t, kELEMENT_ARRAY_BUFFER_BINDING, offset)) return false;
+  if (!arrays_from_buffers(r, t)) return false;
   t.glDrawElements(mode, count, type, as_pointer(offset));
   return true;
 }
@@ -114,6 +183,7 @@ bool d_draw_elements_data(Reader& r, const DispatchTable& t, ReplySink&) {
   // With an element buffer bound, GL would take the pointer for an offset.
   if (bound(t, kELEMENT_ARRAY_BUFFER_BINDING))
     return r.fail("indices were sent but an element buffer is bound on the server");
+  if (!arrays_from_buffers(r, t)) return false;
   t.glDrawElements(mode, count, type, indices);
   return true;
 }
@@ -143,6 +213,11 @@ bool d_shader_source(Reader& r, const DispatchTable& t, ReplySink&) {
 }  // namespace
 
 void register_protocol_decoders(Unpacker& u) {
+  for (std::size_t i = 0; i < kCommandCount; ++i) {
+    if (kGeneratedDecoders[i] && !(kCommands[i].flags & CommandInfo::kWindowSystem) &&
+        reads_vertex_arrays(kCommands[i].name))
+      u.set_decoder(i, &d_guarded_draw);
+  }
   u.set_decoder(slot::crVertexAttribPointerOffset, &d_vertex_attrib_offset);
   u.set_decoder(slot::crArrayPointerOffset, &d_array_offset);
   u.set_decoder(slot::crDrawElementsOffset, &d_draw_elements_offset);

@@ -29,8 +29,19 @@ class Packer {
   explicit Packer(Sink& sink, std::size_t capacity = 1 << 20,
                   std::size_t direct_threshold = 256 << 10);
 
-  // Starts a command of at most `max_bytes` bytes (header included).
-  void begin(std::uint32_t opcode, std::uint64_t max_bytes);
+  // Starts a command of at most `max_bytes` bytes (header included). The common case, room
+  // in the buffer, stays inline; the rest is begin_slow.
+  void begin(std::uint32_t opcode, std::uint64_t max_bytes) {
+    if (max_bytes > buf_.size() - used_ || max_bytes > codec::kMaxArrayBytes) {
+      begin_slow(opcode, max_bytes);
+      return;
+    }
+    drop_ = false;
+    cmd_start_ = used_;
+    std::uint64_t header = opcode;  // the length half is patched by end()
+    std::memcpy(cur(), &header, 8);
+    used_ += 8;
+  }
   template <class T>
   void put(T v) {
     if (drop_) return;
@@ -51,7 +62,17 @@ class Packer {
   }
   // An input array of `bytes` bytes (a NULL pointer travels as a NULL array).
   void array(const void* p, std::uint64_t bytes);
-  void end();
+  void end() {
+    if (drop_ || direct_) {
+      end_slow();
+      return;
+    }
+    align8();
+    std::uint32_t len = static_cast<std::uint32_t>(used_ - cmd_start_);
+    std::memcpy(buf_.data() + cmd_start_ + 4, &len, 4);
+    ++commands_;
+    if (used_ >= capacity_) flush();
+  }
 
   // Sends what is buffered.
   void flush();
@@ -61,6 +82,8 @@ class Packer {
   std::uint32_t last_refused() const { return last_refused_; }
 
  private:
+  void begin_slow(std::uint32_t opcode, std::uint64_t max_bytes);
+  void end_slow();
   std::byte* cur() { return buf_.data() + used_; }
   void align8() {
     while (used_ & 7) buf_[used_++] = std::byte{0};

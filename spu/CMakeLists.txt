@@ -3,6 +3,11 @@ add_library(tessera_spu STATIC loader/options.cpp loader/chain.cpp)
 target_include_directories(tessera_spu PUBLIC include)
 target_link_libraries(tessera_spu PUBLIC tessera_dispatch)
 
+# GLX answered locally, for SPUs that stand in for a GLX server (null, pack).
+add_library(tessera_local_glx STATIC glx/local_glx.cpp)
+target_include_directories(tessera_local_glx PUBLIC glx)
+target_link_libraries(tessera_local_glx PUBLIC tessera_dispatch X11::X11)
+
 # tessera_add_spu(NAME sources...): an SPU module, build/lib/spu/lib<NAME>spu.so.
 function(tessera_add_spu name)
   add_library(${name}spu MODULE ${ARGN})

@@ -11,6 +11,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "local_glx.h"
 #include "tessera/dispatch/get_counts.h"
 #include "tessera/spu/spu.h"
 
@@ -20,7 +21,6 @@ namespace {
 constexpr GLenum kGL_VENDOR = 0x1F00, kGL_RENDERER = 0x1F01, kGL_VERSION = 0x1F02,
                  kGL_EXTENSIONS = 0x1F03, kGL_SHADING_LANGUAGE_VERSION = 0x8B8C;
 constexpr GLenum kGL_FRAMEBUFFER_COMPLETE = 0x8CD5;
-constexpr int kGLX_VENDOR = 1, kGLX_VERSION = 2, kGLX_EXTENSIONS = 3;
 
 class NullSpu : public Spu {
  public:
@@ -48,29 +48,13 @@ class NullSpu : public Spu {
     t.glCheckFramebufferStatus = {[](void*, GLenum) -> GLenum { return kGL_FRAMEBUFFER_COMPLETE; },
                                   this};
 
-    t.glXQueryVersion = {[](void*, Display*, int* maj, int* min) -> Bool {
-                           if (maj) *maj = 1;
-                           if (min) *min = 4;
-                           return True;
+    glx::install_identity(t);
+    t.glXChooseVisual = {[](void*, Display* d, int screen, int*) -> XVisualInfo* {
+                           return glx::default_visual(d, screen);
                          },
                          this};
-    t.glXQueryExtension = {[](void*, Display*, int* e, int* v) -> Bool {
-                             if (e) *e = 0;
-                             if (v) *v = 0;
-                             return True;
-                           },
-                           this};
-    t.glXQueryExtensionsString = {[](void*, Display*, int) -> const char* { return kGlxExt; },
-                                  this};
-    t.glXGetClientString = {&glx_string, this};
-    t.glXQueryServerString = {
-        [](void* s, Display* d, int, int name) -> const char* { return glx_string(s, d, name); },
-        this};
-    t.glXChooseVisual = {
-        [](void*, Display* d, int screen, int*) -> XVisualInfo* { return any_visual(d, screen); },
-        this};
     t.glXGetVisualFromFBConfig = {[](void*, Display* d, GLXFBConfig) -> XVisualInfo* {
-                                    return any_visual(d, d ? DefaultScreen(d) : 0);
+                                    return glx::default_visual(d, d ? DefaultScreen(d) : 0);
                                   },
                                   this};
     t.glXChooseFBConfig = {&fbconfigs, this};
@@ -108,7 +92,6 @@ class NullSpu : public Spu {
     t.glXGetCurrentReadDrawable = {[](void* s) -> GLXDrawable { return self(s)->current().read; },
                                    this};
     t.glXGetCurrentDisplay = {[](void* s) -> Display* { return self(s)->current().dpy; }, this};
-    t.glXIsDirect = {[](void*, Display*, GLXContext) -> Bool { return True; }, this};
   }
 
  private:
@@ -117,9 +100,6 @@ class NullSpu : public Spu {
     GLXDrawable draw = 0, read = 0;
     GLXContext ctx = nullptr;
   };
-  static constexpr const char* kGlxExt =
-      "GLX_ARB_create_context GLX_ARB_create_context_profile GLX_ARB_get_proc_address "
-      "GLX_EXT_swap_control GLX_MESA_swap_control GLX_SGI_swap_control";
 
   static NullSpu* self(void* s) { return static_cast<NullSpu*>(s); }
 
@@ -159,17 +139,6 @@ class NullSpu : public Spu {
     }
     return reinterpret_cast<const GLubyte*>(s);
   }
-  static const char* glx_string(void*, Display*, int name) {
-    switch (name) {
-      case kGLX_VENDOR:
-        return "Tessera";
-      case kGLX_VERSION:
-        return "1.4";
-      case kGLX_EXTENSIONS:
-        return kGlxExt;
-    }
-    return nullptr;
-  }
   template <class T>
   static void get_values(void*, GLenum pname, T* out) {
     if (!out) return;
@@ -177,17 +146,6 @@ class NullSpu : public Spu {
   }
   static void gen_names(void* s, GLsizei n, GLuint* names) {
     for (GLsizei i = 0; names && i < n; ++i) names[i] = self(s)->next_name_++;
-  }
-  static XVisualInfo* any_visual(Display* d, int screen) {
-    if (!d) return nullptr;
-    XVisualInfo tmpl{};
-    auto* vi = static_cast<XVisualInfo*>(std::malloc(sizeof(XVisualInfo)));
-    if (vi && XMatchVisualInfo(d, screen, DefaultDepth(d, screen), TrueColor, &tmpl)) {
-      *vi = tmpl;
-      return vi;
-    }
-    std::free(vi);
-    return nullptr;
   }
   static GLXFBConfig* fbconfigs(void*, Display*, int, const int*, int* n) {
     // One config; the program frees the array with XFree, which is free().

@@ -3,3 +3,4 @@ set_source_files_properties(${TESSERA_GEN_DIR}/pack_functions.cpp PROPERTIES GEN
 add_dependencies(packspu tessera_generated)
 target_include_directories(packspu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(packspu PRIVATE tessera_packer tessera_net X11::X11)
+target_link_libraries(packspu PRIVATE tessera_local_glx)

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "client_arrays.h"
+#include "local_glx.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
 #include "tessera/log.h"
@@ -31,7 +32,6 @@ constexpr int kGLX_USE_GL = 1, kGLX_BUFFER_SIZE = 2, kGLX_RGBA = 4, kGLX_DOUBLEB
               kGLX_RED_SIZE = 8, kGLX_GREEN_SIZE = 9, kGLX_BLUE_SIZE = 10, kGLX_ALPHA_SIZE = 11,
               kGLX_DEPTH_SIZE = 12, kGLX_STENCIL_SIZE = 13, kGLX_ACCUM_RED_SIZE = 14,
               kGLX_ACCUM_ALPHA_SIZE = 17;
-constexpr int kGLX_VENDOR = 1, kGLX_VERSION = 2, kGLX_EXTENSIONS = 3;
 constexpr int kGLX_FBCONFIG_ID = 0x8013, kGLX_VISUAL_ID = 0x800B, kGLX_DRAWABLE_TYPE = 0x8010,
               kGLX_RENDER_TYPE = 0x8011, kGLX_X_RENDERABLE = 0x8012, kGLX_X_VISUAL_TYPE = 0x22,
               kGLX_CONFIG_CAVEAT = 0x20, kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E,
@@ -42,10 +42,6 @@ constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
 // Every context gets all of these: the server's buffers are ours to choose, and a program
 // that asked for less cannot tell.
 constexpr GLuint kVisual = 1 | 2 | 4 | 8 | 16;
-
-constexpr const char* kGlxExtensions =
-    "GLX_ARB_create_context GLX_ARB_create_context_profile GLX_ARB_get_proc_address "
-    "GLX_EXT_swap_control GLX_MESA_swap_control GLX_SGI_swap_control";
 
 class ConnectionSink : public packer::Sink {
  public:
@@ -219,27 +215,11 @@ class PackSpu : public Spu, public PackTarget {
   // GLX, answered here.
   void install_glx() {
     DispatchTable& t = table;
-    t.glXQueryVersion = {[](void*, Display*, int* ma, int* mi) -> Bool {
-                           if (ma) *ma = 1;
-                           if (mi) *mi = 4;
-                           return True;
+    glx::install_identity(t);
+    t.glXChooseVisual = {[](void*, Display* d, int screen, int*) -> XVisualInfo* {
+                           return glx::default_visual(d, screen);
                          },
                          this};
-    t.glXQueryExtension = {[](void*, Display*, int* e, int* v) -> Bool {
-                             if (e) *e = 0;
-                             if (v) *v = 0;
-                             return True;
-                           },
-                           this};
-    t.glXQueryExtensionsString = {
-        [](void*, Display*, int) -> const char* { return kGlxExtensions; }, this};
-    t.glXGetClientString = {[](void*, Display*, int n) -> const char* { return glx_string(n); },
-                            this};
-    t.glXQueryServerString = {
-        [](void*, Display*, int, int n) -> const char* { return glx_string(n); }, this};
-    t.glXChooseVisual = {
-        [](void*, Display* d, int screen, int*) -> XVisualInfo* { return visual_for(d, screen); },
-        this};
     t.glXGetConfig = {[](void*, Display*, XVisualInfo*, int attrib, int* v) -> int {
                         *v = config_attrib(attrib);
                         return 0;
@@ -255,7 +235,7 @@ class PackSpu : public Spu, public PackTarget {
                          this};
     t.glXGetFBConfigAttrib = {[](void*, Display* d, GLXFBConfig, int attrib, int* v) -> int {
                                 if (attrib == kGLX_VISUAL_ID) {
-                                  XVisualInfo* vi = visual_for(d, DefaultScreen(d));
+                                  XVisualInfo* vi = glx::default_visual(d, DefaultScreen(d));
                                   *v = vi ? static_cast<int>(vi->visualid) : 0;
                                   XFree(vi);
                                 } else {
@@ -265,7 +245,7 @@ class PackSpu : public Spu, public PackTarget {
                               },
                               this};
     t.glXGetVisualFromFBConfig = {[](void*, Display* d, GLXFBConfig) -> XVisualInfo* {
-                                    return visual_for(d, DefaultScreen(d));
+                                    return glx::default_visual(d, DefaultScreen(d));
                                   },
                                   this};
     t.glXCreateContext = {
@@ -307,7 +287,6 @@ class PackSpu : public Spu, public PackTarget {
     t.glXGetCurrentDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_draw_; }, this};
     t.glXGetCurrentReadDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_read_; }, this};
     t.glXGetCurrentDisplay = {[](void* s) -> Display* { return self(s)->cur_dpy_; }, this};
-    t.glXIsDirect = {[](void*, Display*, GLXContext) -> Bool { return True; }, this};
     t.glXWaitGL = {[](void* s) { self(s)->finish(); }, this};
     t.glXWaitX = {[](void*) {}, this};
     t.glXCreateWindow = {
@@ -321,21 +300,6 @@ class PackSpu : public Spu, public PackTarget {
                             *v = attr == kGLX_WIDTH ? width : attr == kGLX_HEIGHT ? height : 0;
                           },
                           this};
-    t.glXSwapIntervalEXT = {[](void*, Display*, GLXDrawable, int) {}, this};
-    t.glXSwapIntervalMESA = {[](void*, unsigned int) -> int { return 0; }, this};
-    t.glXSwapIntervalSGI = {[](void*, int) -> int { return 0; }, this};
-  }
-
-  static const char* glx_string(int name) {
-    switch (name) {
-      case kGLX_VENDOR:
-        return "Tessera";
-      case kGLX_VERSION:
-        return "1.4";
-      case kGLX_EXTENSIONS:
-        return kGlxExtensions;
-    }
-    return nullptr;
   }
 
   static int config_attrib(int attrib) {
@@ -376,16 +340,6 @@ class PackSpu : public Spu, public PackTarget {
         return 0;
     }
     return 0;
-  }
-
-  static XVisualInfo* visual_for(Display* d, int screen) {
-    if (!d) return nullptr;
-    XVisualInfo tmpl{};
-    if (!XMatchVisualInfo(d, screen, DefaultDepth(d, screen), TrueColor, &tmpl)) return nullptr;
-    // The program frees it with XFree.
-    auto* vi = static_cast<XVisualInfo*>(std::malloc(sizeof(XVisualInfo)));
-    if (vi) *vi = tmpl;
-    return vi;
   }
 
   GLXFBConfig* configs(Display*, int, int* n) {

@@ -206,3 +206,19 @@ same_image() {
   fi
   return 0
 }
+
+# start_server NAME: a crserver on a free loopback port (the system picks it) writing
+# frames to NAME/, stopped with the test; sets ADDR to its address.
+start_server() {
+  mkdir -p "$1"
+  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
+    --options "render.frame_dir=$PWD/$1" >"$1.log" 2>&1 </dev/null &
+  it_pids+=("$!")
+  for _ in $(seq 100); do
+    [ -s "$1.port" ] && break
+    sleep 0.1
+  done
+  [ -s "$1.port" ] || { show_tail "$1.log"; fail "crserver did not start"; }
+  ADDR=$(cat "$1.port")
+  say "crserver $1 on $ADDR"
+}

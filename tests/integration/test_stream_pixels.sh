@@ -10,21 +10,6 @@ require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP" "$TESSERA_CRSERVER"
 require_faker
 start_xvfb
 
-# start_server NAME: a crserver on a free loopback port writing frames to NAME/; sets ADDR.
-start_server() {
-  mkdir -p "$1"
-  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
-    --options "render.frame_dir=$PWD/$1" >"$1.log" 2>&1 </dev/null &
-  it_pids+=("$!")
-  for _ in $(seq 100); do
-    [ -s "$1.port" ] && break
-    sleep 0.1
-  done
-  [ -s "$1.port" ] || { show_tail "$1.log"; fail "crserver did not start"; }
-  ADDR=$(cat "$1.port")
-  say "crserver $1 on $ADDR"
-}
-
 start_server frames
 timeout -k 5 20 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw (full scene)" || show_tail direct.out

@@ -1,0 +1,22 @@
+#pragma once
+
+// GLX answered without a GLX server, for terminal SPUs that stand in for one (null, pack): a
+// GLX 1.4 with Tessera's extension list, and the display's own TrueColor visual.
+
+#include "tessera/dispatch_table.h"
+
+namespace tessera::glx {
+
+inline constexpr const char* kExtensions =
+    "GLX_ARB_create_context GLX_ARB_create_context_profile GLX_ARB_get_proc_address "
+    "GLX_EXT_swap_control GLX_MESA_swap_control GLX_SGI_swap_control";
+
+// glXQueryVersion, glXQueryExtension, glXQueryExtensionsString, glXGetClientString,
+// glXQueryServerString, glXIsDirect and the swap-interval calls.
+void install_identity(DispatchTable& table);
+
+// The screen's default-depth TrueColor visual, malloc'd (the program frees it with XFree), or
+// nullptr without a display.
+XVisualInfo* default_visual(Display* d, int screen);
+
+}  // namespace tessera::glx

@@ -11,10 +11,10 @@ namespace tessera {
 // What the API description says about one command, by slot.
 struct CommandInfo {
   enum : std::uint32_t {
-    kGlx = 1u << 0,      // a GLX command (window system), not GL
-    kSync = 1u << 1,     // returns a value or writes output: the caller must wait for it
-    kReturns = 1u << 2,  // has a return value
-    kFaker = 1u << 3,    // the faker answers or watches it (contexts, GetProcAddress)
+    kGlx = 1u << 0,           // a GLX command (window system), not GL
+    kSync = 1u << 1,          // returns a value or writes output: the caller must wait for it
+    kReturns = 1u << 2,       // has a return value
+    kFaker = 1u << 3,         // the faker answers or watches it (contexts, GetProcAddress)
     kWindowSystem = 1u << 4,  // Tessera's cr* commands: contexts, windows, swaps on the wire
   };
   const char* name;

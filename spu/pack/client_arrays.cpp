@@ -40,6 +40,14 @@ ClientArrays* self(void* s) {
 
 }  // namespace
 
+void ClientArrays::forget_buffers(GLsizei n, const GLuint* names) {
+  for (GLsizei i = 0; names && i < n; ++i) {
+    if (names[i] == 0) continue;
+    if (names[i] == array_buffer_) array_buffer_ = 0;
+    if (names[i] == element_buffer_) element_buffer_ = 0;
+  }
+}
+
 void ClientArrays::set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p) {
   a.size = size;
   a.type = type;
@@ -409,6 +417,23 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
                       self(s)->next_.glBindBuffer(target, buffer);
                     },
                     this};
+  t.glBindBufferARB = {[](void* s, GLenum target, GLuint buffer) {
+                         if (target == kARRAY_BUFFER) self(s)->array_buffer_ = buffer;
+                         if (target == kELEMENT_ARRAY_BUFFER) self(s)->element_buffer_ = buffer;
+                         self(s)->next_.glBindBufferARB(target, buffer);
+                       },
+                       this};
+  // Deleting a bound buffer unbinds it (GL 1.5, 2.9): later pointers are client memory again.
+  t.glDeleteBuffers = {[](void* s, GLsizei n, const GLuint* names) {
+                         self(s)->forget_buffers(n, names);
+                         self(s)->next_.glDeleteBuffers(n, names);
+                       },
+                       this};
+  t.glDeleteBuffersARB = {[](void* s, GLsizei n, const GLuint* names) {
+                            self(s)->forget_buffers(n, names);
+                            self(s)->next_.glDeleteBuffersARB(n, names);
+                          },
+                          this};
   t.glArrayElement = {[](void* s, GLint i) {
                         auto* c = self(s);
                         Source src = c->source();

@@ -44,6 +44,7 @@ class ClientArrays {
   void draw(GLenum mode, GLint first, GLsizei count);
   void draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices);
   void set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p);
+  void forget_buffers(GLsizei n, const GLuint* names);
 
   const DispatchTable* out_ = nullptr;
   packer::Packer* pk_ = nullptr;

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "client_arrays.h"
+#include "fb_configs.h"
 #include "local_glx.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
@@ -27,21 +28,10 @@
 namespace tessera::pack {
 namespace {
 
-// GLX tokens (glx.h) this SPU answers.
-constexpr int kGLX_USE_GL = 1, kGLX_BUFFER_SIZE = 2, kGLX_RGBA = 4, kGLX_DOUBLEBUFFER = 5,
-              kGLX_RED_SIZE = 8, kGLX_GREEN_SIZE = 9, kGLX_BLUE_SIZE = 10, kGLX_ALPHA_SIZE = 11,
-              kGLX_DEPTH_SIZE = 12, kGLX_STENCIL_SIZE = 13, kGLX_ACCUM_RED_SIZE = 14,
-              kGLX_ACCUM_ALPHA_SIZE = 17;
-constexpr int kGLX_FBCONFIG_ID = 0x8013, kGLX_VISUAL_ID = 0x800B, kGLX_DRAWABLE_TYPE = 0x8010,
-              kGLX_RENDER_TYPE = 0x8011, kGLX_X_RENDERABLE = 0x8012, kGLX_X_VISUAL_TYPE = 0x22,
-              kGLX_CONFIG_CAVEAT = 0x20, kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E,
-              kGLX_SAMPLES = 100001, kGLX_SAMPLE_BUFFERS = 100000, kGLX_NONE = 0x8000,
-              kGLX_TRUE_COLOR = 0x8002;
+// GLX tokens (glx.h) this SPU answers; the FBConfig ones are in fb_configs.cpp.
+constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E;
 constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
               kGLX_CONTEXT_PROFILE_MASK = 0x9126;
-// Every context gets all of these: the server's buffers are ours to choose, and a program
-// that asked for less cannot tell.
-constexpr GLuint kVisual = 1 | 2 | 4 | 8 | 16;
 
 class ConnectionSink : public packer::Sink {
  public:
@@ -220,27 +210,22 @@ class PackSpu : public Spu, public PackTarget {
                            return glx::default_visual(d, screen);
                          },
                          this};
-    t.glXGetConfig = {[](void*, Display*, XVisualInfo*, int attrib, int* v) -> int {
-                        *v = config_attrib(attrib);
+    t.glXGetConfig = {[](void* s, Display* d, XVisualInfo*, int attrib, int* v) -> int {
+                        *v = self(s)->configs_.richest().attrib(attrib, visual_id(d));
                         return 0;
                       },
                       this};
-    t.glXChooseFBConfig = {[](void* s, Display* d, int screen, const int*, int* n) -> GLXFBConfig* {
-                             return self(s)->configs(d, screen, n);
+    t.glXChooseFBConfig = {[](void* s, Display*, int, const int* a, int* n) -> GLXFBConfig* {
+                             return self(s)->configs_.choose(a, n);
                            },
                            this};
-    t.glXGetFBConfigs = {[](void* s, Display* d, int screen, int* n) -> GLXFBConfig* {
-                           return self(s)->configs(d, screen, n);
-                         },
-                         this};
-    t.glXGetFBConfigAttrib = {[](void*, Display* d, GLXFBConfig, int attrib, int* v) -> int {
-                                if (attrib == kGLX_VISUAL_ID) {
-                                  XVisualInfo* vi = glx::default_visual(d, DefaultScreen(d));
-                                  *v = vi ? static_cast<int>(vi->visualid) : 0;
-                                  XFree(vi);
-                                } else {
-                                  *v = config_attrib(attrib);
-                                }
+    t.glXGetFBConfigs = {
+        [](void* s, Display*, int, int* n) -> GLXFBConfig* { return self(s)->configs_.all(n); },
+        this};
+    t.glXGetFBConfigAttrib = {[](void* s, Display* d, GLXFBConfig c, int attrib, int* v) -> int {
+                                const FbConfig* f = self(s)->configs_.find(c);
+                                if (!f) return 9;  // GLX_BAD_FBCONFIG
+                                *v = f->attrib(attrib, visual_id(d));
                                 return 0;
                               },
                               this};
@@ -250,23 +235,23 @@ class PackSpu : public Spu, public PackTarget {
                                   this};
     t.glXCreateContext = {
         [](void* s, Display*, XVisualInfo*, GLXContext share, Bool) -> GLXContext {
-          return self(s)->create_context(share, 0, 0, 0);
+          return self(s)->create_context(self(s)->configs_.richest(), share, 0, 0, 0);
         },
         this};
     t.glXCreateNewContext = {
-        [](void* s, Display*, GLXFBConfig, int, GLXContext share, Bool) -> GLXContext {
-          return self(s)->create_context(share, 0, 0, 0);
+        [](void* s, Display*, GLXFBConfig c, int, GLXContext share, Bool) -> GLXContext {
+          return self(s)->create_context(self(s)->config_of(c), share, 0, 0, 0);
         },
         this};
     t.glXCreateContextAttribsARB = {
-        [](void* s, Display*, GLXFBConfig, GLXContext share, Bool, const int* a) -> GLXContext {
+        [](void* s, Display*, GLXFBConfig c, GLXContext share, Bool, const int* a) -> GLXContext {
           int major = 0, minor = 0, profile = 0;
           for (; a && a[0]; a += 2) {
             if (a[0] == kGLX_CONTEXT_MAJOR) major = a[1];
             if (a[0] == kGLX_CONTEXT_MINOR) minor = a[1];
             if (a[0] == kGLX_CONTEXT_PROFILE_MASK) profile = a[1];
           }
-          return self(s)->create_context(share, major, minor, profile);
+          return self(s)->create_context(self(s)->config_of(c), share, major, minor, profile);
         },
         this};
     t.glXDestroyContext = {[](void* s, Display*, GLXContext c) {
@@ -302,66 +287,34 @@ class PackSpu : public Spu, public PackTarget {
                           this};
   }
 
-  static int config_attrib(int attrib) {
-    switch (attrib) {
-      case kGLX_USE_GL:
-      case kGLX_RGBA:
-      case kGLX_DOUBLEBUFFER:
-      case kGLX_X_RENDERABLE:
-        return 1;
-      case kGLX_BUFFER_SIZE:
-        return 32;
-      case kGLX_RED_SIZE:
-      case kGLX_GREEN_SIZE:
-      case kGLX_BLUE_SIZE:
-      case kGLX_ALPHA_SIZE:
-        return 8;
-      case kGLX_DEPTH_SIZE:
-        return 24;
-      case kGLX_STENCIL_SIZE:
-        return 8;
-      case kGLX_ACCUM_RED_SIZE:
-      case kGLX_ACCUM_RED_SIZE + 1:
-      case kGLX_ACCUM_RED_SIZE + 2:
-      case kGLX_ACCUM_ALPHA_SIZE:
-        return 16;
-      case kGLX_FBCONFIG_ID:
-        return 1;
-      case kGLX_DRAWABLE_TYPE:
-        return 1 | 4;  // window, pbuffer
-      case kGLX_RENDER_TYPE:
-        return 1;  // GLX_RGBA_BIT
-      case kGLX_X_VISUAL_TYPE:
-        return kGLX_TRUE_COLOR;
-      case kGLX_CONFIG_CAVEAT:
-        return kGLX_NONE;
-      case kGLX_SAMPLES:
-      case kGLX_SAMPLE_BUFFERS:
-        return 0;
-    }
-    return 0;
-  }
-
-  GLXFBConfig* configs(Display*, int, int* n) {
-    auto* list = static_cast<GLXFBConfig*>(std::malloc(sizeof(GLXFBConfig)));
-    if (!list) return nullptr;
-    list[0] = reinterpret_cast<GLXFBConfig>(&config_tag_);
-    if (n) *n = 1;
-    return list;
-  }
-
   static GLuint ctx_id(GLXContext c) {
     return static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(c));
   }
 
-  GLXContext create_context(GLXContext share, int major, int minor, int profile) {
+  const FbConfig& config_of(GLXFBConfig c) const {
+    const FbConfig* f = configs_.find(c);
+    return f ? *f : configs_.richest();
+  }
+
+  static int visual_id(Display* d) {
+    XVisualInfo* vi = glx::default_visual(d, d ? DefaultScreen(d) : 0);
+    int id = vi ? static_cast<int>(vi->visualid) : 0;
+    if (vi) XFree(vi);
+    return id;
+  }
+
+  GLXContext create_context(const FbConfig& config, GLXContext share, int major, int minor,
+                            int profile) {
     GLuint id = ++next_ctx_;
-    packer::pack_crCreateContext(packer_, id, ctx_id(share), kVisual, major, minor, profile);
+    // The server's window takes the buffers of the first context made current in it.
+    context_visual_[id] = config.visual_bits();
+    packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
+                                 profile);
     // The handle is the id itself: the faker only compares handles, nothing dereferences it.
     return reinterpret_cast<GLXContext>(static_cast<std::uintptr_t>(id));
   }
 
-  ServerWindow& window_for(Display* d, GLXDrawable drawable) {
+  ServerWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
     ServerWindow& w = windows_[drawable];
     int x, y;
     unsigned width = 0, height = 0, border, depth;
@@ -371,7 +324,7 @@ class PackSpu : public Spu, public PackTarget {
       w.id = ++next_window_;
       w.width = static_cast<int>(width);
       w.height = static_cast<int>(height);
-      packer::pack_crWindowCreate(packer_, w.id, kVisual, w.width, w.height);
+      packer::pack_crWindowCreate(packer_, w.id, visual, w.width, w.height);
     } else if (static_cast<int>(width) != w.width || static_cast<int>(height) != w.height) {
       // The server's window follows the program's.
       w.width = static_cast<int>(width);
@@ -385,8 +338,9 @@ class PackSpu : public Spu, public PackTarget {
     if (!c) {
       packer::pack_crMakeCurrent(packer_, 0, 0, 0);
     } else {
-      GLuint w = window_for(d, draw).id;
-      GLuint r = read == draw ? w : window_for(d, read).id;
+      GLuint visual = context_visual_[ctx_id(c)];
+      GLuint w = window_for(d, draw, visual).id;
+      GLuint r = read == draw ? w : window_for(d, read, visual).id;
       packer::pack_crMakeCurrent(packer_, w, r, ctx_id(c));
     }
     cur_dpy_ = d;
@@ -397,7 +351,7 @@ class PackSpu : public Spu, public PackTarget {
   }
 
   void swap(Display* d, GLXDrawable drawable) {
-    GLuint w = window_for(d, drawable).id;
+    GLuint w = window_for(d, drawable, configs_.richest().visual_bits()).id;
     packer::pack_crSwapBuffers(packer_, w, 0);
     // Sync on swap: the program does not run ahead of what the server has drawn.
     if (swap_sync_) {
@@ -429,7 +383,8 @@ class PackSpu : public Spu, public PackTarget {
   ClientArrays arrays_;
   PixelState pixels_;
   std::map<GLXDrawable, ServerWindow> windows_;
-  int config_tag_ = 0;
+  FbConfigs configs_;
+  std::map<GLuint, GLuint> context_visual_;  // context id -> visual bits of its config
   Display* cur_dpy_ = nullptr;
   GLXDrawable cur_draw_ = 0, cur_read_ = 0;
   GLXContext cur_ctx_ = nullptr;

@@ -157,6 +157,13 @@ class PackSpu : public Spu, public PackTarget {
                                                           joined.data());
                             },
                             this};
+    // A callback is a pointer into this process: it stays here. The server's debug messages
+    // do not come back over the stream yet, so it is never called; glGetError still reports
+    // the server's errors.
+    auto keep_callback = [](void*, GLDEBUGPROC, const void*) {};
+    table.glDebugMessageCallback = {keep_callback, this};
+    table.glDebugMessageCallbackARB = {keep_callback, this};
+    table.glDebugMessageCallbackKHR = {keep_callback, this};
     table.glFlush = {[](void* s) {
                        packer::pack_glFlush(self(s)->packer_);
                        self(s)->packer_.flush();

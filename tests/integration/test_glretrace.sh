@@ -1,6 +1,6 @@
 #!/bin/bash
-# Replays a glxgears trace with glretrace directly and through the faker and compares every
-# frame exactly (but frame 0, which differs even between two direct replays). glretrace
+# Replays a glxgears trace with glretrace directly, through the faker into the system libGL,
+# and through the stream to a real crserver, and compares every frame exactly (but frame 0, which differs even between two direct replays). glretrace
 # dlopens libGL.so.1 itself, so this goes through the dlopen hook too. The trace is recorded
 # here, directly, because traces are not portable between machines' GL drivers.
 source "$(dirname "$0")/lib.sh"
@@ -55,4 +55,23 @@ if require_log print.log; then
   [ "$swaps" -ge "${#frames[@]}" ] ||
     soft_fail "print log has $swaps glXSwapBuffers for ${#frames[@]} frames"
 fi
+
+say "replaying through the stream (pack -> crserver)"
+start_server server
+mkdir stream
+faked pack "pack.server=$ADDR"
+timeout -k 5 60 "${FAKED[@]}" glretrace -s stream/ g60.trace >stream.log 2>&1
+check_exit $? ok "glretrace through the stream" || show_tail stream.log
+check_faker_stderr stream.log
+np=0
+nf=0
+for f in "${frames[@]:1}"; do
+  b=$(basename "$f")
+  if [ -e "stream/$b" ] && same_image "$f" "stream/$b" --diff "diff-stream-$b"; then
+    np=$((np + 1))
+  else
+    nf=$((nf + 1))
+  fi
+done
+echo "through the stream, frames 1..: $np identical, $nf different or missing"
 finish

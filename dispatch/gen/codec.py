@@ -103,7 +103,7 @@ def plan_command(c: apispec.Command, special: set[str], lens: dict | None = None
             count = _count_expr(p, names)
             if count is None:
                 return Plan(c, "unpackable", f"the size of {p.name} ({p.len}) is not known")
-            if p.base == "void" and not re.search(r"(size|Size|bytes|length)$", p.len or ""):
+            if p.base == "void" and not re.search(r"(size|Size|bytes|length|len)$", p.len or ""):
                 # A void array counted in elements of a type another operand names (indices
                 # by "count"): its bytes are not known from the description alone.
                 return Plan(c, "unpackable", f"the byte size of {p.name} ({p.len} elements) is not known")

@@ -11,6 +11,7 @@ set(TESSERA_IT_ENV
     TESSERA_TESTDRAW=$<TARGET_FILE:tessera-testdraw>
     TESSERA_IMGCMP=$<TARGET_FILE:crimgcmp>
     TESSERA_CRSERVER=$<TARGET_FILE:crserver>
+    TESSERA_CRREPLAY=$<TARGET_FILE:crreplay>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
 
 function(tessera_integration_test name)

@@ -6,10 +6,11 @@
 #    exactly (both are Mesa llvmpipe; nothing in the scene depends on the window system).
 #  - glxinfo -B through the stream names the server's renderer.
 #  - glxgears runs and the server writes frames.
-#  - a stream recorded to a file and replayed by crserver --replay gives the same frame.
+#  - a stream recorded to a file and replayed by crserver --replay, and by crreplay into a
+#    running server and into a local render, gives the same frame.
 source "$(dirname "$0")/lib.sh"
 setup stream
-require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP" "$TESSERA_CRSERVER"
+require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP" "$TESSERA_CRSERVER" "$TESSERA_CRREPLAY"
 require_faker
 start_xvfb
 
@@ -58,5 +59,27 @@ if [ -e replay/frame-w1-000000.png ]; then
   same_image direct.png replay/frame-w1-000000.png --diff diff-replay.png
 else
   soft_fail "the replay wrote no frame"
+fi
+
+# crreplay: the same recording into a running server, and into a local render.
+start_server replayed
+timeout -k 5 20 "$TESSERA_CRREPLAY" testdraw.tsr --server "$ADDR" >crreplay.log 2>&1
+check_exit $? ok "crreplay into a server" || show_tail crreplay.log
+check_faker_stderr crreplay.log
+for _ in $(seq 50); do [ -e replayed/frame-w1-000000.png ] && break; sleep 0.1; done
+if [ -e replayed/frame-w1-000000.png ]; then
+  same_image direct.png replayed/frame-w1-000000.png --diff diff-crreplay.png
+else
+  soft_fail "crreplay into a server: the server wrote no frame"
+  show_tail replayed.log
+fi
+mkdir -p local
+timeout -k 5 20 "$TESSERA_CRREPLAY" testdraw.tsr --options "render.frame_dir=$PWD/local" \
+  >crreplay-local.log 2>&1
+check_exit $? ok "crreplay into a local render" || show_tail crreplay-local.log
+if [ -e local/frame-w1-000000.png ]; then
+  same_image direct.png local/frame-w1-000000.png --diff diff-local.png
+else
+  soft_fail "crreplay into a local render wrote no frame"
 fi
 finish

@@ -222,3 +222,20 @@ start_server() {
   ADDR=$(cat "$1.port")
   say "crserver $1 on $ADDR"
 }
+
+# expect_frame DIR REFERENCE WHAT: waits up to 5 s for the first frame of window 1 in DIR/
+# (servers write it after the program's swap) and compares it with REFERENCE exactly; a
+# missing frame is a failure naming WHAT, with the end of DIR.log if a server wrote one.
+expect_frame() {
+  local dir=$1 ref=$2 what=$3 frame=$1/frame-w1-000000.png
+  for _ in $(seq 50); do
+    [ -e "$frame" ] && break
+    sleep 0.1
+  done
+  if [ -e "$frame" ]; then
+    same_image "$ref" "$frame" --diff "diff-$dir.png"
+  else
+    soft_fail "$what: no frame was written ($frame)"
+    [ -e "$dir.log" ] && show_tail "$dir.log"
+  fi
+}

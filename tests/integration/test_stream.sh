@@ -22,13 +22,7 @@ faked pack "pack.server=$ADDR"
 timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >pack.out 2>pack.err
 check_exit $? ok "tessera-testdraw through the stream" || show_tail pack.err
 check_faker_stderr pack.err
-for _ in $(seq 50); do [ -e frames/frame-w1-000000.png ] && break; sleep 0.1; done
-if [ -e frames/frame-w1-000000.png ]; then
-  same_image direct.png frames/frame-w1-000000.png --diff diff-stream.png
-else
-  soft_fail "the server wrote no frame (frames/frame-w1-000000.png)"
-  show_tail frames.log
-fi
+expect_frame frames direct.png "tessera-testdraw through the stream"
 
 direct_renderer=$(glxinfo -B | grep 'OpenGL renderer string')
 timeout -k 5 20 "${FAKED[@]}" glxinfo -B >glxinfo.out 2>glxinfo.err
@@ -55,31 +49,17 @@ mkdir -p replay
 timeout -k 5 20 "$TESSERA_CRSERVER" --replay testdraw.tsr --options "render.frame_dir=$PWD/replay" \
   >replay.log 2>&1
 check_exit $? ok "crserver --replay" || show_tail replay.log
-if [ -e replay/frame-w1-000000.png ]; then
-  same_image direct.png replay/frame-w1-000000.png --diff diff-replay.png
-else
-  soft_fail "the replay wrote no frame"
-fi
+expect_frame replay direct.png "crserver --replay"
 
 # crreplay: the same recording into a running server, and into a local render.
 start_server replayed
 timeout -k 5 20 "$TESSERA_CRREPLAY" testdraw.tsr --server "$ADDR" >crreplay.log 2>&1
 check_exit $? ok "crreplay into a server" || show_tail crreplay.log
 check_faker_stderr crreplay.log
-for _ in $(seq 50); do [ -e replayed/frame-w1-000000.png ] && break; sleep 0.1; done
-if [ -e replayed/frame-w1-000000.png ]; then
-  same_image direct.png replayed/frame-w1-000000.png --diff diff-crreplay.png
-else
-  soft_fail "crreplay into a server: the server wrote no frame"
-  show_tail replayed.log
-fi
+expect_frame replayed direct.png "crreplay into a server"
 mkdir -p local
 timeout -k 5 20 "$TESSERA_CRREPLAY" testdraw.tsr --options "render.frame_dir=$PWD/local" \
   >crreplay-local.log 2>&1
 check_exit $? ok "crreplay into a local render" || show_tail crreplay-local.log
-if [ -e local/frame-w1-000000.png ]; then
-  same_image direct.png local/frame-w1-000000.png --diff diff-local.png
-else
-  soft_fail "crreplay into a local render wrote no frame"
-fi
+expect_frame local direct.png "crreplay into a local render"
 finish

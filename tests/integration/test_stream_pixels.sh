@@ -18,13 +18,7 @@ faked pack "pack.server=$ADDR"
 timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out stream.png >pack.out 2>pack.err
 check_exit $? ok "tessera-testdraw (full scene) through the stream" || show_tail pack.err
 check_faker_stderr pack.err
-for _ in $(seq 50); do [ -e frames/frame-w1-000000.png ] && break; sleep 0.1; done
-if [ -e frames/frame-w1-000000.png ]; then
-  same_image direct.png frames/frame-w1-000000.png --diff diff-server.png
-else
-  soft_fail "the server wrote no frame (frames/frame-w1-000000.png)"
-  show_tail frames.log
-fi
+expect_frame frames direct.png "tessera-testdraw (full scene) through the stream"
 # The program's own read-back: glReadPixels came back through the stream.
 if [ -e stream.png ]; then
   same_image direct.png stream.png --diff diff-readback.png

@@ -1,4 +1,4 @@
-tessera_add_spu(pack pack_spu.cpp client_arrays.cpp fb_configs.cpp pixel_commands.cpp ${TESSERA_GEN_DIR}/pack_functions.cpp)
+tessera_add_spu(pack pack_spu.cpp glx_frontend.cpp server_connect.cpp client_arrays.cpp fb_configs.cpp pixel_commands.cpp ${TESSERA_GEN_DIR}/pack_functions.cpp)
 set_source_files_properties(${TESSERA_GEN_DIR}/pack_functions.cpp PROPERTIES GENERATED TRUE)
 add_dependencies(packspu tessera_generated)
 target_include_directories(packspu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -3,35 +3,22 @@
 // GLX is answered here: contexts and windows become Tessera's cr* commands, and the program's
 // X window is only measured (XGetGeometry), never drawn into.
 
-#include "tessera/net/address.h"
-#include "tessera/net/connection.h"
-#include "tessera/net/handshake.h"
-#include "tessera/net/transport.h"
-
-#include <X11/Xlib.h>
-#include <X11/Xutil.h>
-
 #include <cstring>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "client_arrays.h"
-#include "fb_configs.h"
-#include "local_glx.h"
+#include "glx_frontend.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
+#include "server_connect.h"
 #include "tessera/log.h"
 #include "tessera/packer/generated.h"
 #include "tessera/spu/spu.h"
 
 namespace tessera::pack {
 namespace {
-
-// GLX tokens (glx.h) this SPU answers; the FBConfig ones are in fb_configs.cpp.
-constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E;
-constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
-              kGLX_CONTEXT_PROFILE_MASK = 0x9126;
 
 class ConnectionSink : public packer::Sink {
  public:
@@ -55,15 +42,14 @@ struct ServerWindow {
   int width = 0, height = 0;
 };
 
-class PackSpu : public Spu, public PackTarget {
+class PackSpu : public Spu, public PackTarget, public GlxFrontend {
  public:
-  PackSpu(std::unique_ptr<net::Connection> conn, bool has_server, net::ServerInfo info,
-          bool swap_sync)
-      : conn_(std::move(conn)),
+  PackSpu(ServerStream stream, bool swap_sync)
+      : conn_(std::move(stream.conn)),
         sink_(conn_.get()),
         packer_(sink_),
-        has_server_(has_server),
-        info_(std::move(info)),
+        has_server_(stream.has_server),
+        info_(std::move(stream.info)),
         swap_sync_(swap_sync) {
     PackTarget::packer_ = &packer_;
     Refuser& r = refuser_;
@@ -72,7 +58,7 @@ class PackSpu : public Spu, public PackTarget {
     install_special();
     install_pixel_commands(table, this, &pixels_);
     arrays_.install(table, &table, &packer_);
-    install_glx();
+    install_glx(table);
   }
   ~PackSpu() override { shutdown(); }
 
@@ -91,23 +77,14 @@ class PackSpu : public Spu, public PackTarget {
   ReplyReader round_trip(std::uint64_t id, const char* command) override {
     packer_.flush();
     if (!has_server_ || sink_.broken_) return ReplyReader::none(command);
-    for (;;) {
-      net::Status s = conn_->receive(reply_);
-      if (!s.is_ok()) {
-        log_error(std::string("pack: ") + command + ": no reply from the server: " + s.message());
-        sink_.broken_ = true;
-        return ReplyReader::none(command);
-      }
-      if (reply_.type == net::MessageType::kError) {
-        log_error("pack: the server reported: " + std::string(reply_.text()));
-        continue;
-      }
-      if (reply_.type != net::MessageType::kReply || reply_.bytes().size() < 8) continue;
-      std::uint64_t got = 0;
-      std::memcpy(&got, reply_.bytes().data(), 8);
-      if (got == id) return ReplyReader(reply_.bytes().subspan(8), command);
-      log_warn("pack: reply " + std::to_string(got) + " while waiting for " + std::to_string(id));
+    std::span<const std::byte> payload;
+    std::string error;
+    if (!wait_for_reply(*conn_, id, &reply_, &payload, &error)) {
+      log_error(std::string("pack: ") + command + ": no reply from the server: " + error);
+      sink_.broken_ = true;
+      return ReplyReader::none(command);
     }
+    return ReplyReader(payload, command);
   }
 
  private:
@@ -209,139 +186,40 @@ class PackSpu : public Spu, public PackTarget {
     return reinterpret_cast<const GLubyte*>(s->c_str());
   }
 
-  // GLX, answered here.
-  void install_glx() {
-    DispatchTable& t = table;
-    glx::install_identity(t);
-    t.glXChooseVisual = {[](void*, Display* d, int screen, int*) -> XVisualInfo* {
-                           return glx::default_visual(d, screen);
-                         },
-                         this};
-    t.glXGetConfig = {[](void* s, Display* d, XVisualInfo*, int attrib, int* v) -> int {
-                        *v = self(s)->configs_.richest().attrib(attrib, visual_id(d));
-                        return 0;
-                      },
-                      this};
-    t.glXChooseFBConfig = {[](void* s, Display*, int, const int* a, int* n) -> GLXFBConfig* {
-                             return self(s)->configs_.choose(a, n);
-                           },
-                           this};
-    t.glXGetFBConfigs = {
-        [](void* s, Display*, int, int* n) -> GLXFBConfig* { return self(s)->configs_.all(n); },
-        this};
-    t.glXGetFBConfigAttrib = {[](void* s, Display* d, GLXFBConfig c, int attrib, int* v) -> int {
-                                const FbConfig* f = self(s)->configs_.find(c);
-                                if (!f) return 9;  // GLX_BAD_FBCONFIG
-                                *v = f->attrib(attrib, visual_id(d));
-                                return 0;
-                              },
-                              this};
-    t.glXGetVisualFromFBConfig = {[](void*, Display* d, GLXFBConfig) -> XVisualInfo* {
-                                    return glx::default_visual(d, DefaultScreen(d));
-                                  },
-                                  this};
-    t.glXCreateContext = {
-        [](void* s, Display*, XVisualInfo*, GLXContext share, Bool) -> GLXContext {
-          return self(s)->create_context(self(s)->configs_.richest(), share, 0, 0, 0);
-        },
-        this};
-    t.glXCreateNewContext = {
-        [](void* s, Display*, GLXFBConfig c, int, GLXContext share, Bool) -> GLXContext {
-          return self(s)->create_context(self(s)->config_of(c), share, 0, 0, 0);
-        },
-        this};
-    t.glXCreateContextAttribsARB = {
-        [](void* s, Display*, GLXFBConfig c, GLXContext share, Bool, const int* a) -> GLXContext {
-          int major = 0, minor = 0, profile = 0;
-          for (; a && a[0]; a += 2) {
-            if (a[0] == kGLX_CONTEXT_MAJOR) major = a[1];
-            if (a[0] == kGLX_CONTEXT_MINOR) minor = a[1];
-            if (a[0] == kGLX_CONTEXT_PROFILE_MASK) profile = a[1];
-          }
-          return self(s)->create_context(self(s)->config_of(c), share, major, minor, profile);
-        },
-        this};
-    t.glXDestroyContext = {[](void* s, Display*, GLXContext c) {
-                             packer::pack_crDestroyContext(self(s)->packer_, ctx_id(c));
-                           },
-                           this};
-    t.glXMakeCurrent = {[](void* s, Display* d, GLXDrawable w, GLXContext c) -> Bool {
-                          return self(s)->make_current(d, w, w, c);
-                        },
-                        this};
-    t.glXMakeContextCurrent = {
-        [](void* s, Display* d, GLXDrawable w, GLXDrawable r, GLXContext c) -> Bool {
-          return self(s)->make_current(d, w, r, c);
-        },
-        this};
-    t.glXSwapBuffers = {[](void* s, Display* d, GLXDrawable w) { self(s)->swap(d, w); }, this};
-    t.glXGetCurrentContext = {[](void* s) -> GLXContext { return self(s)->cur_ctx_; }, this};
-    t.glXGetCurrentDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_draw_; }, this};
-    t.glXGetCurrentReadDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_read_; }, this};
-    t.glXGetCurrentDisplay = {[](void* s) -> Display* { return self(s)->cur_dpy_; }, this};
-    t.glXWaitGL = {[](void* s) { self(s)->finish(); }, this};
-    t.glXWaitX = {[](void*) {}, this};
-    t.glXCreateWindow = {
-        [](void*, Display*, GLXFBConfig, Window w, const int*) -> GLXWindow { return w; }, this};
-    t.glXDestroyWindow = {[](void*, Display*, GLXWindow) {}, this};
-    t.glXQueryDrawable = {[](void*, Display* d, GLXDrawable w, int attr, unsigned int* v) {
-                            int x, y;
-                            unsigned width = 0, height = 0, border, depth;
-                            ::Window root;
-                            XGetGeometry(d, w, &root, &x, &y, &width, &height, &border, &depth);
-                            *v = attr == kGLX_WIDTH ? width : attr == kGLX_HEIGHT ? height : 0;
-                          },
-                          this};
-  }
-
-  static GLuint ctx_id(GLXContext c) {
-    return static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(c));
-  }
-
-  const FbConfig& config_of(GLXFBConfig c) const {
-    const FbConfig* f = configs_.find(c);
-    return f ? *f : configs_.richest();
-  }
-
-  static int visual_id(Display* d) {
-    XVisualInfo* vi = glx::default_visual(d, d ? DefaultScreen(d) : 0);
-    int id = vi ? static_cast<int>(vi->visualid) : 0;
-    if (vi) XFree(vi);
-    return id;
-  }
-
   GLXContext create_context(const FbConfig& config, GLXContext share, int major, int minor,
-                            int profile) {
+                            int profile) override {
     GLuint id = ++next_ctx_;
     // The server's window takes the buffers of the first context made current in it.
     context_visual_[id] = config.visual_bits();
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
-    // The handle is the id itself: the faker only compares handles, nothing dereferences it.
     return reinterpret_cast<GLXContext>(static_cast<std::uintptr_t>(id));
+  }
+
+  void destroy_context(GLXContext c) override {
+    packer::pack_crDestroyContext(packer_, ctx_id(c));
   }
 
   ServerWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
     ServerWindow& w = windows_[drawable];
-    int x, y;
-    unsigned width = 0, height = 0, border, depth;
-    ::Window root;
-    if (d && drawable) XGetGeometry(d, drawable, &root, &x, &y, &width, &height, &border, &depth);
+    int width = 0, height = 0;
+    drawable_size(d, drawable, &width, &height);
     if (!w.id) {
       w.id = ++next_window_;
-      w.width = static_cast<int>(width);
-      w.height = static_cast<int>(height);
+      w.width = width;
+      w.height = height;
       packer::pack_crWindowCreate(packer_, w.id, visual, w.width, w.height);
-    } else if (static_cast<int>(width) != w.width || static_cast<int>(height) != w.height) {
+    } else if (width != w.width || height != w.height) {
       // The server's window follows the program's.
-      w.width = static_cast<int>(width);
-      w.height = static_cast<int>(height);
+      w.width = width;
+      w.height = height;
       packer::pack_crWindowSize(packer_, w.id, w.width, w.height);
     }
     return w;
   }
 
-  Bool make_current(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c) {
+  void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read,
+                            GLXContext c) override {
     if (!c) {
       packer::pack_crMakeCurrent(packer_, 0, 0, 0);
     } else {
@@ -350,14 +228,9 @@ class PackSpu : public Spu, public PackTarget {
       GLuint r = read == draw ? w : window_for(d, read, visual).id;
       packer::pack_crMakeCurrent(packer_, w, r, ctx_id(c));
     }
-    cur_dpy_ = d;
-    cur_draw_ = c ? draw : 0;
-    cur_read_ = c ? read : 0;
-    cur_ctx_ = c;
-    return True;
   }
 
-  void swap(Display* d, GLXDrawable drawable) {
+  void swap(Display* d, GLXDrawable drawable) override {
     GLuint w = window_for(d, drawable, configs_.richest().visual_bits()).id;
     packer::pack_crSwapBuffers(packer_, w, 0);
     // Sync on swap: the program does not run ahead of what the server has drawn.
@@ -368,7 +241,7 @@ class PackSpu : public Spu, public PackTarget {
     }
   }
 
-  void finish() {
+  void finish() override {
     std::uint64_t id = next_request_id();
     packer::pack_glFinish(packer_, id);
     round_trip(id, "glFinish");
@@ -390,11 +263,7 @@ class PackSpu : public Spu, public PackTarget {
   ClientArrays arrays_;
   PixelState pixels_;
   std::map<GLXDrawable, ServerWindow> windows_;
-  FbConfigs configs_;
   std::map<GLuint, GLuint> context_visual_;  // context id -> visual bits of its config
-  Display* cur_dpy_ = nullptr;
-  GLXDrawable cur_draw_ = 0, cur_read_ = 0;
-  GLXContext cur_ctx_ = nullptr;
 };
 
 const OptionSpec kOptions[] = {
@@ -408,48 +277,11 @@ const OptionSpec kOptions[] = {
 };
 
 std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
-  const std::string& where = args.options.get_string("server");
-  auto addr = net::parse_address(where);
-  if (!addr) {
-    *error = "server '" + where + "': " + addr.status().message();
+  ServerStream stream;
+  if (!open_server_stream(args.options.get_string("server"), args.options.get_string("secret_file"),
+                          args.options.get_string("compress"), "pack", &stream, error))
     return nullptr;
-  }
-  auto transport = net::connect_transport(addr.value(), std::chrono::milliseconds(10000));
-  if (!transport) {
-    *error = "cannot reach the server '" + where + "': " + transport.status().message();
-    return nullptr;
-  }
-  auto conn = std::make_unique<net::Connection>(std::move(transport.value()));
-  bool has_server = addr.value().kind == net::TransportKind::kTcp ||
-                    addr.value().kind == net::TransportKind::kUnix;
-  net::ServerInfo info;
-  if (has_server) {
-    std::vector<std::byte> secret;
-    const std::string& sf = args.options.get_string("secret_file");
-    if (!sf.empty()) {
-      auto s = net::read_secret_file(sf);
-      if (!s) {
-        *error = s.status().message();
-        return nullptr;
-      }
-      secret = std::move(s.value());
-    }
-    const std::string& c = args.options.get_string("compress");
-    bool zstd = c == "on" || (c == "auto" && !conn->is_local());
-    auto welcome = net::client_handshake(*conn, secret, "pack", zstd);
-    if (!welcome) {
-      *error = "handshake with '" + where + "' failed: " + welcome.status().message();
-      return nullptr;
-    }
-    info = std::move(welcome.value());
-  } else {
-    info.vendor = "Tessera";
-    info.renderer = "Tessera recording (no server)";
-    info.version = "2.1";
-    info.shading_language_version = "1.20";
-  }
-  return std::make_unique<PackSpu>(std::move(conn), has_server, std::move(info),
-                                   args.options.get_bool("swap_sync"));
+  return std::make_unique<PackSpu>(std::move(stream), args.options.get_bool("swap_sync"));
 }
 
 const SpuDescriptor kDescriptor{kSpuAbi,

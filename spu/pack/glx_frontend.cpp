@@ -1,0 +1,120 @@
+#include "glx_frontend.h"
+
+#include "local_glx.h"
+
+namespace tessera::pack {
+namespace {
+// GLX tokens (glx.h) answered here; the FBConfig ones are in fb_configs.cpp.
+constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E;
+constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
+              kGLX_CONTEXT_PROFILE_MASK = 0x9126;
+}  // namespace
+
+void GlxFrontend::drawable_size(Display* d, GLXDrawable w, int* width, int* height) {
+  int x, y;
+  unsigned wd = 0, ht = 0, border, depth;
+  ::Window root;
+  if (d && w) XGetGeometry(d, w, &root, &x, &y, &wd, &ht, &border, &depth);
+  *width = static_cast<int>(wd);
+  *height = static_cast<int>(ht);
+}
+
+int GlxFrontend::visual_id(Display* d) {
+  XVisualInfo* vi = glx::default_visual(d, d ? DefaultScreen(d) : 0);
+  int id = vi ? static_cast<int>(vi->visualid) : 0;
+  if (vi) XFree(vi);
+  return id;
+}
+
+void GlxFrontend::make_current(Display* d, GLXDrawable w, GLXDrawable r, GLXContext c) {
+  make_current_on_wire(d, w, r, c);
+  cur_dpy_ = d;
+  cur_draw_ = c ? w : 0;
+  cur_read_ = c ? r : 0;
+  cur_ctx_ = c;
+}
+
+void GlxFrontend::install_glx(DispatchTable& t) {
+  glx::install_identity(t);
+  t.glXChooseVisual = {[](void*, Display* d, int screen, int*) -> XVisualInfo* {
+                         return glx::default_visual(d, screen);
+                       },
+                       this};
+  t.glXGetConfig = {[](void* s, Display* d, XVisualInfo*, int attrib, int* v) -> int {
+                      *v = self(s)->configs_.richest().attrib(attrib, visual_id(d));
+                      return 0;
+                    },
+                    this};
+  t.glXChooseFBConfig = {[](void* s, Display*, int, const int* a, int* n) -> GLXFBConfig* {
+                           return self(s)->configs_.choose(a, n);
+                         },
+                         this};
+  t.glXGetFBConfigs = {
+      [](void* s, Display*, int, int* n) -> GLXFBConfig* { return self(s)->configs_.all(n); },
+      this};
+  t.glXGetFBConfigAttrib = {[](void* s, Display* d, GLXFBConfig c, int attrib, int* v) -> int {
+                              const FbConfig* f = self(s)->configs_.find(c);
+                              if (!f) return 9;  // GLX_BAD_FBCONFIG
+                              *v = f->attrib(attrib, visual_id(d));
+                              return 0;
+                            },
+                            this};
+  t.glXGetVisualFromFBConfig = {[](void*, Display* d, GLXFBConfig) -> XVisualInfo* {
+                                  return glx::default_visual(d, DefaultScreen(d));
+                                },
+                                this};
+  t.glXCreateContext = {[](void* s, Display*, XVisualInfo*, GLXContext share, Bool) -> GLXContext {
+                          return self(s)->create_context(self(s)->configs_.richest(), share, 0, 0,
+                                                         0);
+                        },
+                        this};
+  t.glXCreateNewContext = {
+      [](void* s, Display*, GLXFBConfig c, int, GLXContext share, Bool) -> GLXContext {
+        return self(s)->create_context(self(s)->config_of(c), share, 0, 0, 0);
+      },
+      this};
+  t.glXCreateContextAttribsARB = {
+      [](void* s, Display*, GLXFBConfig c, GLXContext share, Bool, const int* a) -> GLXContext {
+        int major = 0, minor = 0, profile = 0;
+        for (; a && a[0]; a += 2) {
+          if (a[0] == kGLX_CONTEXT_MAJOR) major = a[1];
+          if (a[0] == kGLX_CONTEXT_MINOR) minor = a[1];
+          if (a[0] == kGLX_CONTEXT_PROFILE_MASK) profile = a[1];
+        }
+        return self(s)->create_context(self(s)->config_of(c), share, major, minor, profile);
+      },
+      this};
+  t.glXDestroyContext = {[](void* s, Display*, GLXContext c) { self(s)->destroy_context(c); },
+                         this};
+  t.glXMakeCurrent = {[](void* s, Display* d, GLXDrawable w, GLXContext c) -> Bool {
+                        self(s)->make_current(d, w, w, c);
+                        return True;
+                      },
+                      this};
+  t.glXMakeContextCurrent = {
+      [](void* s, Display* d, GLXDrawable w, GLXDrawable r, GLXContext c) -> Bool {
+        self(s)->make_current(d, w, r, c);
+        return True;
+      },
+      this};
+  t.glXSwapBuffers = {[](void* s, Display* d, GLXDrawable w) { self(s)->swap(d, w); }, this};
+  t.glXGetCurrentContext = {[](void* s) -> GLXContext { return self(s)->cur_ctx_; }, this};
+  t.glXGetCurrentDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_draw_; }, this};
+  t.glXGetCurrentReadDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_read_; }, this};
+  t.glXGetCurrentDisplay = {[](void* s) -> Display* { return self(s)->cur_dpy_; }, this};
+  t.glXWaitGL = {[](void* s) { self(s)->finish(); }, this};
+  t.glXWaitX = {[](void*) {}, this};
+  t.glXCreateWindow = {
+      [](void*, Display*, GLXFBConfig, Window w, const int*) -> GLXWindow { return w; }, this};
+  t.glXDestroyWindow = {[](void*, Display*, GLXWindow) {}, this};
+  t.glXQueryDrawable = {[](void*, Display* d, GLXDrawable w, int attr, unsigned int* v) {
+                          int width, height;
+                          drawable_size(d, w, &width, &height);
+                          *v = attr == kGLX_WIDTH    ? unsigned(width)
+                               : attr == kGLX_HEIGHT ? unsigned(height)
+                                                     : 0;
+                        },
+                        this};
+}
+
+}  // namespace tessera::pack

@@ -1,0 +1,54 @@
+#pragma once
+
+// GLX answered on the application side for SPUs that stand in for a GLX server (pack,
+// tilesort): visuals and FBConfigs from a fixed list, contexts as ids, the program's X window
+// only measured. What a context, a make-current and a swap mean on the wire is the SPU's.
+
+#include <X11/Xlib.h>
+#include <X11/Xutil.h>
+
+#include "fb_configs.h"
+#include "tessera/dispatch/command_info.h"
+
+namespace tessera::pack {
+
+class GlxFrontend {
+ public:
+  virtual ~GlxFrontend() = default;
+  // Overrides the GLX slots of `table`.
+  void install_glx(DispatchTable& table);
+
+  static GLuint ctx_id(GLXContext c) {
+    return static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(c));
+  }
+  // The size of a drawable as X reports it (0x0 when there is none).
+  static void drawable_size(Display* d, GLXDrawable w, int* width, int* height);
+
+ protected:
+  // A new context id for `config` (the handle is the id itself: the faker only compares
+  // handles, nothing dereferences them).
+  virtual GLXContext create_context(const FbConfig& config, GLXContext share, int major,
+                                    int minor, int profile) = 0;
+  virtual void destroy_context(GLXContext c) = 0;
+  virtual void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read,
+                                    GLXContext c) = 0;
+  virtual void swap(Display* d, GLXDrawable drawable) = 0;
+  virtual void finish() = 0;
+
+  const FbConfig& config_of(GLXFBConfig c) const {
+    const FbConfig* f = configs_.find(c);
+    return f ? *f : configs_.richest();
+  }
+
+  FbConfigs configs_;
+  Display* cur_dpy_ = nullptr;
+  GLXDrawable cur_draw_ = 0, cur_read_ = 0;
+  GLXContext cur_ctx_ = nullptr;
+
+ private:
+  static GlxFrontend* self(void* s) { return static_cast<GlxFrontend*>(s); }
+  void make_current(Display* d, GLXDrawable w, GLXDrawable r, GLXContext c);
+  static int visual_id(Display* d);
+};
+
+}  // namespace tessera::pack

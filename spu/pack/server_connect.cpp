@@ -1,0 +1,85 @@
+#include "server_connect.h"
+
+#include <chrono>
+
+#include "tessera/net/address.h"
+#include "tessera/net/transport.h"
+
+namespace tessera::pack {
+
+bool open_server_stream(const std::string& where, const std::string& secret_file,
+                        const std::string& compress, const std::string& client_name,
+                        ServerStream* out, std::string* error) {
+  auto addr = net::parse_address(where);
+  if (!addr) {
+    *error = "server '" + where + "': " + addr.status().message();
+    return false;
+  }
+  auto transport = net::connect_transport(addr.value(), std::chrono::milliseconds(10000));
+  if (!transport) {
+    *error = "cannot reach the server '" + where + "': " + transport.status().message();
+    return false;
+  }
+  out->conn = std::make_unique<net::Connection>(std::move(transport.value()));
+  out->has_server = addr.value().kind == net::TransportKind::kTcp ||
+                    addr.value().kind == net::TransportKind::kUnix;
+  if (!out->has_server) {
+    out->info.vendor = "Tessera";
+    out->info.renderer = "Tessera recording (no server)";
+    out->info.version = "2.1";
+    out->info.shading_language_version = "1.20";
+    return true;
+  }
+  std::vector<std::byte> secret;
+  if (!secret_file.empty()) {
+    auto s = net::read_secret_file(secret_file);
+    if (!s) {
+      *error = s.status().message();
+      return false;
+    }
+    secret = std::move(s.value());
+  }
+  bool zstd = compress == "on" || (compress == "auto" && !out->conn->is_local());
+  auto welcome = net::client_handshake(*out->conn, secret, client_name, zstd);
+  if (!welcome) {
+    *error = "handshake with '" + where + "' failed: " + welcome.status().message();
+    return false;
+  }
+  out->info = std::move(welcome.value());
+  return true;
+}
+
+}  // namespace tessera::pack
+
+#include <cstring>
+
+#include "tessera/log.h"
+
+namespace tessera::pack {
+
+bool wait_for_reply(net::Connection& conn, std::uint64_t id, net::Message* reply,
+                    std::span<const std::byte>* payload, std::string* error,
+                    bool (*expected)(void* ctx, std::uint64_t got), void* ctx) {
+  for (;;) {
+    net::Status s = conn.receive(*reply);
+    if (!s.is_ok()) {
+      *error = s.message();
+      return false;
+    }
+    if (reply->type == net::MessageType::kError) {
+      log_error("the server reported: " + std::string(reply->text()));
+      continue;
+    }
+    if (reply->type != net::MessageType::kReply || reply->bytes().size() < 8) continue;
+    std::uint64_t got = 0;
+    std::memcpy(&got, reply->bytes().data(), 8);
+    if (got == id) {
+      *payload = reply->bytes().subspan(8);
+      return true;
+    }
+    if (!expected || !expected(ctx, got))
+      log_warn("reply " + std::to_string(got) + " while waiting for " + std::to_string(id));
+  }
+}
+
+}  // namespace tessera::pack

@@ -1,0 +1,39 @@
+#pragma once
+
+// Opening the stream to one server: the address, the transport, and for a real server the
+// handshake (secret, compression, the server's strings and limits).
+
+#include <memory>
+#include <string>
+
+#include "tessera/net/connection.h"
+#include "tessera/net/handshake.h"
+
+namespace tessera::pack {
+
+struct ServerStream {
+  std::unique_ptr<net::Connection> conn;
+  bool has_server = false;  // false for a recording (file:) or null:, which never answer
+  net::ServerInfo info;
+};
+
+// `compress`: auto (only off this machine), on, off. On failure returns false and says why,
+// naming the address.
+bool open_server_stream(const std::string& where, const std::string& secret_file,
+                        const std::string& compress, const std::string& client_name,
+                        ServerStream* out, std::string* error);
+
+}  // namespace tessera::pack
+
+namespace tessera::pack {
+
+// Receives until the REPLY to request `id` arrives; `reply` then holds it and `payload` its
+// results (after the id). Errors the server reports are logged and skipped; replies to
+// other ids are skipped, quietly when `expected(id)` says they were given up on (pipelined
+// swaps), else with a warning. False when the connection fails (`error` says how).
+bool wait_for_reply(net::Connection& conn, std::uint64_t id, net::Message* reply,
+                    std::span<const std::byte>* payload, std::string* error,
+                    bool (*expected)(void* ctx, std::uint64_t got) = nullptr,
+                    void* ctx = nullptr);
+
+}  // namespace tessera::pack

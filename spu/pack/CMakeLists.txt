@@ -1,6 +1,12 @@
-tessera_add_spu(pack pack_spu.cpp glx_frontend.cpp server_connect.cpp client_arrays.cpp fb_configs.cpp pixel_commands.cpp ${TESSERA_GEN_DIR}/pack_functions.cpp)
+# The application side of a stream, shared by pack (one server) and tilesort (a wall): the
+# generated encoders, client arrays, pixel transfer, GLX answers, opening a server stream.
+add_library(tessera_pack_client STATIC client_side.cpp glx_frontend.cpp server_connect.cpp
+            client_arrays.cpp fb_configs.cpp pixel_commands.cpp ${TESSERA_GEN_DIR}/pack_functions.cpp)
 set_source_files_properties(${TESSERA_GEN_DIR}/pack_functions.cpp PROPERTIES GENERATED TRUE)
-add_dependencies(packspu tessera_generated)
-target_include_directories(packspu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(packspu PRIVATE tessera_packer tessera_net X11::X11)
-target_link_libraries(packspu PRIVATE tessera_local_glx)
+add_dependencies(tessera_pack_client tessera_generated)
+target_include_directories(tessera_pack_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tessera_pack_client PUBLIC tessera_spu tessera_packer tessera_net X11::X11
+                                                 tessera_local_glx)
+
+tessera_add_spu(pack pack_spu.cpp)
+target_link_libraries(packspu PRIVATE tessera_pack_client)

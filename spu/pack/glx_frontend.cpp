@@ -107,14 +107,13 @@ void GlxFrontend::install_glx(DispatchTable& t) {
   t.glXCreateWindow = {
       [](void*, Display*, GLXFBConfig, Window w, const int*) -> GLXWindow { return w; }, this};
   t.glXDestroyWindow = {[](void*, Display*, GLXWindow) {}, this};
-  t.glXQueryDrawable = {[](void*, Display* d, GLXDrawable w, int attr, unsigned int* v) {
-                          int width, height;
-                          drawable_size(d, w, &width, &height);
-                          *v = attr == kGLX_WIDTH    ? unsigned(width)
-                               : attr == kGLX_HEIGHT ? unsigned(height)
-                                                     : 0;
-                        },
-                        this};
+  t.glXQueryDrawable = {
+      [](void*, Display* d, GLXDrawable w, int attr, unsigned int* v) {
+        int width, height;
+        drawable_size(d, w, &width, &height);
+        *v = attr == kGLX_WIDTH ? unsigned(width) : attr == kGLX_HEIGHT ? unsigned(height) : 0;
+      },
+      this};
 }
 
 }  // namespace tessera::pack

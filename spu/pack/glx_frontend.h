@@ -27,8 +27,8 @@ class GlxFrontend {
  protected:
   // A new context id for `config` (the handle is the id itself: the faker only compares
   // handles, nothing dereferences them).
-  virtual GLXContext create_context(const FbConfig& config, GLXContext share, int major,
-                                    int minor, int profile) = 0;
+  virtual GLXContext create_context(const FbConfig& config, GLXContext share, int major, int minor,
+                                    int profile) = 0;
   virtual void destroy_context(GLXContext c) = 0;
   virtual void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read,
                                     GLXContext c) = 0;

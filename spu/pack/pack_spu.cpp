@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "client_arrays.h"
+#include "client_side.h"
 #include "glx_frontend.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
@@ -72,6 +73,14 @@ class PackSpu : public Spu, public PackTarget, public GlxFrontend {
     }
   }
 
+  // For perf: what went to the server and came back.
+  void connections(std::vector<ConnectionCounters>* out) const override {
+    if (!conn_) return;
+    net::ConnectionStats s = conn_->stats();
+    out->push_back({conn_->peer(), s.messages_sent, s.messages_received, s.bytes_sent_raw,
+                    s.bytes_sent_wire, s.bytes_received_raw, s.bytes_received_wire});
+  }
+
   std::uint64_t next_request_id() override { return ++request_id_; }
 
   ReplyReader round_trip(std::uint64_t id, const char* command) override {
@@ -99,48 +108,7 @@ class PackSpu : public Spu, public PackTarget, public GlxFrontend {
                             return reinterpret_cast<const GLubyte*>(ext[i].c_str());
                           },
                           this};
-    // The client owns object names (DESIGN decision 7): no round trip, and every server of a
-    // wall will use the same names. The compatibility profile accepts names it did not hand
-    // out itself.
-    table.glGenLists = {[](void* s, GLsizei n) -> GLuint {
-                          if (n <= 0) return 0;
-                          GLuint first = self(s)->next_list_;
-                          self(s)->next_list_ += static_cast<GLuint>(n);
-                          return first;
-                        },
-                        this};
-    table.glGenTextures = {[](void* s, GLsizei n, GLuint* out) {
-                             for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->next_texture_++;
-                           },
-                           this};
-    table.glGenBuffers = {[](void* s, GLsizei n, GLuint* out) {
-                            for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->next_buffer_++;
-                          },
-                          this};
-    // The strings go as one block of NUL-terminated strings (crShaderSource).
-    table.glShaderSource = {[](void* s, GLuint shader, GLsizei count, const GLchar* const* strings,
-                               const GLint* lengths) {
-                              std::string joined;
-                              for (GLsizei i = 0; strings && i < count; ++i) {
-                                if (!strings[i]) continue;
-                                if (lengths && lengths[i] >= 0)
-                                  joined.append(strings[i], static_cast<std::size_t>(lengths[i]));
-                                else
-                                  joined.append(strings[i]);
-                                joined.push_back('\0');
-                              }
-                              packer::pack_crShaderSource(self(s)->packer_, shader, count,
-                                                          static_cast<GLsizei>(joined.size()),
-                                                          joined.data());
-                            },
-                            this};
-    // A callback is a pointer into this process: it stays here. The server's debug messages
-    // do not come back over the stream yet, so it is never called; glGetError still reports
-    // the server's errors.
-    auto keep_callback = [](void*, GLDEBUGPROC, const void*) {};
-    table.glDebugMessageCallback = {keep_callback, this};
-    table.glDebugMessageCallbackARB = {keep_callback, this};
-    table.glDebugMessageCallbackKHR = {keep_callback, this};
+    install_client_side(table, this, &names_);
     table.glFlush = {[](void* s) {
                        packer::pack_glFlush(self(s)->packer_);
                        self(s)->packer_.flush();
@@ -196,9 +164,7 @@ class PackSpu : public Spu, public PackTarget, public GlxFrontend {
     return reinterpret_cast<GLXContext>(static_cast<std::uintptr_t>(id));
   }
 
-  void destroy_context(GLXContext c) override {
-    packer::pack_crDestroyContext(packer_, ctx_id(c));
-  }
+  void destroy_context(GLXContext c) override { packer::pack_crDestroyContext(packer_, ctx_id(c)); }
 
   ServerWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
     ServerWindow& w = windows_[drawable];
@@ -218,8 +184,7 @@ class PackSpu : public Spu, public PackTarget, public GlxFrontend {
     return w;
   }
 
-  void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read,
-                            GLXContext c) override {
+  void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c) override {
     if (!c) {
       packer::pack_crMakeCurrent(packer_, 0, 0, 0);
     } else {
@@ -258,7 +223,7 @@ class PackSpu : public Spu, public PackTarget, public GlxFrontend {
   std::uint64_t request_id_ = 0;
   net::Message reply_;
   GLuint next_ctx_ = 0, next_window_ = 0;
-  GLuint next_list_ = 1, next_texture_ = 1, next_buffer_ = 1;
+  ClientNames names_;
   std::vector<std::string> extension_list_;
   ClientArrays arrays_;
   PixelState pixels_;

@@ -33,7 +33,6 @@ namespace tessera::pack {
 // swaps), else with a warning. False when the connection fails (`error` says how).
 bool wait_for_reply(net::Connection& conn, std::uint64_t id, net::Message* reply,
                     std::span<const std::byte>* payload, std::string* error,
-                    bool (*expected)(void* ctx, std::uint64_t got) = nullptr,
-                    void* ctx = nullptr);
+                    bool (*expected)(void* ctx, std::uint64_t got) = nullptr, void* ctx = nullptr);
 
 }  // namespace tessera::pack

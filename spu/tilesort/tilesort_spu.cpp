@@ -1,0 +1,1867 @@
+// tilesort: one program's stream split across the servers of a tiled wall (sort-first).
+// Every tile has its own connection and server window of the tile's size; a server draws
+// its tiles by a viewport offset, so fixed-function and shader transforms come out alike.
+// State goes to every server; geometry only where its bounds land; textures, buffer objects
+// and display lists are kept here and sent to a server when it first draws with them. See
+// docs/architecture.md ("The wall") for what is broadcast and what is sorted.
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "bounds.h"
+#include "client_arrays.h"
+#include "client_side.h"
+#include "glx_frontend.h"
+#include "pack_functions.h"
+#include "pixel_commands.h"
+#include "retained.h"
+#include "router.h"
+#include "server_connect.h"
+#include "strip.h"
+#include "sync_wrap.h"
+#include "tessera/log.h"
+#include "tessera/packer/generated.h"
+#include "tessera/spu/spu.h"
+#include "tiles.h"
+
+namespace tessera::tilesort {
+namespace {
+
+using packer::ReplyReader;
+
+// GL tokens used here.
+constexpr GLenum kGL_COMPILE_AND_EXECUTE = 0x1301, kGL_COMPILE = 0x1300;
+constexpr GLenum kGL_VIEWPORT = 0x0BA2, kGL_SCISSOR_BOX = 0x0C10;
+constexpr GLenum kGL_TEXTURE0 = 0x84C0;
+constexpr GLenum kGL_ARRAY_BUFFER = 0x8892, kGL_ELEMENT_ARRAY_BUFFER = 0x8893;
+constexpr GLenum kGL_VERTEX_ARRAY = 0x8074;
+constexpr GLenum kGL_FRAMEBUFFER = 0x8D40, kGL_READ_FRAMEBUFFER = 0x8CA8,
+                 kGL_DRAW_FRAMEBUFFER = 0x8CA9;
+constexpr GLenum kGL_TEXTURE_CUBE_MAP = 0x8513, kGL_CUBE_FACE_FIRST = 0x8515,
+                 kGL_CUBE_FACE_LAST = 0x851A;
+constexpr GLenum kGL_OBJECT_BBOX_CR = 0x8AF3, kGL_DEFAULT_BBOX_CR = 0x8AF1,
+                 kGL_SCREEN_BBOX_CR = 0x8AF2;
+constexpr GLenum kGL_MURAL_SIZE_CR = 0x8AF5, kGL_NUM_SERVERS_CR = 0x8AF6, kGL_NUM_TILES_CR = 0x8AF7,
+                 kGL_TILE_BOUNDS_CR = 0x8AF8;
+constexpr GLenum kGL_FLOAT = 0x1406, kGL_RGBA = 0x1908, kGL_COLOR = 0x1800;
+// Lists' stripped forms live this far above the program's own names.
+constexpr GLuint kStrippedBase = 0x40000000u;
+
+GLuint stripped_name(GLuint list) {
+  return list + kStrippedBase;
+}
+
+bool is_proxy(GLenum target) {
+  return target == 0x8063 || target == 0x8064 || target == 0x8070 || target == 0x851B ||
+         target == 0x8C19 || target == 0x8C1B || target == 0x84F7 || target == 0x900B;
+}
+
+GLenum base_target(GLenum target) {
+  return target >= kGL_CUBE_FACE_FIRST && target <= kGL_CUBE_FACE_LAST ? kGL_TEXTURE_CUBE_MAP
+                                                                       : target;
+}
+
+// What a context knows that bounds, tiles and local answers need.
+struct ContextState {
+  bool started = false;
+  MatrixState matrices;
+  GLint viewport[4] = {0, 0, 0, 0};
+  GLint scissor[4] = {0, 0, 0, 0};
+  GLuint draw_fbo = 0, read_fbo = 0;
+  GLenum active_texture = kGL_TEXTURE0;
+  std::map<std::pair<GLenum, GLenum>, GLuint> textures;  // (unit, target) -> name
+  GLuint array_buffer = 0, element_buffer = 0, vertex_array_object = 0;
+  struct {
+    bool enabled = false;
+    GLuint buffer = 0;
+    GLint size = 4;
+    GLenum type = kGL_FLOAT;
+    GLsizei stride = 0;
+    std::uintptr_t offset = 0;
+  } vertex;
+  GLuint program = 0;
+  float point_size = 1, line_width = 1;
+  bool bbox_set = false;
+  Box bbox;
+};
+
+class OneServerSink : public packer::Sink {
+ public:
+  explicit OneServerSink(Router* r) : router_(r) {}
+  void send_commands(std::span<const std::span<const std::byte>> parts) override {
+    for (auto p : parts) router_->append(server, p, traffic);
+  }
+  int server = 0;
+  Traffic traffic = Traffic::kState;
+
+ private:
+  Router* router_;
+};
+
+struct Options {
+  std::string bucket, swap, stats_file;
+  int frames_ahead = 1;
+};
+
+class TilesortSpu : public Spu,
+                    public pack::PackTarget,
+                    public pack::GlxFrontend,
+                    public SyncRouting {
+ public:
+  TilesortSpu(Layout layout, std::vector<ServerLink> links, std::vector<net::ServerInfo> infos,
+              Options options)
+      : layout_(std::move(layout)),
+        links_(std::move(links)),
+        infos_(std::move(infos)),
+        options_(std::move(options)),
+        router_(&links_),
+        packer_(router_),
+        one_sink_(&router_),
+        one_(one_sink_),
+        replies_(links_.size()),
+        tex_have_(links_.size()),
+        buf_have_(links_.size()),
+        list_have_(links_.size()),
+        stripped_have_(links_.size()),
+        pending_finish_(links_.size()) {
+    PackTarget::packer_ = &packer_;
+    grid_ = options_.bucket == "uniform_grid";
+    broadcast_ = options_.bucket == "broadcast";
+    pipelined_ = options_.swap == "pipelined";
+    merge_info();
+    refuser_.fill(table);
+    pack::install_generated(table, this);
+    pack::install_client_side(table, this, &names_);
+    pack::install_pixel_commands(table, this, &pixels_);
+    arrays_.install(table, &table, &packer_);
+    install_glx(table);
+    sync_.wrap(table, this);
+    next_ = table;
+    install_strings();
+    install_state();
+    install_geometry();
+    install_objects();
+    install_pixels();
+    install_frames();
+  }
+  ~TilesortSpu() override { shutdown(); }
+
+  void shutdown() override {
+    if (done_) return;
+    done_ = true;
+    packer_.flush();
+    router_.flush_all();
+    for (ServerLink& l : links_) {
+      if (!l.conn) continue;
+      (void)l.conn->send(net::MessageType::kBye, std::span<const std::byte>());
+      l.conn->close_gracefully();
+    }
+    write_stats();
+  }
+
+  // PackTarget
+  std::uint64_t next_request_id() override { return ++request_id_; }
+  ReplyReader round_trip(std::uint64_t id, const char* command) override {
+    packer_.flush();
+    if (sync_all_) {
+      // Every server was asked; all must answer, and the first one's answer is returned.
+      router_.flush_all();
+      for (std::size_t s = 1; s < links_.size(); ++s) {
+        std::span<const std::byte> ignored;
+        wait(int(s), id, command, &ignored);
+      }
+      std::span<const std::byte> payload;
+      if (!wait(0, id, command, &payload)) return ReplyReader::none(command);
+      return ReplyReader(payload, command);
+    }
+    router_.flush(sync_server_);
+    std::span<const std::byte> payload;
+    if (!wait(sync_server_, id, command, &payload)) return ReplyReader::none(command);
+    return ReplyReader(payload, command);
+  }
+
+  // SyncRouting
+  void before_sync(std::size_t slot) override {
+    const char* name = kCommands[slot].name;
+    bool query = std::strncmp(name, "glGet", 5) == 0 || std::strncmp(name, "glIs", 4) == 0 ||
+                 std::strcmp(name, "glReadPixels") == 0 ||
+                 std::strcmp(name, "glAreTexturesResident") == 0 ||
+                 std::strcmp(name, "glCheckFramebufferStatus") == 0;
+    flush_state();
+    saved_record_ = recording_;
+    router_.record_into(nullptr);
+    if (query) {
+      // Queries of objects are answered by server 0, which must have them.
+      ensure_bound_objects(0);
+      sync_server_ = 0;
+      router_.to_one(0, Traffic::kState);
+    } else {
+      sync_all_ = true;
+      router_.to_all(Traffic::kState);
+    }
+  }
+  void after_sync(std::size_t) override {
+    packer_.flush();
+    sync_all_ = false;
+    router_.to_all(Traffic::kState);
+    router_.record_into(saved_record_);
+  }
+
+ private:
+  static TilesortSpu* self(void* s) { return static_cast<TilesortSpu*>(s); }
+  ContextState& cs() { return *cur_; }
+
+  bool wait(int s, std::uint64_t id, const char* command, std::span<const std::byte>* payload) {
+    ServerLink& l = links_[std::size_t(s)];
+    if (!l.conn || l.broken) return false;
+    std::string error;
+    auto expected = [](void* ctx, std::uint64_t got) {
+      auto* pending = static_cast<std::vector<std::uint64_t>*>(ctx);
+      for (auto it = pending->begin(); it != pending->end(); ++it) {
+        if (*it == got) {
+          pending->erase(it);
+          return true;
+        }
+      }
+      return false;
+    };
+    if (!pack::wait_for_reply(*l.conn, id, &replies_[std::size_t(s)], payload, &error, expected,
+                              &pending_finish_[std::size_t(s)])) {
+      log_error(std::string("tilesort: ") + command + ": no reply from server " +
+                std::to_string(s) + " (" + l.address + "): " + error);
+      l.broken = true;
+      return false;
+    }
+    return true;
+  }
+
+  // Everything encoded so far is state: it goes to every server (or into the record being
+  // made).
+  void flush_state() {
+    if (!packer_.empty()) {
+      router_.to_all(Traffic::kState);
+      packer_.flush();
+    }
+  }
+
+  template <class F>
+  void emit_to(int s, Traffic t, F&& f) {
+    one_sink_.server = s;
+    one_sink_.traffic = t;
+    f(one_);
+    one_.flush();
+  }
+
+  // ---- strings and limits: the intersection over the servers ----
+  void merge_info() {
+    info_ = infos_.empty() ? net::ServerInfo{} : infos_[0];
+    std::vector<std::string> common = split(info_.extensions);
+    for (std::size_t s = 1; s < infos_.size(); ++s) {
+      std::vector<std::string> theirs = split(infos_[s].extensions);
+      std::vector<std::string> keep;
+      for (const std::string& e : common)
+        if (std::find(theirs.begin(), theirs.end(), e) != theirs.end()) keep.push_back(e);
+      common = std::move(keep);
+    }
+    extensions_ = common;
+    info_.extensions.clear();
+    for (const std::string& e : common)
+      info_.extensions += (info_.extensions.empty() ? "" : " ") + e;
+  }
+  static std::vector<std::string> split(const std::string& s) {
+    std::vector<std::string> out;
+    std::size_t at = 0;
+    while (at < s.size()) {
+      std::size_t end = s.find(' ', at);
+      if (end == std::string::npos) end = s.size();
+      if (end > at) out.push_back(s.substr(at, end - at));
+      at = end + 1;
+    }
+    return out;
+  }
+
+  void install_strings() {
+    table.glGetString = {[](void* s, GLenum name) -> const GLubyte* {
+                           const net::ServerInfo& i = self(s)->info_;
+                           const std::string* v = name == 0x1F00   ? &i.vendor
+                                                  : name == 0x1F01 ? &i.renderer
+                                                  : name == 0x1F02 ? &i.version
+                                                  : name == 0x1F03 ? &i.extensions
+                                                  : name == 0x8B8C ? &i.shading_language_version
+                                                                   : nullptr;
+                           return v ? reinterpret_cast<const GLubyte*>(v->c_str()) : nullptr;
+                         },
+                         this};
+    table.glGetStringi = {[](void* s, GLenum name, GLuint i) -> const GLubyte* {
+                            auto& ext = self(s)->extensions_;
+                            if (name != 0x1F03 || i >= ext.size()) return nullptr;
+                            return reinterpret_cast<const GLubyte*>(ext[i].c_str());
+                          },
+                          this};
+    table.glGetChromiumParametervCR = {
+        [](void* s, GLenum target, GLuint index, GLenum type, GLsizei count, void* values) {
+          self(s)->chromium_query(target, index, type, count, values);
+        },
+        this};
+  }
+
+  void chromium_query(GLenum target, GLuint index, GLenum, GLsizei count, void* values) {
+    std::vector<GLint> v;
+    const auto& tiles = layout_.tiles();
+    if (target == kGL_MURAL_SIZE_CR) v = {layout_.mural_width(), layout_.mural_height()};
+    if (target == kGL_NUM_SERVERS_CR) v = {GLint(server_count_)};
+    if (target == kGL_NUM_TILES_CR) v = {GLint(tiles.size())};
+    if (target == kGL_TILE_BOUNDS_CR && index < tiles.size()) {
+      const Tile& t = tiles[index];
+      v = {t.server, t.x, t.y, t.width, t.height};
+    }
+    if (v.empty() || !values) return;
+    std::memcpy(values, v.data(),
+                sizeof(GLint) * std::min<std::size_t>(v.size(), std::size_t(count)));
+  }
+
+  // ---- viewport, scissor and raster position: offset per tile ----
+  double scale_x() const { return app_w_ > 0 ? double(layout_.mural_width()) / app_w_ : 1; }
+  double scale_y() const { return app_h_ > 0 ? double(layout_.mural_height()) / app_h_ : 1; }
+
+  // A window rectangle of the program as the rectangle of tile `s`'s server window.
+  void to_tile(int s, const GLint in[4], GLint out[4]) const {
+    if (cur_->draw_fbo) {
+      std::memcpy(out, in, sizeof(GLint) * 4);
+      return;
+    }
+    const Tile& t = layout_.tiles()[std::size_t(s)];
+    double sx = scale_x(), sy = scale_y();
+    out[0] = GLint(std::lround(in[0] * sx)) - t.gl.x;
+    out[1] = GLint(std::lround(in[1] * sy)) - t.gl.y;
+    out[2] = GLint(std::lround(in[2] * sx));
+    out[3] = GLint(std::lround(in[3] * sy));
+  }
+
+  void emit_viewports() {
+    if (recording_) return;
+    flush_state();
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      GLint v[4], sc[4];
+      to_tile(int(s), cur_->viewport, v);
+      to_tile(int(s), cur_->scissor, sc);
+      emit_to(int(s), Traffic::kState, [&](packer::Packer& p) {
+        packer::pack_glViewport(p, v[0], v[1], v[2], v[3]);
+        packer::pack_glScissor(p, sc[0], sc[1], sc[2], sc[3]);
+      });
+    }
+  }
+
+  void window_pos(double x, double y, double z) {
+    flush_state();
+    if (recording_) {
+      packer::pack_glWindowPos3f(packer_, GLfloat(x), GLfloat(y), GLfloat(z));
+      return;
+    }
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      const Tile& t = layout_.tiles()[s];
+      double ox = cur_->draw_fbo ? 0 : t.gl.x, oy = cur_->draw_fbo ? 0 : t.gl.y;
+      double sx = cur_->draw_fbo ? 1 : scale_x(), sy = cur_->draw_fbo ? 1 : scale_y();
+      emit_to(int(s), Traffic::kState, [&](packer::Packer& p) {
+        packer::pack_glWindowPos3f(p, GLfloat(x * sx - ox), GLfloat(y * sy - oy), GLfloat(z));
+      });
+    }
+  }
+
+  bool local_query(GLenum pname, GLint* out) {
+    if (pname == kGL_VIEWPORT) {
+      std::memcpy(out, cur_->viewport, sizeof(GLint) * 4);
+      return true;
+    }
+    if (pname == kGL_SCISSOR_BOX) {
+      std::memcpy(out, cur_->scissor, sizeof(GLint) * 4);
+      return true;
+    }
+    return false;
+  }
+
+  void install_state() {
+    DispatchTable& t = table;
+    t.glViewport = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h) {
+                      ContextState& c = self(s)->cs();
+                      GLint v[4] = {x, y, w, h};
+                      std::memcpy(c.viewport, v, sizeof v);
+                      self(s)->emit_viewports();
+                    },
+                    this};
+    t.glScissor = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h) {
+                     ContextState& c = self(s)->cs();
+                     GLint v[4] = {x, y, w, h};
+                     std::memcpy(c.scissor, v, sizeof v);
+                     self(s)->emit_viewports();
+                   },
+                   this};
+    t.glGetIntegerv = {[](void* s, GLenum pname, GLint* v) {
+                         if (!self(s)->local_query(pname, v))
+                           self(s)->next_.glGetIntegerv(pname, v);
+                       },
+                       this};
+    t.glGetFloatv = {[](void* s, GLenum pname, GLfloat* v) {
+                       GLint i[4];
+                       if (!self(s)->local_query(pname, i))
+                         return self(s)->next_.glGetFloatv(pname, v);
+                       for (int k = 0; k < 4; ++k) v[k] = GLfloat(i[k]);
+                     },
+                     this};
+    t.glGetDoublev = {[](void* s, GLenum pname, GLdouble* v) {
+                        GLint i[4];
+                        if (!self(s)->local_query(pname, i))
+                          return self(s)->next_.glGetDoublev(pname, v);
+                        for (int k = 0; k < 4; ++k) v[k] = i[k];
+                      },
+                      this};
+    t.glGetBooleanv = {[](void* s, GLenum pname, GLboolean* v) {
+                         GLint i[4];
+                         if (!self(s)->local_query(pname, i))
+                           return self(s)->next_.glGetBooleanv(pname, v);
+                         for (int k = 0; k < 4; ++k) v[k] = i[k] != 0;
+                       },
+                       this};
+#define TS_WINDOW_POS2(name, T) \
+  t.name = {[](void* s, T x, T y) { self(s)->window_pos(double(x), double(y), 0); }, this};
+#define TS_WINDOW_POS2V(name, T) \
+  t.name = {[](void* s, const T* v) { self(s)->window_pos(double(v[0]), double(v[1]), 0); }, this};
+#define TS_WINDOW_POS3(name, T)                                                                   \
+  t.name = {[](void* s, T x, T y, T z) { self(s)->window_pos(double(x), double(y), double(z)); }, \
+            this};
+#define TS_WINDOW_POS3V(name, T)                                                                  \
+  t.name = {                                                                                      \
+      [](void* s, const T* v) { self(s)->window_pos(double(v[0]), double(v[1]), double(v[2])); }, \
+      this};
+#define TS_WINDOW_POS_ALL(suffix)                   \
+  TS_WINDOW_POS2(glWindowPos2d##suffix, GLdouble)   \
+  TS_WINDOW_POS2(glWindowPos2f##suffix, GLfloat)    \
+  TS_WINDOW_POS2(glWindowPos2i##suffix, GLint)      \
+  TS_WINDOW_POS2(glWindowPos2s##suffix, GLshort)    \
+  TS_WINDOW_POS2V(glWindowPos2dv##suffix, GLdouble) \
+  TS_WINDOW_POS2V(glWindowPos2fv##suffix, GLfloat)  \
+  TS_WINDOW_POS2V(glWindowPos2iv##suffix, GLint)    \
+  TS_WINDOW_POS2V(glWindowPos2sv##suffix, GLshort)  \
+  TS_WINDOW_POS3(glWindowPos3d##suffix, GLdouble)   \
+  TS_WINDOW_POS3(glWindowPos3f##suffix, GLfloat)    \
+  TS_WINDOW_POS3(glWindowPos3i##suffix, GLint)      \
+  TS_WINDOW_POS3(glWindowPos3s##suffix, GLshort)    \
+  TS_WINDOW_POS3V(glWindowPos3dv##suffix, GLdouble) \
+  TS_WINDOW_POS3V(glWindowPos3fv##suffix, GLfloat)  \
+  TS_WINDOW_POS3V(glWindowPos3iv##suffix, GLint)    \
+  TS_WINDOW_POS3V(glWindowPos3sv##suffix, GLshort)
+    TS_WINDOW_POS_ALL()
+    TS_WINDOW_POS_ALL(ARB)
+#undef TS_WINDOW_POS_ALL
+#undef TS_WINDOW_POS2
+#undef TS_WINDOW_POS2V
+#undef TS_WINDOW_POS3
+#undef TS_WINDOW_POS3V
+    t.glBindFramebuffer = {
+        [](void* s, GLenum target, GLuint fb) { self(s)->bind_framebuffer(target, fb, false); },
+        this};
+    t.glBindFramebufferEXT = {
+        [](void* s, GLenum target, GLuint fb) { self(s)->bind_framebuffer(target, fb, true); },
+        this};
+    t.glUseProgram = {[](void* s, GLuint p) {
+                        if (!self(s)->recording_) self(s)->cs().program = p;
+                        self(s)->next_.glUseProgram(p);
+                      },
+                      this};
+    t.glUseProgramObjectARB = {[](void* s, GLhandleARB p) {
+                                 if (!self(s)->recording_) self(s)->cs().program = GLuint(p);
+                                 self(s)->next_.glUseProgramObjectARB(p);
+                               },
+                               this};
+    t.glPointSize = {[](void* s, GLfloat v) {
+                       self(s)->cs().point_size = v;
+                       self(s)->next_.glPointSize(v);
+                     },
+                     this};
+    t.glLineWidth = {[](void* s, GLfloat v) {
+                       self(s)->cs().line_width = v;
+                       self(s)->next_.glLineWidth(v);
+                     },
+                     this};
+    t.glChromiumParametervCR = {
+        [](void* s, GLenum target, GLenum type, GLsizei count, const void* values) {
+          self(s)->chromium_parameter(target, type, count, values);
+        },
+        this};
+    install_matrices();
+  }
+
+  void bind_framebuffer(GLenum target, GLuint fb, bool ext) {
+    ContextState& c = cs();
+    bool was = c.draw_fbo != 0;
+    if (target == kGL_FRAMEBUFFER || target == kGL_DRAW_FRAMEBUFFER) c.draw_fbo = fb;
+    if (target == kGL_FRAMEBUFFER || target == kGL_READ_FRAMEBUFFER) c.read_fbo = fb;
+    if (ext)
+      next_.glBindFramebufferEXT(target, fb);
+    else
+      next_.glBindFramebuffer(target, fb);
+    // Into a framebuffer object nothing is tiled: every server renders it whole.
+    if (was != (c.draw_fbo != 0)) emit_viewports();
+  }
+
+  void chromium_parameter(GLenum target, GLenum type, GLsizei count, const void* values) {
+    ContextState& c = cs();
+    if (target == kGL_OBJECT_BBOX_CR && type == kGL_FLOAT && count >= 6 && values) {
+      const GLfloat* v = static_cast<const GLfloat*>(values);
+      c.bbox = Box{};
+      c.bbox.add(v[0], v[1], v[2]);
+      c.bbox.add(v[3], v[4], v[5]);
+      c.bbox_set = true;
+      return;
+    }
+    if (target == kGL_DEFAULT_BBOX_CR) {
+      c.bbox_set = false;
+      return;
+    }
+    if (target == kGL_SCREEN_BBOX_CR) {
+      log_warn_once("glChromiumParametervCR(GL_SCREEN_BBOX_CR) is not used by tilesort yet");
+      return;
+    }
+    next_.glChromiumParametervCR(target, type, count, values);
+  }
+
+  void log_warn_once(const std::string& what) {
+    if (warned_.insert(what).second) log_warn("tilesort: " + what);
+  }
+
+  // ---- matrices, tracked for bounds (and recorded into lists being compiled) ----
+  void matrix_op(ListItem::Kind kind, const Mat4& m = identity(), GLenum mode = 0) {
+    if (recording_) {
+      cur_list_->items.push_back(ListItem{kind, Box{}, m, mode});
+      return;
+    }
+    apply_matrix_op(cur_->matrices, kind, m, mode);
+  }
+  static void apply_matrix_op(MatrixState& ms, ListItem::Kind kind, const Mat4& m, GLenum mode) {
+    switch (kind) {
+      case ListItem::kLoad:
+        ms.load(m);
+        break;
+      case ListItem::kMult:
+        ms.mult(m);
+        break;
+      case ListItem::kPush:
+        ms.push();
+        break;
+      case ListItem::kPop:
+        ms.pop();
+        break;
+      case ListItem::kMode:
+        ms.mode(mode);
+        break;
+      default:
+        break;
+    }
+  }
+  template <class T>
+  static Mat4 to_mat(const T* m, bool transpose) {
+    Mat4 r;
+    for (int i = 0; i < 16; ++i)
+      r[std::size_t(i)] = double(transpose ? m[(i % 4) * 4 + i / 4] : m[i]);
+    return r;
+  }
+
+  void install_matrices() {
+    DispatchTable& t = table;
+    t.glMatrixMode = {[](void* s, GLenum m) {
+                        self(s)->matrix_op(ListItem::kMode, identity(), m);
+                        self(s)->next_.glMatrixMode(m);
+                      },
+                      this};
+    t.glLoadIdentity = {[](void* s) {
+                          self(s)->matrix_op(ListItem::kLoad);
+                          self(s)->next_.glLoadIdentity();
+                        },
+                        this};
+    t.glPushMatrix = {[](void* s) {
+                        self(s)->matrix_op(ListItem::kPush);
+                        self(s)->next_.glPushMatrix();
+                      },
+                      this};
+    t.glPopMatrix = {[](void* s) {
+                       self(s)->matrix_op(ListItem::kPop);
+                       self(s)->next_.glPopMatrix();
+                     },
+                     this};
+#define TS_MATRIX(name, T, kind, transpose)                             \
+  t.name = {[](void* s, const T* m) {                                   \
+              self(s)->matrix_op(ListItem::kind, to_mat(m, transpose)); \
+              self(s)->next_.name(m);                                   \
+            },                                                          \
+            this};
+    TS_MATRIX(glLoadMatrixf, GLfloat, kLoad, false)
+    TS_MATRIX(glLoadMatrixd, GLdouble, kLoad, false)
+    TS_MATRIX(glMultMatrixf, GLfloat, kMult, false)
+    TS_MATRIX(glMultMatrixd, GLdouble, kMult, false)
+    TS_MATRIX(glLoadTransposeMatrixf, GLfloat, kLoad, true)
+    TS_MATRIX(glLoadTransposeMatrixd, GLdouble, kLoad, true)
+    TS_MATRIX(glMultTransposeMatrixf, GLfloat, kMult, true)
+    TS_MATRIX(glMultTransposeMatrixd, GLdouble, kMult, true)
+#undef TS_MATRIX
+#define TS_XYZ(name, T, make)                                                  \
+  t.name = {[](void* s, T x, T y, T z) {                                       \
+              self(s)->matrix_op(ListItem::kMult, MatrixState::make(x, y, z)); \
+              self(s)->next_.name(x, y, z);                                    \
+            },                                                                 \
+            this};
+    TS_XYZ(glTranslatef, GLfloat, translate)
+    TS_XYZ(glTranslated, GLdouble, translate)
+    TS_XYZ(glScalef, GLfloat, scale)
+    TS_XYZ(glScaled, GLdouble, scale)
+#undef TS_XYZ
+    t.glRotatef = {[](void* s, GLfloat a, GLfloat x, GLfloat y, GLfloat z) {
+                     self(s)->matrix_op(ListItem::kMult, MatrixState::rotate(a, x, y, z));
+                     self(s)->next_.glRotatef(a, x, y, z);
+                   },
+                   this};
+    t.glRotated = {[](void* s, GLdouble a, GLdouble x, GLdouble y, GLdouble z) {
+                     self(s)->matrix_op(ListItem::kMult, MatrixState::rotate(a, x, y, z));
+                     self(s)->next_.glRotated(a, x, y, z);
+                   },
+                   this};
+    t.glOrtho = {
+        [](void* s, GLdouble l, GLdouble r, GLdouble b, GLdouble tp, GLdouble n, GLdouble f) {
+          self(s)->matrix_op(ListItem::kMult, MatrixState::ortho(l, r, b, tp, n, f));
+          self(s)->next_.glOrtho(l, r, b, tp, n, f);
+        },
+        this};
+    t.glFrustum = {
+        [](void* s, GLdouble l, GLdouble r, GLdouble b, GLdouble tp, GLdouble n, GLdouble f) {
+          self(s)->matrix_op(ListItem::kMult, MatrixState::frustum(l, r, b, tp, n, f));
+          self(s)->next_.glFrustum(l, r, b, tp, n, f);
+        },
+        this};
+  }
+
+  // ---- geometry: bounds, then the servers whose tiles they touch ----
+  void vertex(double x, double y, double z, double w) {
+    if (w != 1.0) {
+      if (w == 0.0) {
+        prim_unknown_ = true;
+        return;
+      }
+      x /= w;
+      y /= w;
+      z /= w;
+    }
+    prim_box_.add(x, y, z);
+  }
+
+  // The window box of an object box under the current matrices and viewport, widened by
+  // what points and wide lines draw beyond their vertices.
+  WindowBox window_box(const Box& b) const {
+    const ContextState& c = *cur_;
+    double vp[4] = {double(c.viewport[0]), double(c.viewport[1]), double(c.viewport[2]),
+                    double(c.viewport[3])};
+    WindowBox wb = to_window(b, c.matrices.projection(), c.matrices.modelview(), vp);
+    double margin = std::max(c.point_size, c.line_width) * 0.5 + 1.0;
+    wb.x0 -= margin;
+    wb.y0 -= margin;
+    wb.x1 += margin;
+    wb.y1 += margin;
+    return wb;
+  }
+
+  // The servers (tiles) a draw with window box `wb` must reach.
+  std::vector<bool> destinations(const WindowBox& wb) const {
+    std::vector<bool> all(links_.size(), true);
+    if (broadcast_ || wb.all || cur_->draw_fbo) return all;
+    if (wb.none) return std::vector<bool>(links_.size(), false);
+    double sx = scale_x(), sy = scale_y();
+    int x0 = int(std::floor(wb.x0 * sx)), y0 = int(std::floor(wb.y0 * sy));
+    int x1 = int(std::ceil(wb.x1 * sx)), y1 = int(std::ceil(wb.y1 * sy));
+    return layout_.touched(Rect{x0, y0, x1 - x0, y1 - y0}, grid_);
+  }
+
+  // Where the current draw goes when its own vertices are not what bounds it.
+  WindowBox override_box() const {
+    WindowBox wb;
+    if (cur_->bbox_set) return window_box(cur_->bbox);
+    wb.all = true;
+    wb.none = false;
+    return wb;
+  }
+  bool bounds_unknowable() const {
+    return cur_->program != 0 && !cur_->bbox_set;
+  }
+
+  // Sends what is in the packer (one draw) to `dest`, and its stripped form (the current
+  // values it leaves behind) to the rest.
+  void route_block(const std::vector<bool>& dest, bool strip_others) {
+    block_.clear();
+    router_.record_into(&block_);
+    packer_.flush();
+    router_.record_into(nullptr);
+    std::vector<std::byte> stripped;
+    bool have_stripped = false;
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      if (dest[s]) {
+        ensure_bound_objects(int(s));
+        router_.append(int(s), block_, Traffic::kGeometry);
+      } else if (strip_others) {
+        if (!have_stripped) {
+          stripped = stripper_.strip(block_, &stripped_name);
+          have_stripped = true;
+        }
+        if (!stripped.empty()) router_.append(int(s), stripped, Traffic::kState);
+      }
+    }
+  }
+
+  void begin(GLenum mode) {
+    if (!recording_) flush_state();
+    prim_box_ = Box{};
+    prim_unknown_ = false;
+    next_.glBegin(mode);
+  }
+
+  void end() {
+    next_.glEnd();
+    bool unknown = prim_unknown_ || bounds_unknowable();
+    if (recording_) {
+      if (cur_->bbox_set)
+        cur_list_->items.push_back(ListItem{ListItem::kBox, cur_->bbox, {}, 0});
+      else
+        cur_list_->items.push_back(
+            ListItem{unknown ? ListItem::kUnknown : ListItem::kBox, prim_box_, {}, 0});
+      return;
+    }
+    WindowBox wb = cur_->bbox_set ? window_box(cur_->bbox)
+                   : unknown      ? override_box()
+                                  : window_box(prim_box_);
+    route_block(destinations(wb), true);
+  }
+
+  // A draw from arrays. Client arrays are expanded into Begin/End by ClientArrays, which
+  // calls back into this table, so those are routed by their vertices; arrays in buffer
+  // objects are bounded from the copy of the buffers kept here.
+  template <class F>
+  void array_draw(F&& inner, GLint first, GLsizei count, GLenum index_type, const void* indices,
+                  bool instanced) {
+    ContextState& c = cs();
+    if (c.vertex.enabled && c.vertex.buffer == 0 && c.vertex_array_object == 0 &&
+        !bounds_unknowable() && !c.bbox_set) {
+      inner();  // expanded into Begin/End through this table
+      return;
+    }
+    if (!recording_) flush_state();
+    WindowBox wb;
+    Box box;
+    if (c.bbox_set || bounds_unknowable() || instanced || !c.vertex.enabled ||
+        c.vertex_array_object != 0 || !buffer_bounds(first, count, index_type, indices, &box)) {
+      wb = override_box();
+    } else {
+      wb = window_box(box);
+      if (recording_) cur_list_->items.push_back(ListItem{ListItem::kBox, box, {}, 0});
+    }
+    if (recording_) {
+      if (wb.all) cur_list_->items.push_back(ListItem{ListItem::kUnknown, {}, {}, 0});
+      inner();
+      return;
+    }
+    inner();
+    route_block(destinations(wb), false);
+  }
+
+  // Bounds of the vertices a draw from a buffer object reads, from the copy kept here.
+  bool buffer_bounds(GLint first, GLsizei count, GLenum index_type, const void* indices, Box* box) {
+    ContextState& c = cs();
+    auto it = buffer_data_.find(c.vertex.buffer);
+    if (it == buffer_data_.end() || count <= 0) return false;
+    const std::vector<std::byte>& data = it->second;
+    int comp = c.vertex.type == kGL_FLOAT ? 4 : c.vertex.type == 0x140A ? 8 : 0;  // GL_DOUBLE
+    if (!comp || c.vertex.size < 2) return false;
+    std::size_t stride =
+        c.vertex.stride ? std::size_t(c.vertex.stride) : std::size_t(comp * c.vertex.size);
+    auto add = [&](std::uint64_t i) -> bool {
+      std::size_t at = c.vertex.offset + i * stride;
+      if (at + std::size_t(comp * c.vertex.size) > data.size()) return false;
+      double v[4] = {0, 0, 0, 1};
+      for (int k = 0; k < c.vertex.size; ++k) {
+        if (comp == 4) {
+          float f;
+          std::memcpy(&f, data.data() + at + std::size_t(k * 4), 4);
+          v[k] = f;
+        } else {
+          std::memcpy(&v[k], data.data() + at + std::size_t(k * 8), 8);
+        }
+      }
+      if (v[3] == 0) return false;
+      box->add(v[0] / v[3], v[1] / v[3], v[2] / v[3]);
+      return true;
+    };
+    if (index_type == 0) {
+      for (GLint i = first; i < first + count; ++i)
+        if (!add(std::uint64_t(i))) return false;
+      return true;
+    }
+    int isize = index_type == 0x1401 ? 1 : index_type == 0x1403 ? 2 : index_type == 0x1405 ? 4 : 0;
+    if (!isize) return false;
+    const std::byte* src = nullptr;
+    std::size_t avail = std::size_t(count) * std::size_t(isize);
+    if (c.element_buffer) {
+      auto e = buffer_data_.find(c.element_buffer);
+      std::uintptr_t off = reinterpret_cast<std::uintptr_t>(indices);
+      if (e == buffer_data_.end() || off + avail > e->second.size()) return false;
+      src = e->second.data() + off;
+    } else {
+      src = static_cast<const std::byte*>(indices);
+    }
+    if (!src) return false;
+    for (GLsizei i = 0; i < count; ++i) {
+      std::uint32_t idx = 0;
+      std::memcpy(&idx, src + std::size_t(i) * std::size_t(isize), std::size_t(isize));
+      if (!add(idx)) return false;
+    }
+    return true;
+  }
+
+  void rect(double x1, double y1, double x2, double y2) {
+    if (!recording_) flush_state();
+    Box b;
+    b.add(x1, y1, 0);
+    b.add(x2, y2, 0);
+    if (recording_) {
+      cur_list_->items.push_back(
+          ListItem{bounds_unknowable() ? ListItem::kUnknown : ListItem::kBox, b, {}, 0});
+      packer::pack_glRectd(packer_, x1, y1, x2, y2);
+      return;
+    }
+    packer::pack_glRectd(packer_, x1, y1, x2, y2);
+    route_block(destinations(bounds_unknowable() ? override_box() : window_box(b)), false);
+  }
+
+  void install_geometry() {
+    DispatchTable& t = table;
+    t.glBegin = {[](void* s, GLenum mode) { self(s)->begin(mode); }, this};
+    t.glEnd = {[](void* s) { self(s)->end(); }, this};
+#define TS_V2(name, T)                                     \
+  t.name = {[](void* s, T x, T y) {                        \
+              self(s)->vertex(double(x), double(y), 0, 1); \
+              self(s)->next_.name(x, y);                   \
+            },                                             \
+            this};
+#define TS_V3(name, T)                                             \
+  t.name = {[](void* s, T x, T y, T z) {                           \
+              self(s)->vertex(double(x), double(y), double(z), 1); \
+              self(s)->next_.name(x, y, z);                        \
+            },                                                     \
+            this};
+#define TS_V4(name, T)                                                     \
+  t.name = {[](void* s, T x, T y, T z, T w) {                              \
+              self(s)->vertex(double(x), double(y), double(z), double(w)); \
+              self(s)->next_.name(x, y, z, w);                             \
+            },                                                             \
+            this};
+#define TS_VV(name, T, n)                                                                       \
+  t.name = {[](void* s, const T* v) {                                                           \
+              self(s)->vertex(double(v[0]), double(v[1]), n > 2 ? double(v[n > 2 ? 2 : 0]) : 0, \
+                              n > 3 ? double(v[n > 3 ? 3 : 0]) : 1);                            \
+              self(s)->next_.name(v);                                                           \
+            },                                                                                  \
+            this};
+#define TS_VERTEX_TYPE(c, T) \
+  TS_V2(glVertex2##c, T)     \
+  TS_V3(glVertex3##c, T)     \
+  TS_V4(glVertex4##c, T)     \
+  TS_VV(glVertex2##c##v, T, 2) TS_VV(glVertex3##c##v, T, 3) TS_VV(glVertex4##c##v, T, 4)
+    TS_VERTEX_TYPE(d, GLdouble)
+    TS_VERTEX_TYPE(f, GLfloat)
+    TS_VERTEX_TYPE(i, GLint)
+    TS_VERTEX_TYPE(s, GLshort)
+#undef TS_VERTEX_TYPE
+#undef TS_V2
+#undef TS_V3
+#undef TS_V4
+#undef TS_VV
+#define TS_RECT(name, T)                                                                \
+  t.name = {[](void* s, T a, T b, T c, T d) {                                           \
+              self(s)->rect(double(a), double(b), double(c), double(d));                \
+            },                                                                          \
+            this};                                                                      \
+  t.name##v = {[](void* s, const T* a, const T* b) {                                    \
+                 self(s)->rect(double(a[0]), double(a[1]), double(b[0]), double(b[1])); \
+               },                                                                       \
+               this};
+    TS_RECT(glRectd, GLdouble)
+    TS_RECT(glRectf, GLfloat)
+    TS_RECT(glRecti, GLint)
+    TS_RECT(glRects, GLshort)
+#undef TS_RECT
+    t.glDrawArrays = {[](void* s, GLenum mode, GLint first, GLsizei count) {
+                        self(s)->array_draw(
+                            [&] { self(s)->next_.glDrawArrays(mode, first, count); }, first, count,
+                            0, nullptr, false);
+                      },
+                      this};
+    t.glDrawElements = {[](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix) {
+                          self(s)->array_draw(
+                              [&] { self(s)->next_.glDrawElements(mode, count, type, ix); }, 0,
+                              count, type, ix, false);
+                        },
+                        this};
+    t.glDrawRangeElements = {
+        [](void* s, GLenum mode, GLuint lo, GLuint hi, GLsizei count, GLenum type, const void* ix) {
+          self(s)->array_draw(
+              [&] { self(s)->next_.glDrawRangeElements(mode, lo, hi, count, type, ix); }, 0, count,
+              type, ix, false);
+        },
+        this};
+    t.glDrawArraysInstanced = {
+        [](void* s, GLenum mode, GLint first, GLsizei count, GLsizei n) {
+          self(s)->array_draw([&] { self(s)->next_.glDrawArraysInstanced(mode, first, count, n); },
+                              first, count, 0, nullptr, true);
+        },
+        this};
+    t.glDrawElementsInstanced = {
+        [](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix, GLsizei n) {
+          self(s)->array_draw(
+              [&] { self(s)->next_.glDrawElementsInstanced(mode, count, type, ix, n); }, 0, count,
+              type, ix, true);
+        },
+        this};
+    // Array state, for bounds from buffer objects.
+    t.glVertexPointer = {[](void* s, GLint size, GLenum type, GLsizei stride, const void* p) {
+                           ContextState& c = self(s)->cs();
+                           c.vertex.buffer = c.array_buffer;
+                           c.vertex.size = size;
+                           c.vertex.type = type;
+                           c.vertex.stride = stride;
+                           c.vertex.offset = reinterpret_cast<std::uintptr_t>(p);
+                           self(s)->next_.glVertexPointer(size, type, stride, p);
+                         },
+                         this};
+    t.glEnableClientState = {[](void* s, GLenum cap) {
+                               if (cap == kGL_VERTEX_ARRAY) self(s)->cs().vertex.enabled = true;
+                               self(s)->next_.glEnableClientState(cap);
+                             },
+                             this};
+    t.glDisableClientState = {[](void* s, GLenum cap) {
+                                if (cap == kGL_VERTEX_ARRAY) self(s)->cs().vertex.enabled = false;
+                                self(s)->next_.glDisableClientState(cap);
+                              },
+                              this};
+    t.glBindVertexArray = {[](void* s, GLuint vao) {
+                             self(s)->cs().vertex_array_object = vao;
+                             self(s)->next_.glBindVertexArray(vao);
+                           },
+                           this};
+    // Drawn at the raster position, which only the servers know: every tile gets them.
+    t.glBitmap = {[](void* s, GLsizei w, GLsizei h, GLfloat x, GLfloat y, GLfloat mx, GLfloat my,
+                     const GLubyte* b) {
+                    self(s)->flush_state();
+                    self(s)->next_.glBitmap(w, h, x, y, mx, my, b);
+                    if (!self(s)->recording_) self(s)->route_all(Traffic::kGeometry);
+                  },
+                  this};
+    t.glDrawPixels = {[](void* s, GLsizei w, GLsizei h, GLenum format, GLenum type, const void* p) {
+                        self(s)->flush_state();
+                        if (!self(s)->recording_) self(s)->ensure_all_bound();
+                        self(s)->next_.glDrawPixels(w, h, format, type, p);
+                        if (!self(s)->recording_) self(s)->route_all(Traffic::kGeometry);
+                      },
+                      this};
+  }
+
+  void route_all(Traffic t) {
+    router_.to_all(t);
+    packer_.flush();
+    router_.to_all(Traffic::kState);
+  }
+
+  // ---- retained objects ----
+  GLuint bound_texture(GLenum target) const {
+    auto it = cur_->textures.find({cur_->active_texture, target});
+    return it == cur_->textures.end() ? 0 : it->second;
+  }
+
+  void ensure_texture(int s, GLuint name) {
+    auto it = textures_.find(name);
+    if (it == textures_.end()) return;
+    Retained& r = it->second;
+    std::uint64_t& have = tex_have_[std::size_t(s)][name];
+    if (r.seq <= have) return;
+    GLenum target = r.target;
+    GLuint restore = bound_texture(target);
+    emit_to(s, Traffic::kTexture,
+            [&](packer::Packer& p) { packer::pack_glBindTexture(p, target, name); });
+    for (const Change& c : r.changes)
+      if (c.seq > have) router_.append(s, c.bytes, Traffic::kTexture);
+    emit_to(s, Traffic::kTexture,
+            [&](packer::Packer& p) { packer::pack_glBindTexture(p, target, restore); });
+    have = r.seq;
+  }
+
+  void ensure_buffer(int s, GLuint name) {
+    auto it = buffers_.find(name);
+    if (it == buffers_.end()) return;
+    Retained& r = it->second;
+    std::uint64_t& have = buf_have_[std::size_t(s)][name];
+    if (r.seq <= have) return;
+    GLenum target = r.target;
+    GLuint restore = target == kGL_ELEMENT_ARRAY_BUFFER ? cur_->element_buffer : cur_->array_buffer;
+    emit_to(s, Traffic::kBuffer,
+            [&](packer::Packer& p) { packer::pack_glBindBuffer(p, target, name); });
+    for (const Change& c : r.changes)
+      if (c.seq > have) router_.append(s, c.bytes, Traffic::kBuffer);
+    emit_to(s, Traffic::kBuffer,
+            [&](packer::Packer& p) { packer::pack_glBindBuffer(p, target, restore); });
+    have = r.seq;
+  }
+
+  // What a draw on server `s` may use: the bound textures and every vertex or index buffer.
+  void ensure_bound_objects(int s) {
+    if (!cur_) return;
+    for (auto& [key, name] : cur_->textures)
+      if (name) ensure_texture(s, name);
+    for (auto& [name, r] : buffers_) ensure_buffer(s, name);
+  }
+  void ensure_all_bound() {
+    for (std::size_t s = 0; s < links_.size(); ++s) ensure_bound_objects(int(s));
+  }
+  void ensure_texture_everywhere(GLuint name) {
+    for (std::size_t s = 0; s < links_.size(); ++s) ensure_texture(int(s), name);
+  }
+
+  // A command that defines part of the texture bound to `target`: kept with the texture, or
+  // sent to every server when it cannot be replayed later (the default texture, a pixel
+  // buffer as its source).
+  template <class F>
+  void texture_change(GLenum target, std::int64_t key, bool full, F&& inner) {
+    GLenum base = base_target(target);
+    GLuint name = is_proxy(target) ? 0 : bound_texture(base);
+    if (recording_ || name == 0 || pixels_.unpack_buffer != 0) {
+      if (name && !recording_) {
+        flush_state();
+        ensure_texture_everywhere(name);
+      }
+      inner();
+      return;
+    }
+    flush_state();
+    Retained& r = textures_[name];
+    r.target = base;
+    Change& c = r.add(++seq_, key, full);
+    router_.record_into(&c.bytes);
+    inner();
+    packer_.flush();
+    router_.record_into(nullptr);
+    // Servers that have the texture get this change with their next draw that uses it.
+  }
+
+  static std::int64_t image_key(GLenum target, GLint level) {
+    return (std::int64_t(target) << 16) | std::int64_t(level);
+  }
+
+  void install_objects() {
+    DispatchTable& t = table;
+    t.glActiveTexture = {[](void* s, GLenum unit) {
+                           if (!self(s)->recording_) self(s)->cs().active_texture = unit;
+                           self(s)->next_.glActiveTexture(unit);
+                         },
+                         this};
+    t.glActiveTextureARB = {[](void* s, GLenum unit) {
+                              if (!self(s)->recording_) self(s)->cs().active_texture = unit;
+                              self(s)->next_.glActiveTextureARB(unit);
+                            },
+                            this};
+    t.glBindTexture = {[](void* s, GLenum target, GLuint name) {
+                         TilesortSpu* ts = self(s);
+                         if (name) ts->textures_[name].target = target;
+                         if (ts->recording_)
+                           ts->cur_list_->textures.insert(name);
+                         else
+                           ts->cs().textures[{ts->cs().active_texture, target}] = name;
+                         ts->next_.glBindTexture(target, name);
+                       },
+                       this};
+    t.glDeleteTextures = {[](void* s, GLsizei n, const GLuint* names) {
+                            TilesortSpu* ts = self(s);
+                            for (GLsizei i = 0; names && i < n; ++i) {
+                              ts->textures_.erase(names[i]);
+                              for (auto& h : ts->tex_have_) h.erase(names[i]);
+                              for (auto& [k, v] : ts->cs().textures)
+                                if (v == names[i]) v = 0;
+                            }
+                            ts->next_.glDeleteTextures(n, names);
+                          },
+                          this};
+    t.glTexImage1D = {[](void* s, GLenum tg, GLint l, GLint ifmt, GLsizei w, GLint b, GLenum f,
+                         GLenum ty, const void* p) {
+                        self(s)->texture_change(tg, image_key(tg, l), true, [&] {
+                          self(s)->next_.glTexImage1D(tg, l, ifmt, w, b, f, ty, p);
+                        });
+                      },
+                      this};
+    t.glTexImage2D = {[](void* s, GLenum tg, GLint l, GLint ifmt, GLsizei w, GLsizei h, GLint b,
+                         GLenum f, GLenum ty, const void* p) {
+                        self(s)->texture_change(tg, image_key(tg, l), true, [&] {
+                          self(s)->next_.glTexImage2D(tg, l, ifmt, w, h, b, f, ty, p);
+                        });
+                      },
+                      this};
+    t.glTexImage3D = {[](void* s, GLenum tg, GLint l, GLint ifmt, GLsizei w, GLsizei h, GLsizei d,
+                         GLint b, GLenum f, GLenum ty, const void* p) {
+                        self(s)->texture_change(tg, image_key(tg, l), true, [&] {
+                          self(s)->next_.glTexImage3D(tg, l, ifmt, w, h, d, b, f, ty, p);
+                        });
+                      },
+                      this};
+    t.glTexSubImage1D = {
+        [](void* s, GLenum tg, GLint l, GLint x, GLsizei w, GLenum f, GLenum ty, const void* p) {
+          self(s)->texture_change(tg, image_key(tg, l), false,
+                                  [&] { self(s)->next_.glTexSubImage1D(tg, l, x, w, f, ty, p); });
+        },
+        this};
+    t.glTexSubImage2D = {[](void* s, GLenum tg, GLint l, GLint x, GLint y, GLsizei w, GLsizei h,
+                            GLenum f, GLenum ty, const void* p) {
+                           self(s)->texture_change(tg, image_key(tg, l), false, [&] {
+                             self(s)->next_.glTexSubImage2D(tg, l, x, y, w, h, f, ty, p);
+                           });
+                         },
+                         this};
+    t.glTexSubImage3D = {[](void* s, GLenum tg, GLint l, GLint x, GLint y, GLint z, GLsizei w,
+                            GLsizei h, GLsizei d, GLenum f, GLenum ty, const void* p) {
+                           self(s)->texture_change(tg, image_key(tg, l), false, [&] {
+                             self(s)->next_.glTexSubImage3D(tg, l, x, y, z, w, h, d, f, ty, p);
+                           });
+                         },
+                         this};
+#define TS_TEXPARAM(name, T)                                                       \
+  t.name = {[](void* s, GLenum tg, GLenum pname, T v) {                            \
+              self(s)->texture_change(tg, (std::int64_t(1) << 40) | pname, true,   \
+                                      [&] { self(s)->next_.name(tg, pname, v); }); \
+            },                                                                     \
+            this};
+    TS_TEXPARAM(glTexParameteri, GLint)
+    TS_TEXPARAM(glTexParameterf, GLfloat)
+    TS_TEXPARAM(glTexParameteriv, const GLint*)
+    TS_TEXPARAM(glTexParameterfv, const GLfloat*)
+#undef TS_TEXPARAM
+    t.glGenerateMipmap = {[](void* s, GLenum tg) {
+                            self(s)->texture_change(tg, 0, false,
+                                                    [&] { self(s)->next_.glGenerateMipmap(tg); });
+                          },
+                          this};
+    t.glCopyTexImage2D = {
+        [](void* s, GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h,
+           GLint b) { self(s)->copy_tex_image(tg, l, ifmt, x, y, w, h, b); },
+        this};
+    t.glCopyTexSubImage2D = {
+        [](void* s, GLenum tg, GLint l, GLint xo, GLint yo, GLint x, GLint y, GLsizei w,
+           GLsizei h) { self(s)->copy_tex_sub_image(tg, l, xo, yo, x, y, w, h); },
+        this};
+    // Buffer objects: a copy is kept here for bounds and for mapping.
+    t.glBindBuffer = {[](void* s, GLenum target, GLuint b) {
+                        TilesortSpu* ts = self(s);
+                        if (target == kGL_ARRAY_BUFFER) ts->cs().array_buffer = b;
+                        if (target == kGL_ELEMENT_ARRAY_BUFFER) ts->cs().element_buffer = b;
+                        ts->next_.glBindBuffer(target, b);
+                      },
+                      this};
+    t.glBufferData = {[](void* s, GLenum target, GLsizeiptr size, const void* data, GLenum usage) {
+                        self(s)->buffer_change(target, 0, size, data, true, [&] {
+                          self(s)->next_.glBufferData(target, size, data, usage);
+                        });
+                      },
+                      this};
+    t.glBufferSubData = {
+        [](void* s, GLenum target, GLintptr off, GLsizeiptr size, const void* data) {
+          self(s)->buffer_change(target, off, size, data, false,
+                                 [&] { self(s)->next_.glBufferSubData(target, off, size, data); });
+        },
+        this};
+    t.glDeleteBuffers = {[](void* s, GLsizei n, const GLuint* names) {
+                           TilesortSpu* ts = self(s);
+                           for (GLsizei i = 0; names && i < n; ++i) {
+                             ts->buffers_.erase(names[i]);
+                             ts->buffer_data_.erase(names[i]);
+                             for (auto& h : ts->buf_have_) h.erase(names[i]);
+                           }
+                           ts->next_.glDeleteBuffers(n, names);
+                         },
+                         this};
+    t.glMapBuffer = {
+        [](void* s, GLenum target, GLenum) -> void* { return self(s)->map_buffer(target, 0, -1); },
+        this};
+    t.glMapBufferRange = {[](void* s, GLenum target, GLintptr off, GLsizeiptr len,
+                             GLbitfield) -> void* { return self(s)->map_buffer(target, off, len); },
+                          this};
+    t.glUnmapBuffer = {
+        [](void* s, GLenum target) -> GLboolean { return self(s)->unmap_buffer(target); }, this};
+    // Display lists.
+    t.glNewList = {[](void* s, GLuint list, GLenum mode) { self(s)->new_list(list, mode); }, this};
+    t.glEndList = {[](void* s) { self(s)->end_list(); }, this};
+    t.glCallList = {[](void* s, GLuint list) { self(s)->call_list(list); }, this};
+    t.glCallLists = {[](void* s, GLsizei n, GLenum type, const void* lists) {
+                       self(s)->call_lists(n, type, lists);
+                     },
+                     this};
+    t.glDeleteLists = {[](void* s, GLuint first, GLsizei range) {
+                         TilesortSpu* ts = self(s);
+                         for (GLsizei i = 0; i < range; ++i) {
+                           ts->lists_.erase(first + GLuint(i));
+                           for (auto& h : ts->list_have_) h.erase(first + GLuint(i));
+                           for (auto& h : ts->stripped_have_) h.erase(first + GLuint(i));
+                         }
+                         ts->next_.glDeleteLists(first, range);
+                         if (range > 0) ts->next_.glDeleteLists(stripped_name(first), range);
+                       },
+                       this};
+  }
+
+  template <class F>
+  void buffer_change(GLenum target, GLintptr off, GLsizeiptr size, const void* data, bool full,
+                     F&& inner) {
+    GLuint name = target == kGL_ARRAY_BUFFER           ? cur_->array_buffer
+                  : target == kGL_ELEMENT_ARRAY_BUFFER ? cur_->element_buffer
+                                                       : 0;
+    if (name && size >= 0) {
+      std::vector<std::byte>& copy = buffer_data_[name];
+      if (full) copy.assign(std::size_t(size), std::byte{0});
+      if (data && std::size_t(off) + std::size_t(size) <= copy.size())
+        std::memcpy(copy.data() + off, data, std::size_t(size));
+    }
+    if (recording_ || name == 0) {
+      inner();
+      return;
+    }
+    flush_state();
+    Retained& r = buffers_[name];
+    r.target = target;
+    Change& c = r.add(++seq_, full ? Retained::kAllKeys : 0, full);
+    router_.record_into(&c.bytes);
+    inner();
+    packer_.flush();
+    router_.record_into(nullptr);
+  }
+
+  // A mapping is the copy kept here; unmapping sends what may have been written.
+  GLuint bound_buffer(GLenum target) const {
+    return target == kGL_ARRAY_BUFFER           ? cur_->array_buffer
+           : target == kGL_ELEMENT_ARRAY_BUFFER ? cur_->element_buffer
+                                                : 0;
+  }
+  void* map_buffer(GLenum target, GLintptr off, GLsizeiptr len) {
+    GLuint name = bound_buffer(target);
+    auto it = buffer_data_.find(name);
+    if (!name || it == buffer_data_.end() || off < 0 || std::size_t(off) > it->second.size()) {
+      log_warn_once(
+          "glMapBuffer of a buffer tilesort has no copy of (only array and element "
+          "buffers are kept): NULL");
+      return nullptr;
+    }
+    if (len < 0) len = GLsizeiptr(it->second.size()) - off;
+    if (std::size_t(off + len) > it->second.size()) return nullptr;
+    mapped_[target] = {name, off, len};
+    return it->second.data() + off;
+  }
+  GLboolean unmap_buffer(GLenum target) {
+    auto m = mapped_.find(target);
+    if (m == mapped_.end()) return 0;
+    auto [name, off, len] = m->second;
+    mapped_.erase(m);
+    const std::byte* data = buffer_data_[name].data() + off;
+    buffer_change(target, off, len, nullptr, false,
+                  [&] { next_.glBufferSubData(target, off, len, data); });
+    return 1;
+  }
+
+  // ---- display lists ----
+  void new_list(GLuint list, GLenum mode) {
+    if (recording_) {
+      next_.glNewList(list, mode);  // the server reports GL's error
+      return;
+    }
+    flush_state();
+    ListRecord& r = lists_[list];
+    std::uint64_t v = r.version + 1;
+    r = ListRecord{};
+    r.version = v;
+    cur_list_ = &r;
+    cur_list_name_ = list;
+    list_mode_ = mode;
+    recording_ = &r.body;
+    router_.record_into(recording_);
+  }
+
+  void end_list() {
+    if (!recording_) {
+      next_.glEndList();
+      return;
+    }
+    packer_.flush();
+    router_.record_into(nullptr);
+    recording_ = nullptr;
+    cur_list_->stripped = stripper_.strip(cur_list_->body, &stripped_name);
+    GLuint list = cur_list_name_;
+    cur_list_ = nullptr;
+    if (list_mode_ == kGL_COMPILE_AND_EXECUTE) call_list(list);
+  }
+
+  // The window box of a list's geometry when called now; the list's matrix operations are
+  // applied to the tracked matrices, as calling it applies them on the servers.
+  void list_bounds(GLuint list, int depth, WindowBox* wb) {
+    auto it = lists_.find(list);
+    if (it == lists_.end() || depth > 64) return;
+    const ListRecord& r = it->second;
+    if (r.calls_many) wb->add(override_box());
+    for (const ListItem& item : r.items) {
+      switch (item.kind) {
+        case ListItem::kBox:
+          wb->add(bounds_unknowable() ? override_box() : window_box(item.box));
+          break;
+        case ListItem::kUnknown:
+          wb->add(override_box());
+          break;
+        case ListItem::kCall:
+          list_bounds(item.value, depth + 1, wb);
+          break;
+        default:
+          apply_matrix_op(cur_->matrices, item.kind, item.matrix, item.value);
+      }
+    }
+  }
+
+  // Sends list `list` (and what it calls and binds) to server `s`, in full or stripped.
+  void ensure_list(int s, GLuint list, bool full, int depth = 0) {
+    auto it = lists_.find(list);
+    if (it == lists_.end() || depth > 64) return;
+    ListRecord& r = it->second;
+    auto& have = full ? list_have_[std::size_t(s)] : stripped_have_[std::size_t(s)];
+    if (have[list] == r.version) return;
+    have[list] = r.version;
+    for (GLuint child : r.lists) ensure_list(s, child, full, depth + 1);
+    if (full)
+      for (GLuint tex : r.textures) ensure_texture(s, tex);
+    GLuint name = full ? list : stripped_name(list);
+    const std::vector<std::byte>& body = full ? r.body : r.stripped;
+    Traffic t = full ? Traffic::kList : Traffic::kState;
+    emit_to(s, t, [&](packer::Packer& p) { packer::pack_glNewList(p, name, kGL_COMPILE); });
+    router_.append(s, body, t);
+    emit_to(s, t, [&](packer::Packer& p) { packer::pack_glEndList(p); });
+  }
+
+  void call_list(GLuint list) {
+    if (recording_) {
+      cur_list_->items.push_back(ListItem{ListItem::kCall, {}, {}, list});
+      cur_list_->lists.insert(list);
+      next_.glCallList(list);
+      return;
+    }
+    flush_state();
+    WindowBox wb;
+    if (cur_->bbox_set) {
+      wb = window_box(cur_->bbox);
+      WindowBox ignored;
+      list_bounds(list, 0, &ignored);  // for its matrix operations
+    } else {
+      list_bounds(list, 0, &wb);
+    }
+    std::vector<bool> dest = destinations(wb);
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      bool full = dest[s];
+      ensure_list(int(s), list, full);
+      if (full) ensure_bound_objects(int(s));
+      GLuint name = full ? list : stripped_name(list);
+      emit_to(int(s), full ? Traffic::kGeometry : Traffic::kState,
+              [&](packer::Packer& p) { packer::pack_glCallList(p, name); });
+    }
+  }
+
+  void call_lists(GLsizei n, GLenum type, const void* lists) {
+    if (recording_) {
+      cur_list_->calls_many = true;
+      cur_list_->items.push_back(ListItem{ListItem::kUnknown, {}, {}, 0});
+      next_.glCallLists(n, type, lists);
+      return;
+    }
+    // Which lists run depends on glListBase and the type's decoding: every server gets all
+    // lists there are, and the call.
+    flush_state();
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      for (auto& [name, r] : lists_) ensure_list(int(s), name, true);
+      ensure_bound_objects(int(s));
+    }
+    next_.glCallLists(n, type, lists);
+    route_all(Traffic::kGeometry);
+  }
+
+  // ---- pixels that cross tiles ----
+  // Reads a window rectangle from every tile it touches into the program's memory, through
+  // the pack state (each tile's part lands where it belongs in the program's image).
+  void gather_read(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type, void* p) {
+    flush_state();
+    pixels::PixelStore saved = pixels_.pack;
+    GLint row = saved.row_length > 0 ? saved.row_length : w;
+    double sx = scale_x(), sy = scale_y();
+    if (sx != 1.0 || sy != 1.0)
+      log_warn_once("glReadPixels with the mural scaled to the window reads mural pixels 1:1");
+    Rect want{x, y, w, h};
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      const Tile& t = layout_.tiles()[s];
+      Rect part = want.intersect(t.gl);
+      if (part.empty()) continue;
+      pixels_.pack = saved;
+      pixels_.pack.row_length = row;
+      pixels_.pack.skip_pixels = saved.skip_pixels + (part.x - x);
+      pixels_.pack.skip_rows = saved.skip_rows + (part.y - y);
+      sync_server_ = int(s);
+      router_.to_one(int(s), Traffic::kState);
+      inner_read_pixels_(part.x - t.gl.x, part.y - t.gl.y, part.width, part.height, format, type,
+                         p);
+      packer_.flush();
+      router_.to_all(Traffic::kState);
+    }
+    pixels_.pack = saved;
+    sync_server_ = 0;
+  }
+
+  bool window_readable() const {
+    return cur_ && cur_->read_fbo == 0 && pixels_.pack_buffer == 0;
+  }
+
+  void read_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type, void* p) {
+    if (!window_readable() || w <= 0 || h <= 0)
+      return next_.glReadPixels(x, y, w, h, format, type, p);
+    gather_read(x, y, w, h, format, type, p);
+  }
+
+  // The window's pixels as tight RGBA floats (or depth), gathered.
+  std::vector<float> gather_tight(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format) {
+    int comps = format == kGL_RGBA ? 4 : 1;
+    std::vector<float> data(std::size_t(w) * std::size_t(h) * std::size_t(comps));
+    pixels::PixelStore saved = pixels_.pack;
+    pixels_.pack = pixels::kTight;
+    pixels_.pack.alignment = 4;
+    gather_read(x, y, w, h, format, kGL_FLOAT, data.data());
+    pixels_.pack = saved;
+    return data;
+  }
+
+  template <class F>
+  void with_tight_unpack(F&& f) {
+    pixels::PixelStore saved = pixels_.unpack;
+    GLuint saved_buffer = pixels_.unpack_buffer;
+    pixels_.unpack = pixels::kTight;
+    pixels_.unpack.alignment = 4;
+    pixels_.unpack_buffer = 0;
+    f();
+    pixels_.unpack = saved;
+    pixels_.unpack_buffer = saved_buffer;
+  }
+
+  static bool depth_format(GLenum ifmt) {
+    return ifmt == 0x1902 || ifmt == 0x81A5 || ifmt == 0x81A6 || ifmt == 0x81A7 || ifmt == 0x8CAC ||
+           ifmt == 0x84F9 || ifmt == 0x88F0;
+  }
+
+  void copy_tex_image(GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h,
+                      GLint b) {
+    if (!window_readable() || recording_) return next_.glCopyTexImage2D(tg, l, ifmt, x, y, w, h, b);
+    GLenum format = depth_format(ifmt) ? 0x1902 : kGL_RGBA;
+    std::vector<float> data = gather_tight(x, y, w, h, format);
+    with_tight_unpack(
+        [&] { table.glTexImage2D(tg, l, GLint(ifmt), w, h, b, format, kGL_FLOAT, data.data()); });
+  }
+
+  void copy_tex_sub_image(GLenum tg, GLint l, GLint xo, GLint yo, GLint x, GLint y, GLsizei w,
+                          GLsizei h) {
+    if (!window_readable() || recording_)
+      return next_.glCopyTexSubImage2D(tg, l, xo, yo, x, y, w, h);
+    std::vector<float> data = gather_tight(x, y, w, h, kGL_RGBA);
+    with_tight_unpack(
+        [&] { table.glTexSubImage2D(tg, l, xo, yo, w, h, kGL_RGBA, kGL_FLOAT, data.data()); });
+  }
+
+  void copy_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum type) {
+    // Colour copies are gathered and drawn back at the raster position on every tile; depth
+    // and stencil copies stay on each server (right when the copy stays inside a tile).
+    if (!window_readable() || recording_ || type != kGL_COLOR || w <= 0 || h <= 0) {
+      flush_state();
+      next_.glCopyPixels(x, y, w, h, type);
+      if (!recording_) route_all(Traffic::kGeometry);
+      return;
+    }
+    std::vector<float> data = gather_tight(x, y, w, h, kGL_RGBA);
+    with_tight_unpack([&] { table.glDrawPixels(w, h, kGL_RGBA, kGL_FLOAT, data.data()); });
+  }
+
+  void install_pixels() {
+    inner_read_pixels_ = sync_inner_read_pixels();
+    DispatchTable& t = table;
+    t.glReadPixels = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h, GLenum f, GLenum ty,
+                         void* p) { self(s)->read_pixels(x, y, w, h, f, ty, p); },
+                      this};
+    t.glCopyPixels = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h, GLenum type) {
+                        self(s)->copy_pixels(x, y, w, h, type);
+                      },
+                      this};
+  }
+
+  // glReadPixels as the pixel code implements it, without the sync wrapper's routing (the
+  // gather routes each part itself).
+  decltype(DispatchTable::glReadPixels) sync_inner_read_pixels() {
+    auto* e = static_cast<SyncWrapper::Entry*>(next_.glReadPixels.self);
+    return {reinterpret_cast<decltype(DispatchTable::glReadPixels)::Fn>(e->inner.fn),
+            e->inner.self};
+  }
+
+  // ---- frames, contexts and windows ----
+  struct AppWindow {
+    GLuint id = 0;
+    int width = 0, height = 0;
+  };
+
+  GLXContext create_context(const pack::FbConfig& config, GLXContext share, int major, int minor,
+                            int profile) override {
+    GLuint id = ++next_ctx_;
+    contexts_[id].visual = config.visual_bits();
+    flush_state();
+    packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
+                                 profile);
+    flush_state();
+    return reinterpret_cast<GLXContext>(static_cast<std::uintptr_t>(id));
+  }
+
+  void destroy_context(GLXContext c) override {
+    flush_state();
+    packer::pack_crDestroyContext(packer_, ctx_id(c));
+    flush_state();
+  }
+
+  AppWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
+    AppWindow& w = windows_[drawable];
+    int width = 0, height = 0;
+    drawable_size(d, drawable, &width, &height);
+    if (!w.id) {
+      w.id = ++next_window_;
+      flush_state();
+      for (std::size_t s = 0; s < links_.size(); ++s) {
+        const Tile& t = layout_.tiles()[s];
+        emit_to(int(s), Traffic::kState, [&](packer::Packer& p) {
+          packer::pack_crWindowCreate(p, w.id, visual, t.width, t.height);
+          packer::pack_crWindowTile(p, w.id, GLint(s), t.x, t.y, t.width, t.height);
+        });
+      }
+    }
+    w.width = width;
+    w.height = height;
+    return w;
+  }
+
+  void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c) override {
+    flush_state();
+    if (!c) {
+      packer::pack_crMakeCurrent(packer_, 0, 0, 0);
+      flush_state();
+      cur_ = &no_context_;
+      return;
+    }
+    Context& ctx = contexts_[ctx_id(c)];
+    AppWindow& w = window_for(d, draw, ctx.visual);
+    GLuint r = read == draw ? w.id : window_for(d, read, ctx.visual).id;
+    packer::pack_crMakeCurrent(packer_, w.id, r, ctx_id(c));
+    flush_state();
+    cur_ = &ctx.state;
+    bool resized = w.width != app_w_ || w.height != app_h_;
+    app_w_ = w.width;
+    app_h_ = w.height;
+    if (!ctx.state.started) {
+      // GL's first make-current sets the viewport and scissor to the window; the servers'
+      // windows are tiles, so theirs must be set for them.
+      ctx.state.started = true;
+      GLint v[4] = {0, 0, app_w_, app_h_};
+      std::memcpy(ctx.state.viewport, v, sizeof v);
+      std::memcpy(ctx.state.scissor, v, sizeof v);
+      emit_viewports();
+    } else if (resized) {
+      emit_viewports();
+    }
+  }
+
+  void swap(Display* d, GLXDrawable drawable) override {
+    AppWindow& w = window_for(d, drawable, configs_.richest().visual_bits());
+    if (w.width != app_w_ || w.height != app_h_) {
+      app_w_ = w.width;
+      app_h_ = w.height;
+      emit_viewports();  // the mural follows the window's new size
+    }
+    flush_state();
+    packer::pack_crSwapBuffers(packer_, w.id, 0);
+    flush_state();
+    ++frames_;
+    if (!pipelined_) return finish();
+    // Up to frames_ahead swaps may be in flight: each swap asks every server for a finish
+    // reply, and the oldest is waited for once there are more.
+    std::uint64_t id = next_request_id();
+    packer::pack_glFinish(packer_, id);
+    flush_state();
+    router_.flush_all();
+    for (auto& p : pending_finish_) p.push_back(id);
+    in_flight_.push_back(id);
+    while (in_flight_.size() > std::size_t(std::max(0, options_.frames_ahead))) {
+      std::uint64_t oldest = in_flight_.front();
+      in_flight_.erase(in_flight_.begin());
+      for (std::size_t s = 0; s < links_.size(); ++s) {
+        auto& p = pending_finish_[s];
+        auto it = std::find(p.begin(), p.end(), oldest);
+        if (it == p.end()) continue;  // already seen while waiting for something else
+        p.erase(it);
+        std::span<const std::byte> ignored;
+        wait(int(s), oldest, "glXSwapBuffers", &ignored);
+      }
+    }
+  }
+
+  void finish() override {
+    flush_state();
+    std::uint64_t id = next_request_id();
+    packer::pack_glFinish(packer_, id);
+    flush_state();
+    router_.flush_all();
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      std::span<const std::byte> ignored;
+      wait(int(s), id, "glFinish", &ignored);
+    }
+  }
+
+  void install_frames() {
+    table.glFinish = {[](void* s) { self(s)->finish(); }, this};
+    table.glFlush = {[](void* s) {
+                       self(s)->flush_state();
+                       packer::pack_glFlush(self(s)->packer_);
+                       self(s)->flush_state();
+                       self(s)->router_.flush_all();
+                     },
+                     this};
+    // Barriers and semaphores order the streams of many programs on every server: they go
+    // to all and leave at once.
+#define TS_CR_SYNC1(name)                       \
+  table.name = {[](void* s, GLuint a) {         \
+                  self(s)->flush_state();       \
+                  self(s)->next_.name(a);       \
+                  self(s)->flush_state();       \
+                  self(s)->router_.flush_all(); \
+                },                              \
+                this};
+#define TS_CR_SYNC2(name)                         \
+  table.name = {[](void* s, GLuint a, GLuint b) { \
+                  self(s)->flush_state();         \
+                  self(s)->next_.name(a, b);      \
+                  self(s)->flush_state();         \
+                  self(s)->router_.flush_all();   \
+                },                                \
+                this};
+    TS_CR_SYNC2(glBarrierCreateCR)
+    TS_CR_SYNC1(glBarrierDestroyCR)
+    TS_CR_SYNC1(glBarrierExecCR)
+    TS_CR_SYNC2(glSemaphoreCreateCR)
+    TS_CR_SYNC1(glSemaphoreDestroyCR)
+    TS_CR_SYNC1(glSemaphorePCR)
+    TS_CR_SYNC1(glSemaphoreVCR)
+#undef TS_CR_SYNC1
+#undef TS_CR_SYNC2
+  }
+
+  void write_stats() {
+    if (options_.stats_file.empty()) return;
+    std::ofstream out(options_.stats_file);
+    if (!out) {
+      log_error("tilesort: cannot write stats_file '" + options_.stats_file + "'");
+      return;
+    }
+    out << "{\"frames\": " << frames_ << ", \"tiles\": [";
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      const ServerLink& l = links_[s];
+      const Tile& t = layout_.tiles()[s];
+      out << (s ? ", " : "") << "{\"tile\": " << s << ", \"server\": " << t.server
+          << ", \"address\": \"" << l.address << "\"";
+      for (int k = 0; k < int(Traffic::kCount); ++k)
+        out << ", \"" << traffic_name(Traffic(k)) << "_bytes\": " << l.bytes[k];
+      out << "}";
+    }
+    out << "]}\n";
+  }
+
+  struct Context {
+    GLuint visual = 0;
+    ContextState state;
+  };
+
+  Layout layout_;
+  std::vector<ServerLink> links_;
+  std::vector<net::ServerInfo> infos_;
+  Options options_;
+  Router router_;
+  packer::Packer packer_;
+  OneServerSink one_sink_;
+  packer::Packer one_;
+  std::vector<net::Message> replies_;
+  net::ServerInfo info_;
+  std::vector<std::string> extensions_;
+  std::size_t server_count_ = 0;
+  bool grid_ = false, broadcast_ = false, pipelined_ = false;
+  bool done_ = false;
+
+  Refuser refuser_{"cannot be sent through the stream yet (see docs/wire-format.md)"};
+  pack::ClientNames names_;
+  pack::PixelState pixels_;
+  pack::ClientArrays arrays_;
+  SyncWrapper sync_;
+  DispatchTable next_{};
+  decltype(DispatchTable::glReadPixels) inner_read_pixels_{};
+  Stripper stripper_;
+
+  std::uint64_t request_id_ = 0;
+  int sync_server_ = 0;
+  bool sync_all_ = false;
+  std::vector<std::byte>* saved_record_ = nullptr;
+
+  // Immediate mode.
+  Box prim_box_;
+  bool prim_unknown_ = false;
+  std::vector<std::byte> block_;
+
+  // Retained objects and what each server has of them.
+  std::uint64_t seq_ = 0;
+  std::map<GLuint, Retained> textures_, buffers_;
+  std::map<GLuint, std::vector<std::byte>> buffer_data_;
+  struct Mapping {
+    GLuint name;
+    GLintptr offset;
+    GLsizeiptr length;
+  };
+  std::map<GLenum, Mapping> mapped_;
+  std::vector<std::map<GLuint, std::uint64_t>> tex_have_, buf_have_;
+  std::map<GLuint, ListRecord> lists_;
+  std::vector<std::map<GLuint, std::uint64_t>> list_have_, stripped_have_;
+  ListRecord* cur_list_ = nullptr;
+  GLuint cur_list_name_ = 0;
+  GLenum list_mode_ = kGL_COMPILE;
+  std::vector<std::byte>* recording_ = nullptr;
+
+  // Contexts, windows, frames.
+  GLuint next_ctx_ = 0, next_window_ = 0;
+  std::map<GLuint, Context> contexts_;
+  ContextState no_context_;
+  ContextState* cur_ = &no_context_;
+  std::map<GLXDrawable, AppWindow> windows_;
+  int app_w_ = 0, app_h_ = 0;
+  std::uint64_t frames_ = 0;
+  std::vector<std::vector<std::uint64_t>> pending_finish_;
+  std::vector<std::uint64_t> in_flight_;
+  std::set<std::string> warned_;
+
+ public:
+  void set_server_count(std::size_t n) {
+    server_count_ = n;
+  }
+};
+
+const OptionSpec kOptions[] = {
+    {"servers", OptionType::kString, "",
+     "the wall's servers, comma-separated addresses (tcp://HOST:PORT, unix:///PATH)"},
+    {"tiles", OptionType::kString, "",
+     "the tiles, SERVER:X,Y,WIDTH,HEIGHT separated by '/' (mural pixels, origin top-left)"},
+    {"mural", OptionType::kString, "",
+     "the mural's size WIDTHxHEIGHT (default: the tiles' extent)"},
+    {"bucket", OptionType::kEnum, "test_all_tiles",
+     "how geometry finds its tiles: broadcast (every tile), test_all_tiles, uniform_grid",
+     "broadcast|test_all_tiles|uniform_grid"},
+    {"swap", OptionType::kEnum, "sync",
+     "sync: every swap waits until all servers have drawn the frame; pipelined: up to "
+     "frames_ahead frames may be in flight",
+     "sync|pipelined"},
+    {"frames_ahead", OptionType::kInt, "1", "pipelined swaps: frames the program may run ahead"},
+    {"secret_file", OptionType::kString, "", "file holding the shared secret (default: none)"},
+    {"compress", OptionType::kEnum, "auto", "zstd: auto (only off this machine), on, off",
+     "auto|on|off"},
+    {"stats_file", OptionType::kString, "",
+     "at exit, write the bytes sent to each tile by kind (state, geometry, texture, list, "
+     "buffer) as JSON"},
+};
+
+std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
+  std::vector<std::string> servers;
+  {
+    const std::string& list = args.options.get_string("servers");
+    std::size_t at = 0;
+    while (at <= list.size() && !list.empty()) {
+      std::size_t end = list.find(',', at);
+      if (end == std::string::npos) end = list.size();
+      std::string one = list.substr(at, end - at);
+      if (!one.empty()) servers.push_back(one);
+      at = end + 1;
+    }
+  }
+  if (servers.empty()) {
+    *error =
+        "option 'servers' is empty: give the wall's servers, e.g. "
+        "servers=tcp://127.0.0.1:7000,tcp://127.0.0.1:7001";
+    return nullptr;
+  }
+  Layout layout;
+  if (!layout.parse(args.options.get_string("tiles"), args.options.get_string("mural"),
+                    int(servers.size()), error)) {
+    *error = "option 'tiles': " + *error;
+    return nullptr;
+  }
+  std::vector<ServerLink> links;
+  std::vector<net::ServerInfo> infos;
+  for (const Tile& t : layout.tiles()) {
+    pack::ServerStream stream;
+    const std::string& where = servers[std::size_t(t.server)];
+    if (!pack::open_server_stream(where, args.options.get_string("secret_file"),
+                                  args.options.get_string("compress"), "tilesort", &stream, error))
+      return nullptr;
+    if (!stream.has_server) {
+      *error = "server '" + where + "': tilesort needs real servers (tcp:// or unix://)";
+      return nullptr;
+    }
+    ServerLink l;
+    l.address = where;
+    l.conn = std::move(stream.conn);
+    links.push_back(std::move(l));
+    infos.push_back(std::move(stream.info));
+  }
+  Options o;
+  o.bucket = args.options.get_string("bucket");
+  o.swap = args.options.get_string("swap");
+  o.frames_ahead = int(args.options.get_int("frames_ahead"));
+  o.stats_file = args.options.get_string("stats_file");
+  if (o.frames_ahead < 0) {
+    *error = "option 'frames_ahead' must be >= 0, got " + std::to_string(o.frames_ahead);
+    return nullptr;
+  }
+  auto spu = std::make_unique<TilesortSpu>(std::move(layout), std::move(links), std::move(infos),
+                                           std::move(o));
+  spu->set_server_count(servers.size());
+  return spu;
+}
+
+const SpuDescriptor kDescriptor{kSpuAbi,
+                                kDispatchAbi,
+                                "tilesort",
+                                "splits the stream across a tiled wall's servers (sort-first)",
+                                true,
+                                kOptions,
+                                std::size(kOptions),
+                                &create};
+
+}  // namespace
+}  // namespace tessera::tilesort
+
+TESSERA_SPU_EXPORT(tessera::tilesort::kDescriptor)

@@ -239,3 +239,40 @@ expect_frame() {
     [ -e "$dir.log" ] && show_tail "$dir.log"
   fi
 }
+
+# start_wall NAME N: N crservers on free loopback ports, all writing their tiles' frames to
+# NAME/ (tile frames are named by tile: frame-tile<T>-NNNNNN.png); sets SERVERS to their
+# addresses, comma-separated, in order.
+start_wall() {
+  local name=$1 n=$2 i
+  mkdir -p "$name"
+  SERVERS=""
+  for ((i = 0; i < n; i++)); do
+    "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$name.s$i.port" \
+      --options "render.frame_dir=$PWD/$name" >"$name.s$i.log" 2>&1 </dev/null &
+    it_pids+=("$!")
+  done
+  for ((i = 0; i < n; i++)); do
+    for _ in $(seq 100); do
+      [ -s "$name.s$i.port" ] && break
+      sleep 0.1
+    done
+    [ -s "$name.s$i.port" ] || { show_tail "$name.s$i.log"; fail "crserver $i of $name did not start"; }
+    SERVERS+="${SERVERS:+,}$(cat "$name.s$i.port")"
+  done
+  say "wall $name: $n servers"
+}
+
+# wait_tiles DIR COUNT FRAME: waits up to 5 s until DIR/ holds frame FRAME of tiles
+# 0..COUNT-1.
+wait_tiles() {
+  local dir=$1 count=$2 frame t ok
+  frame=$(printf '%06d' "$3")
+  for _ in $(seq 50); do
+    ok=1
+    for ((t = 0; t < count; t++)); do [ -e "$dir/frame-tile$t-$frame.png" ] || ok=0; done
+    [ $ok = 1 ] && return 0
+    sleep 0.1
+  done
+  return 1
+}

@@ -1,4 +1,5 @@
-# The render SPU: the terminal SPU of a server-side chain (Mesa OSMesa or EGL).
+# The render SPU: the terminal SPU of a server-side chain (Mesa OSMesa or EGL, or the system
+# GLX on an X display).
 find_path(TESSERA_OSMESA_INCLUDE_DIR GL/osmesa.h)
 find_library(TESSERA_OSMESA_LIBRARY OSMesa)
 if(NOT TESSERA_OSMESA_INCLUDE_DIR OR NOT TESSERA_OSMESA_LIBRARY)
@@ -6,8 +7,9 @@ if(NOT TESSERA_OSMESA_INCLUDE_DIR OR NOT TESSERA_OSMESA_LIBRARY)
 endif()
 find_package(OpenGL REQUIRED COMPONENTS EGL)
 
-tessera_add_spu(render render_spu.cpp osmesa_backend.cpp egl_backend.cpp mesa_names.cpp)
+tessera_add_spu(render render_spu.cpp osmesa_backend.cpp egl_backend.cpp glx_backend.cpp
+                mesa_names.cpp)
 target_include_directories(renderspu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                              ${TESSERA_OSMESA_INCLUDE_DIR})
 target_link_libraries(renderspu PRIVATE tessera_png ${TESSERA_OSMESA_LIBRARY} OpenGL::EGL
-                                        ${CMAKE_DL_LIBS})
+                                        X11::X11 ${CMAKE_DL_LIBS})

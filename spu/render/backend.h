@@ -56,10 +56,17 @@ class Backend {
   // Unbinds `current` from the calling thread (if it still is current there: another
   // instance's backend may have bound its own context since).
   virtual void release(BackendContext& current) = 0;
-  // Completes the drawing of `current` (the context current on this thread, or nullptr when
-  // `window` is not current here) and copies what `window` shows: 8-bit RGBA, top row first.
-  virtual bool read_frame(BackendContext* current, BackendWindow& window, png::Image* out,
-                          std::string* error) = 0;
+  // crSwapBuffers: completes the drawing of `current` (the context current on this thread,
+  // or nullptr when `window` is not current here), shows it (a double-buffered window's back
+  // buffer becomes its front, and its back buffer keeps the frame, one of the contents GL
+  // allows there after a swap) and copies what `window` now shows: 8-bit RGBA, top row first.
+  virtual bool swap(BackendContext* current, BackendWindow& window, png::Image* out,
+                    std::string* error) = 0;
+  // What the window is called where people can see it (the glx backend's X window title).
+  virtual void set_title(BackendWindow& window, const std::string& title) {
+    (void)window;
+    (void)title;
+  }
 };
 
 // Whether Mesa's dispatch knows a GL command name (both backends are Mesa's).
@@ -74,5 +81,7 @@ class MesaNames {
 
 std::unique_ptr<Backend> make_osmesa_backend(std::string* error);
 std::unique_ptr<Backend> make_egl_backend(std::string* error);
+// `display`: an X display name; empty means $DISPLAY.
+std::unique_ptr<Backend> make_glx_backend(const std::string& display, std::string* error);
 
 }  // namespace tessera::render

@@ -17,6 +17,11 @@
 // name space have names counting down from kPrivateTop, which no client's counter reaches.
 // (Mesa's glGen* then hands out names above the highest in use, and after the last one
 // searches from 1 up, so it never returns one of these either.)
+// A double-buffered window has a second colour renderbuffer, its front buffer, attached as
+// COLOR_ATTACHMENT1 (the back buffer is COLOR_ATTACHMENT0): GL_FRONT and GL_FRONT_LEFT select
+// it, GL_FRONT_AND_BACK and GL_LEFT select both for drawing, and a swap copies back to front
+// in the root context. A single-buffered window has only the one buffer, which every name
+// selects.
 // Known gaps: EXT_direct_state_access commands and glGetFramebufferParameteriv are not
 // translated; a program that attaches images to framebuffer 0 (an error in GL) changes the
 // window's FBO; accumulation and multisample visuals are not offered.
@@ -42,8 +47,8 @@ constexpr GLenum kFRAMEBUFFER = 0x8D40, kDRAW_FRAMEBUFFER = 0x8CA9, kREAD_FRAMEB
 constexpr GLenum kDRAW_FRAMEBUFFER_BINDING = 0x8CA6, kREAD_FRAMEBUFFER_BINDING = 0x8CAA;
 constexpr GLenum kRENDERBUFFER = 0x8D41, kRENDERBUFFER_BINDING = 0x8CA7;
 constexpr GLenum kTEXTURE_2D = 0x0DE1, kTEXTURE_BINDING_2D = 0x8069;
-constexpr GLenum kCOLOR_ATTACHMENT0 = 0x8CE0, kDEPTH_ATTACHMENT = 0x8D00,
-                 kSTENCIL_ATTACHMENT = 0x8D20;
+constexpr GLenum kCOLOR_ATTACHMENT0 = 0x8CE0, kCOLOR_ATTACHMENT1 = 0x8CE1,
+                 kDEPTH_ATTACHMENT = 0x8D00, kSTENCIL_ATTACHMENT = 0x8D20;
 constexpr GLenum kRGBA8 = 0x8058, kDEPTH24_STENCIL8 = 0x88F0, kDEPTH_STENCIL = 0x84F9,
                  kUNSIGNED_INT_24_8 = 0x84FA, kRGBA = 0x1908, kUNSIGNED_BYTE = 0x1401;
 constexpr GLenum kNONE = 0, kFRONT_LEFT = 0x0400, kBACK_LEFT = 0x0402, kFRONT = 0x0404,
@@ -74,14 +79,25 @@ bool names_window_color(GLenum buf) {
   }
   return false;
 }
-// What a draw/read buffer of the default framebuffer is on the window's FBO. Names that are
-// wrong for the default framebuffer stay as they are, so GL reports them as it would.
-GLenum color_buffer(GLenum buf) {
-  return names_window_color(buf) ? kCOLOR_ATTACHMENT0 : buf;
+bool names_front(GLenum buf) {
+  return buf == kFRONT || buf == kFRONT_LEFT;
+}
+// What a draw/read buffer of the default framebuffer is on the window's FBO (`front`: the
+// window has a front buffer of its own). Names that are wrong for the default framebuffer stay
+// as they are, so GL reports them as it would.
+GLenum color_buffer(GLenum buf, bool front) {
+  if (!names_window_color(buf)) return buf;
+  return front && names_front(buf) ? kCOLOR_ATTACHMENT1 : kCOLOR_ATTACHMENT0;
+}
+// For reading, GL_LEFT is the front left buffer.
+GLenum read_color_buffer(GLenum buf, bool front) {
+  if (front && buf == kLEFT) return kCOLOR_ATTACHMENT1;
+  return color_buffer(buf, front);
 }
 // glInvalidate*/glGet*AttachmentParameter names of the default framebuffer's parts.
-GLenum attachment(GLenum a) {
-  if (a == kCOLOR || names_window_color(a)) return kCOLOR_ATTACHMENT0;
+GLenum attachment(GLenum a, bool front) {
+  if (a == kCOLOR) return kCOLOR_ATTACHMENT0;
+  if (names_window_color(a)) return color_buffer(a, front);
   if (a == kDEPTH) return kDEPTH_ATTACHMENT;
   if (a == kSTENCIL) return kSTENCIL_ATTACHMENT;
   return a;
@@ -108,6 +124,11 @@ struct OwnGL {
   void (*EGLImageTargetRenderbufferStorageOES)(GLenum, GLeglImageOES);
   void (*EGLImageTargetTexture2DOES)(GLenum, GLeglImageOES);
   void (*ReadPixels)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void*);
+  void (*ReadBuffer)(GLenum);
+  void (*DrawBuffer)(GLenum);
+  void (*DrawBuffers)(GLsizei, const GLenum*);
+  void (*BlitFramebuffer)(GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLbitfield,
+                          GLenum);
   void (*Viewport)(GLint, GLint, GLsizei, GLsizei);
   void (*Scissor)(GLint, GLint, GLsizei, GLsizei);
   void (*ClearColor)(GLfloat, GLfloat, GLfloat, GLfloat);
@@ -119,8 +140,9 @@ class EglBackend;
 
 // One size of a window's storage, made in the root context.
 struct Store {
-  GLuint fbo = 0, color = 0, depth = 0;  // root context names
-  EGLImageKHR color_image = EGL_NO_IMAGE_KHR, depth_image = EGL_NO_IMAGE_KHR;
+  GLuint fbo = 0, color = 0, front = 0, depth = 0;  // root context names; front 0: none
+  EGLImageKHR color_image = EGL_NO_IMAGE_KHR, front_image = EGL_NO_IMAGE_KHR,
+              depth_image = EGL_NO_IMAGE_KHR;
 };
 
 class EglWindow : public BackendWindow {
@@ -135,10 +157,10 @@ class EglWindow : public BackendWindow {
 
 // A window as one client context sees it: its FBO and the imported images.
 struct View {
-  GLuint fbo = 0, color = 0, depth = 0;  // names in the client context, kPrivateTop down
+  GLuint fbo = 0, color = 0, front = 0, depth = 0;  // names in the client context, kPrivateTop down
   std::uint64_t generation = ~std::uint64_t{0};
   GLenum draw_buffer = kBACK, read_buffer = kBACK;  // what the program selected
-  bool has_depth = false, has_stencil = false;
+  bool has_depth = false, has_stencil = false, has_front = false;
 };
 
 class EglContext : public BackendContext {
@@ -301,8 +323,8 @@ class EglBackend : public Backend {
     eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   }
 
-  bool read_frame(BackendContext* current, BackendWindow& window, png::Image* out,
-                  std::string* error) override {
+  bool swap(BackendContext* current, BackendWindow& window, png::Image* out,
+            std::string* error) override {
     auto& w = static_cast<EglWindow&>(window);
     eglBindAPI(EGL_OPENGL_API);
     if (current) {
@@ -324,8 +346,18 @@ class EglBackend : public Backend {
       // the program has set in its own.
       Root root(*this);
       if (!root.ok()) return fail(error, "the root context cannot be made current");
-      gl_.BindFramebuffer(kREAD_FRAMEBUFFER, w.store.fbo);
+      gl_.BindFramebuffer(kFRAMEBUFFER, w.store.fbo);
+      if (w.store.front) {
+        // The root context's scissor test is off: the whole back buffer is shown.
+        gl_.ReadBuffer(kCOLOR_ATTACHMENT0);
+        gl_.DrawBuffer(kCOLOR_ATTACHMENT1);
+        gl_.BlitFramebuffer(0, 0, w.width, w.height, 0, 0, w.width, w.height, kCOLOR_BUFFER_BIT,
+                            kNEAREST);
+        gl_.ReadBuffer(kCOLOR_ATTACHMENT1);
+      }
       gl_.ReadPixels(0, 0, w.width, w.height, kRGBA, kUNSIGNED_BYTE, rows.data());
+      // Other contexts read the front through images of their own.
+      if (w.store.front) gl_.Finish();
     }
     const std::size_t stride = std::size_t(w.width) * 4;
     for (int y = 0; y < w.height; ++y)
@@ -411,7 +443,9 @@ class EglBackend : public Backend {
            load(g.TexImage2D, "glTexImage2D") &
            load(g.EGLImageTargetRenderbufferStorageOES, "glEGLImageTargetRenderbufferStorageOES") &
            load(g.EGLImageTargetTexture2DOES, "glEGLImageTargetTexture2DOES") &
-           load(g.ReadPixels, "glReadPixels") & load(g.Viewport, "glViewport") &
+           load(g.ReadPixels, "glReadPixels") & load(g.ReadBuffer, "glReadBuffer") &
+           load(g.DrawBuffer, "glDrawBuffer") & load(g.DrawBuffers, "glDrawBuffers") &
+           load(g.BlitFramebuffer, "glBlitFramebuffer") & load(g.Viewport, "glViewport") &
            load(g.Scissor, "glScissor") & load(g.ClearColor, "glClearColor") &
            load(g.Clear, "glClear") & load(g.Finish, "glFinish");
   }
@@ -450,6 +484,15 @@ class EglBackend : public Backend {
     gl_.GenFramebuffers(1, &s->fbo);
     gl_.BindFramebuffer(kFRAMEBUFFER, s->fbo);
     gl_.FramebufferRenderbuffer(kFRAMEBUFFER, kCOLOR_ATTACHMENT0, kRENDERBUFFER, s->color);
+    const bool front = visual & kVisualDouble;
+    if (front) {
+      gl_.GenRenderbuffers(1, &s->front);
+      gl_.BindRenderbuffer(kRENDERBUFFER, s->front);
+      gl_.RenderbufferStorage(kRENDERBUFFER, kRGBA8, width, height);
+      gl_.FramebufferRenderbuffer(kFRAMEBUFFER, kCOLOR_ATTACHMENT1, kRENDERBUFFER, s->front);
+      const GLenum both[] = {kCOLOR_ATTACHMENT0, kCOLOR_ATTACHMENT1};
+      gl_.DrawBuffers(2, both);
+    }
     if (ds) {
       gl_.GenTextures(1, &s->depth);
       gl_.BindTexture(kTEXTURE_2D, s->depth);
@@ -471,13 +514,18 @@ class EglBackend : public Backend {
     s->color_image =
         create_image_(dpy_, root_, EGL_GL_RENDERBUFFER_KHR,
                       reinterpret_cast<EGLClientBuffer>(std::uintptr_t{s->color}), nullptr);
+    if (front)
+      s->front_image =
+          create_image_(dpy_, root_, EGL_GL_RENDERBUFFER_KHR,
+                        reinterpret_cast<EGLClientBuffer>(std::uintptr_t{s->front}), nullptr);
     if (ds) {
       const EGLint level[] = {EGL_GL_TEXTURE_LEVEL_KHR, 0, EGL_NONE};
       s->depth_image =
           create_image_(dpy_, root_, EGL_GL_TEXTURE_2D_KHR,
                         reinterpret_cast<EGLClientBuffer>(std::uintptr_t{s->depth}), level);
     }
-    if (s->color_image == EGL_NO_IMAGE_KHR || (ds && s->depth_image == EGL_NO_IMAGE_KHR)) {
+    if (s->color_image == EGL_NO_IMAGE_KHR || (ds && s->depth_image == EGL_NO_IMAGE_KHR) ||
+        (front && s->front_image == EGL_NO_IMAGE_KHR)) {
       EGLint e = eglGetError();
       drop_store_current(*s);
       return fail(error, "eglCreateImageKHR failed (0x" + hex(e) + ")");
@@ -494,6 +542,8 @@ class EglBackend : public Backend {
   void drop_store_current(Store& s) {
     if (s.color_image != EGL_NO_IMAGE_KHR) destroy_image_(dpy_, s.color_image);
     if (s.depth_image != EGL_NO_IMAGE_KHR) destroy_image_(dpy_, s.depth_image);
+    if (s.front_image != EGL_NO_IMAGE_KHR) destroy_image_(dpy_, s.front_image);
+    if (s.front) gl_.DeleteRenderbuffers(1, &s.front);
     if (s.fbo) gl_.DeleteFramebuffers(1, &s.fbo);
     if (s.color) gl_.DeleteRenderbuffers(1, &s.color);
     if (s.depth) gl_.DeleteTextures(1, &s.depth);
@@ -509,6 +559,7 @@ class EglBackend : public Backend {
       v.fbo = next_name();
       v.color = next_name();
       v.depth = next_name();
+      v.front = next_name();
       v.draw_buffer = v.read_buffer = w.visual & kVisualDouble ? kBACK : kFRONT;
       v.has_depth = w.visual & kVisualDepth;
       v.has_stencil = w.visual & kVisualStencil;
@@ -523,6 +574,12 @@ class EglBackend : public Backend {
     gl_.EGLImageTargetRenderbufferStorageOES(kRENDERBUFFER, w.store.color_image);
     gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, v.fbo);
     gl_.FramebufferRenderbuffer(kDRAW_FRAMEBUFFER, kCOLOR_ATTACHMENT0, kRENDERBUFFER, v.color);
+    v.has_front = w.store.front_image != EGL_NO_IMAGE_KHR;
+    if (v.has_front) {
+      gl_.BindRenderbuffer(kRENDERBUFFER, v.front);
+      gl_.EGLImageTargetRenderbufferStorageOES(kRENDERBUFFER, w.store.front_image);
+      gl_.FramebufferRenderbuffer(kDRAW_FRAMEBUFFER, kCOLOR_ATTACHMENT1, kRENDERBUFFER, v.front);
+    }
     if (w.store.depth_image != EGL_NO_IMAGE_KHR) {
       gl_.BindTexture(kTEXTURE_2D, v.depth);
       gl_.EGLImageTargetTexture2DOES(kTEXTURE_2D, w.store.depth_image);
@@ -543,6 +600,7 @@ class EglBackend : public Backend {
   void delete_view(View& v) {
     gl_.DeleteFramebuffers(1, &v.fbo);
     gl_.DeleteRenderbuffers(1, &v.color);
+    gl_.DeleteRenderbuffers(1, &v.front);
     gl_.DeleteTextures(1, &v.depth);
   }
   // Views of destroyed windows, deleted while their context is current.
@@ -614,11 +672,17 @@ class EglBackend : public Backend {
     if (cur.binding(kREAD_FRAMEBUFFER) == 0)
       cur.b->gl_.BindFramebuffer(kREAD_FRAMEBUFFER, cur.c->read_fbo);
   }
+  // Both colour buffers of a double-buffered window's FBO, for GL_FRONT_AND_BACK and GL_LEFT.
+  static bool draws_both(const View& v, GLenum buf) {
+    return v.has_front && (buf == kFRONT_AND_BACK || buf == kLEFT);
+  }
+  static constexpr GLenum kBoth[] = {kCOLOR_ATTACHMENT0, kCOLOR_ATTACHMENT1};
   static void draw_buffer(void* self, GLenum buf) {
     Current cur(self);
     if (View* v = cur.bound(kDRAW_FRAMEBUFFER)) {
       v->draw_buffer = buf;
-      buf = color_buffer(buf);
+      if (draws_both(*v, buf)) return cur.b->next_.glDrawBuffers(2, kBoth);
+      buf = color_buffer(buf, v->has_front);
     }
     cur.b->next_.glDrawBuffer(buf);
   }
@@ -626,7 +690,7 @@ class EglBackend : public Backend {
     Current cur(self);
     if (View* v = cur.bound(kREAD_FRAMEBUFFER)) {
       v->read_buffer = buf;
-      buf = color_buffer(buf);
+      buf = read_color_buffer(buf, v->has_front);
     }
     cur.b->next_.glReadBuffer(buf);
   }
@@ -636,7 +700,7 @@ class EglBackend : public Backend {
     View* v = cur.bound(kDRAW_FRAMEBUFFER);
     if (!v || !bufs || n < 1 || n > kMaxDrawBuffers) return (cur.b->next_.*Member)(n, bufs);
     GLenum mapped[kMaxDrawBuffers];
-    for (GLsizei i = 0; i < n; ++i) mapped[i] = color_buffer(bufs[i]);
+    for (GLsizei i = 0; i < n; ++i) mapped[i] = color_buffer(bufs[i], v->has_front);
     v->draw_buffer = bufs[0];
     (cur.b->next_.*Member)(n, mapped);
   }
@@ -645,7 +709,8 @@ class EglBackend : public Backend {
     GLuint f = cur.named(fb);
     if (View* v = fb == 0 && cur.c ? cur.c->view_of(static_cast<GLint>(f)) : nullptr) {
       v->draw_buffer = buf;
-      buf = color_buffer(buf);
+      if (draws_both(*v, buf)) return cur.b->next_.glNamedFramebufferDrawBuffers(f, 2, kBoth);
+      buf = color_buffer(buf, v->has_front);
     }
     cur.b->next_.glNamedFramebufferDrawBuffer(f, buf);
   }
@@ -656,7 +721,7 @@ class EglBackend : public Backend {
     if (!v || !bufs || n < 1 || n > kMaxDrawBuffers)
       return cur.b->next_.glNamedFramebufferDrawBuffers(f, n, bufs);
     GLenum mapped[kMaxDrawBuffers];
-    for (GLsizei i = 0; i < n; ++i) mapped[i] = color_buffer(bufs[i]);
+    for (GLsizei i = 0; i < n; ++i) mapped[i] = color_buffer(bufs[i], v->has_front);
     v->draw_buffer = bufs[0];
     cur.b->next_.glNamedFramebufferDrawBuffers(f, n, mapped);
   }
@@ -665,7 +730,7 @@ class EglBackend : public Backend {
     GLuint f = cur.named(fb, true);
     if (View* v = fb == 0 && cur.c ? cur.c->view_of(static_cast<GLint>(f)) : nullptr) {
       v->read_buffer = buf;
-      buf = color_buffer(buf);
+      buf = read_color_buffer(buf, v->has_front);
     }
     cur.b->next_.glNamedFramebufferReadBuffer(f, buf);
   }
@@ -710,28 +775,32 @@ class EglBackend : public Backend {
   template <auto Member>
   static void get_attachment(void* self, GLenum target, GLenum a, GLenum pname, GLint* params) {
     Current cur(self);
-    bool window = cur.bound(target) != nullptr;
-    (cur.b->next_.*Member)(target, window ? attachment(a) : a, pname, params);
+    View* v = cur.bound(target);
+    bool window = v != nullptr;
+    (cur.b->next_.*Member)(target, window ? attachment(a, v->has_front) : a, pname, params);
     if (window) fix_attachment_answer(pname, params);
   }
   static void get_named_attachment(void* self, GLuint fb, GLenum a, GLenum pname, GLint* params) {
     Current cur(self);
     bool window = fb == 0 && cur.c;
+    View* v = window ? cur.c->view_of(static_cast<GLint>(cur.named(fb))) : nullptr;
     cur.b->next_.glGetNamedFramebufferAttachmentParameteriv(
-        cur.named(fb), window ? attachment(a) : a, pname, params);
+        cur.named(fb), window ? attachment(a, v && v->has_front) : a, pname, params);
     if (window) fix_attachment_answer(pname, params);
   }
   // Attachment lists of glInvalidate*: GL_COLOR/GL_DEPTH/GL_STENCIL become the FBO's.
-  static bool map_attachments(GLsizei n, const GLenum* in, std::vector<GLenum>* out) {
+  static bool map_attachments(GLsizei n, const GLenum* in, std::vector<GLenum>* out,
+                              bool front = false) {
     if (!in || n < 1 || n > 64) return false;
     out->assign(in, in + n);
-    for (GLenum& a : *out) a = attachment(a);
+    for (GLenum& a : *out) a = attachment(a, front);
     return true;
   }
   static void invalidate(void* self, GLenum target, GLsizei n, const GLenum* atts) {
     Current cur(self);
     std::vector<GLenum> mapped;
-    if (cur.bound(target) && map_attachments(n, atts, &mapped))
+    View* v = cur.bound(target);
+    if (v && map_attachments(n, atts, &mapped, v->has_front))
       return cur.b->next_.glInvalidateFramebuffer(target, n, mapped.data());
     cur.b->next_.glInvalidateFramebuffer(target, n, atts);
   }
@@ -739,7 +808,8 @@ class EglBackend : public Backend {
                              GLint y, GLsizei w, GLsizei h) {
     Current cur(self);
     std::vector<GLenum> mapped;
-    if (cur.bound(target) && map_attachments(n, atts, &mapped))
+    View* v = cur.bound(target);
+    if (v && map_attachments(n, atts, &mapped, v->has_front))
       return cur.b->next_.glInvalidateSubFramebuffer(target, n, mapped.data(), x, y, w, h);
     cur.b->next_.glInvalidateSubFramebuffer(target, n, atts, x, y, w, h);
   }

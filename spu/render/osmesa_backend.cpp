@@ -6,8 +6,8 @@
 //   pixels drawn follow the context, not the window: a second context bound to the same
 //   window starts from its own storage. (The egl backend shares window storage properly.)
 // - The framebuffer is single-buffered, but Mesa accepts GL_BACK and friends for it and
-//   maps them to the one buffer. That one buffer is the back buffer; the SPU's copy taken at
-//   swap time is the front.
+//   maps them to the one buffer. For a double-buffered window the backend keeps the other
+//   buffer itself (below, "Front buffers").
 // - The copy into the user buffer happens only while the default framebuffer is bound for
 //   drawing, so a swap with an FBO bound unbinds it around the glFinish.
 
@@ -16,6 +16,8 @@
 #include <GL/glext.h>
 
 #include <cstring>
+#include <mutex>
+#include <unordered_map>
 #include <vector>
 
 #include "backend.h"
@@ -51,13 +53,50 @@ class OsmesaWindow : public BackendWindow {
   std::shared_ptr<Pixels> pixels;
 };
 
+// Front buffers. OSMesa's one colour buffer, with the context's depth, stencil and
+// accumulation buffers, always holds the colour buffer the program draws to, so drawing to
+// either buffer works with every other buffer the visual has, as on a GLX window. The other
+// colour buffer waits in a renderbuffer of the context:
+// - glDrawBuffer(GL_FRONT) on framebuffer 0 moves the back buffer's pixels out into
+//   `back_rb` and the front's in from `front_rb` (two blits); GL_BACK moves them back.
+//   GL_FRONT_AND_BACK and GL_LEFT draw into the back buffer only.
+// - Reading the buffer that is not in OSMesa's binds an FBO of that renderbuffer as the read
+//   framebuffer, in place of framebuffer 0: binding 0 for reading, glGet of the read binding
+//   and of GL_READ_BUFFER are translated. Depth and stencil cannot be read while it is bound.
+// - A swap copies back to front. Until the program first names GL_FRONT (for drawing or
+//   reading) no front is kept at all, so a program that never does pays nothing; at that
+//   moment the front becomes a copy of the back buffer, which after a swap holds the frame.
+// The objects have names counting down from kPrivateTop, as in the egl backend. Like the
+// back buffer's pixels, the front's belong to the context.
+constexpr GLuint kPrivateTop = 0xFFFFFFF0u, kPrivateBottom = 0xC0000000u;
+
+struct Front {
+  GLuint front_fbo = 0, front_rb = 0, back_fbo = 0, back_rb = 0;
+  int width = 0, height = 0;
+  bool front_inside = false;       // OSMesa's buffer holds the front buffer; back_rb the back
+  GLenum read_selected = GL_BACK;  // what the program chose with glReadBuffer on framebuffer 0
+};
+
+class OsmesaBackend;
+
 class OsmesaContext : public BackendContext {
  public:
-  explicit OsmesaContext(OSMesaContext c) : ctx(c) {}
-  ~OsmesaContext() override { OSMesaDestroyContext(ctx); }
+  OsmesaContext(OsmesaBackend& b, OSMesaContext c) : backend(b), ctx(c) {}
+  ~OsmesaContext() override;
+  OsmesaBackend& backend;
   OSMesaContext ctx;
   std::shared_ptr<Pixels> bound;
   bool warned_read = false;
+  bool double_buffered = false;  // the window bound for drawing is
+  std::unique_ptr<Front> front;  // made when the program first names GL_FRONT
+  // Only the thread that has the context current touches what follows.
+  GLuint read_fbo() const {
+    if (!front || !double_buffered) return 0;
+    bool reads_front = front->read_selected == GL_FRONT || front->read_selected == GL_FRONT_LEFT ||
+                       front->read_selected == GL_LEFT;
+    if (reads_front == front->front_inside) return 0;
+    return reads_front ? front->front_fbo : front->back_fbo;
+  }
 };
 
 // The GL functions the backend calls itself.
@@ -67,6 +106,16 @@ struct OwnGL {
   void (*Finish)() = nullptr;
   void (*DrawBuffer)(GLenum) = nullptr;
   void (*ReadBuffer)(GLenum) = nullptr;
+  void (*FramebufferRenderbuffer)(GLenum, GLenum, GLenum, GLuint) = nullptr;
+  void (*BindRenderbuffer)(GLenum, GLuint) = nullptr;
+  void (*RenderbufferStorage)(GLenum, GLenum, GLsizei, GLsizei) = nullptr;
+  void (*DeleteFramebuffers)(GLsizei, const GLuint*) = nullptr;
+  void (*DeleteRenderbuffers)(GLsizei, const GLuint*) = nullptr;
+  void (*BlitFramebuffer)(GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLbitfield,
+                          GLenum) = nullptr;
+  GLboolean (*IsEnabled)(GLenum) = nullptr;
+  void (*Enable)(GLenum) = nullptr;
+  void (*Disable)(GLenum) = nullptr;
 };
 
 template <class F>
@@ -82,12 +131,37 @@ class OsmesaBackend : public Backend {
     lookup(gl_.Finish, gl_proc("glFinish"));
     lookup(gl_.DrawBuffer, gl_proc("glDrawBuffer"));
     lookup(gl_.ReadBuffer, gl_proc("glReadBuffer"));
+    lookup(gl_.FramebufferRenderbuffer, gl_proc("glFramebufferRenderbuffer"));
+    lookup(gl_.BindRenderbuffer, gl_proc("glBindRenderbuffer"));
+    lookup(gl_.RenderbufferStorage, gl_proc("glRenderbufferStorage"));
+    lookup(gl_.DeleteFramebuffers, gl_proc("glDeleteFramebuffers"));
+    lookup(gl_.DeleteRenderbuffers, gl_proc("glDeleteRenderbuffers"));
+    lookup(gl_.BlitFramebuffer, gl_proc("glBlitFramebuffer"));
+    lookup(gl_.IsEnabled, gl_proc("glIsEnabled"));
+    lookup(gl_.Enable, gl_proc("glEnable"));
+    lookup(gl_.Disable, gl_proc("glDisable"));
   }
 
   bool ok(std::string* error) const {
-    if (gl_.GetIntegerv && gl_.Finish && gl_.DrawBuffer && gl_.ReadBuffer) return true;
-    *error = "OSMesa does not provide glGetIntegerv, glFinish, glDrawBuffer or glReadBuffer";
+    if (gl_.GetIntegerv && gl_.Finish && gl_.DrawBuffer && gl_.ReadBuffer && gl_.BindFramebuffer &&
+        gl_.FramebufferRenderbuffer && gl_.BindRenderbuffer && gl_.RenderbufferStorage &&
+        gl_.DeleteFramebuffers && gl_.DeleteRenderbuffers && gl_.BlitFramebuffer && gl_.IsEnabled &&
+        gl_.Enable && gl_.Disable)
+      return true;
+    *error = "OSMesa lacks a GL function the backend needs (GL 3.0 framebuffer objects)";
     return false;
+  }
+
+  void install(DispatchTable& t) override;
+
+  void destroy_context(OsmesaContext& c) {
+    {
+      std::lock_guard lock(map_mu_);
+      by_osmesa_.erase(c.ctx);
+    }
+    // Its renderbuffers die with it, unless it shares them with another context; the few
+    // kilobytes of a shared one's are left to the share group.
+    OSMesaDestroyContext(c.ctx);
   }
 
   const std::string& description() const override { return description_; }
@@ -131,7 +205,10 @@ class OsmesaBackend : public Backend {
       *error = "OSMesaCreateContextAttribs failed";
       return nullptr;
     }
-    return std::make_unique<OsmesaContext>(c);
+    auto ctx = std::make_unique<OsmesaContext>(*this, c);
+    std::lock_guard lock(map_mu_);
+    by_osmesa_[c] = ctx.get();
+    return ctx;
   }
 
   std::unique_ptr<BackendWindow> create_window(unsigned visual, int width, int height,
@@ -173,12 +250,16 @@ class OsmesaBackend : public Backend {
     }
     OSMesaPixelStore(OSMESA_Y_UP, 1);
     c.bound = w.pixels;
-    if (first && (w.visual & kVisualDouble)) {
+    c.double_buffered = w.visual & kVisualDouble;
+    if (first && c.double_buffered) {
       // A double-buffered GLX drawable starts with GL_BACK selected; Mesa maps it onto the
       // single OSMesa buffer, and programs that ask see what they expect.
       gl_.DrawBuffer(GL_BACK);
       gl_.ReadBuffer(GL_BACK);
     }
+    if (c.front && c.double_buffered && (c.front->width != p.width || c.front->height != p.height))
+      size_front(c, p.width, p.height);  // contents undefined, as after a resize
+    update_read(c);
     return true;
   }
 
@@ -187,8 +268,8 @@ class OsmesaBackend : public Backend {
       OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
   }
 
-  bool read_frame(BackendContext* current, BackendWindow& window, png::Image* out,
-                  std::string* error) override {
+  bool swap(BackendContext* current, BackendWindow& window, png::Image* out,
+            std::string* error) override {
     auto& w = static_cast<OsmesaWindow&>(window);
     if (current) {
       auto* c = static_cast<OsmesaContext*>(current);
@@ -196,8 +277,16 @@ class OsmesaBackend : public Backend {
         *error = "its context is no longer current on this thread (another render SPU bound one)";
         return false;
       }
+      if (c->front && c->double_buffered) {
+        // front := back; OSMesa's buffer then holds what is shown either way.
+        Front& f = *c->front;
+        if (f.front_inside)
+          blit(f, f.back_fbo, 0);
+        else
+          blit(f, 0, f.front_fbo);
+      }
       GLint fbo = 0;
-      if (gl_.BindFramebuffer) gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &fbo);
+      gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &fbo);
       if (fbo) gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
       gl_.Finish();
       if (fbo) gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(fbo));
@@ -217,10 +306,249 @@ class OsmesaBackend : public Backend {
   }
 
  private:
+  // The context current on the calling thread, if it is one of this backend's.
+  OsmesaContext* current() {
+    OSMesaContext c = OSMesaGetCurrentContext();
+    if (!c) return nullptr;
+    std::lock_guard lock(map_mu_);
+    auto it = by_osmesa_.find(c);
+    return it == by_osmesa_.end() ? nullptr : it->second;
+  }
+
+  GLuint next_name() {
+    GLuint n = next_private_--;
+    if (next_private_ == kPrivateBottom) next_private_ = kPrivateTop;
+    return n;
+  }
+
+  // Gives `c` its front buffer (it is current, drawing to a double-buffered window): a copy of
+  // the back buffer, which is in OSMesa's buffer.
+  Front& front_of(OsmesaContext& c) {
+    if (c.front) return *c.front;
+    c.front = std::make_unique<Front>();
+    Front& f = *c.front;
+    f.front_fbo = next_name();
+    f.front_rb = next_name();
+    f.back_fbo = next_name();
+    f.back_rb = next_name();
+    // Until now the program has only named the back buffer.
+    f.read_selected = GL_BACK;
+    const Pixels& p = *c.bound;
+    size_front(c, p.width, p.height);
+    blit(f, 0, f.front_fbo);
+    return f;
+  }
+
+  void size_front(OsmesaContext& c, int width, int height) {
+    Front& f = *c.front;
+    GLint rb = 0, draw = 0, read = 0;
+    gl_.GetIntegerv(GL_RENDERBUFFER_BINDING, &rb);
+    gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
+    gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
+    for (auto [fbo, color] :
+         {std::pair{f.front_fbo, f.front_rb}, std::pair{f.back_fbo, f.back_rb}}) {
+      // Binding a name never generated makes the object, as compatibility contexts allow.
+      gl_.BindRenderbuffer(GL_RENDERBUFFER, color);
+      gl_.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+      gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+      gl_.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                  color);
+    }
+    gl_.BindRenderbuffer(GL_RENDERBUFFER, static_cast<GLuint>(rb));
+    gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(draw));
+    gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<GLuint>(read));
+    f.width = width;
+    f.height = height;
+  }
+
+  // Copies every pixel of one colour buffer to another (0: OSMesa's), whatever the program's
+  // bindings, scissor and buffer selections are; they are the same afterwards.
+  void blit(const Front& f, GLuint from, GLuint to) {
+    GLint draw = 0, read = 0, draw_buffer = 0, read_buffer = 0;
+    gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
+    gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
+    const bool scissor = gl_.IsEnabled(GL_SCISSOR_TEST);
+    if (scissor) gl_.Disable(GL_SCISSOR_TEST);
+    gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, to);
+    gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, from);
+    // Framebuffer 0's selections are the program's (GL_NONE would copy nothing).
+    if (to == 0) {
+      gl_.GetIntegerv(GL_DRAW_BUFFER, &draw_buffer);
+      gl_.DrawBuffer(GL_BACK);
+    }
+    if (from == 0) {
+      gl_.GetIntegerv(GL_READ_BUFFER, &read_buffer);
+      gl_.ReadBuffer(GL_BACK);
+    }
+    gl_.BlitFramebuffer(0, 0, f.width, f.height, 0, 0, f.width, f.height, GL_COLOR_BUFFER_BIT,
+                        GL_NEAREST);
+    if (to == 0) gl_.DrawBuffer(static_cast<GLenum>(draw_buffer));
+    if (from == 0) gl_.ReadBuffer(static_cast<GLenum>(read_buffer));
+    if (scissor) gl_.Enable(GL_SCISSOR_TEST);
+    gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(draw));
+    gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<GLuint>(read));
+  }
+
+  // Puts the buffer the program draws to into OSMesa's buffer (`buf`: what it selected).
+  void select_draw(OsmesaContext& c, GLenum buf) {
+    const bool front = buf == GL_FRONT || buf == GL_FRONT_LEFT;
+    const bool back =
+        buf == GL_BACK || buf == GL_BACK_LEFT || buf == GL_FRONT_AND_BACK || buf == GL_LEFT;
+    if (!c.double_buffered || (!front && !back)) return;
+    if (!front && !c.front) return;  // nothing to move yet
+    Front& f = front_of(c);
+    if (front == f.front_inside) return;
+    if (front) {
+      blit(f, 0, f.back_fbo);
+      blit(f, f.front_fbo, 0);
+    } else {
+      blit(f, 0, f.front_fbo);
+      blit(f, f.back_fbo, 0);
+    }
+    f.front_inside = front;
+    update_read(c);
+  }
+
+  // Binds the FBO of the buffer the program reads when that is not OSMesa's, in place of
+  // framebuffer 0 (and framebuffer 0 back when it is).
+  void update_read(OsmesaContext& c) {
+    GLint read = 0;
+    gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
+    const GLuint want = c.read_fbo();
+    if (read != 0 && !is_private_read(c, static_cast<GLuint>(read))) return;  // the program's FBO
+    if (static_cast<GLuint>(read) != want) gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, want);
+  }
+  static bool is_private_read(const OsmesaContext& c, GLuint fbo) {
+    return c.front && fbo != 0 && (fbo == c.front->front_fbo || fbo == c.front->back_fbo);
+  }
+
+  // The translations (see "Front buffers"); they run on the program's thread.
+  static bool names_buffer(GLenum buf) {
+    switch (buf) {
+      case GL_FRONT:
+      case GL_BACK:
+      case GL_FRONT_LEFT:
+      case GL_BACK_LEFT:
+      case GL_LEFT:
+      case GL_FRONT_AND_BACK:
+        return true;
+    }
+    return false;
+  }
+  static bool draws_framebuffer_zero(OsmesaBackend* b) {
+    GLint draw = 0;
+    b->gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
+    return draw == 0;
+  }
+  static void draw_buffer(void* self, GLenum buf) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    if (OsmesaContext* c = b->current(); c && draws_framebuffer_zero(b)) b->select_draw(*c, buf);
+    b->next_.glDrawBuffer(buf);
+  }
+  template <auto Member>
+  static void draw_buffers(void* self, GLsizei n, const GLenum* bufs) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    if (OsmesaContext* c = b->current(); c && n >= 1 && bufs && draws_framebuffer_zero(b))
+      b->select_draw(*c, bufs[0]);
+    (b->next_.*Member)(n, bufs);
+  }
+  static void named_draw_buffer(void* self, GLuint fb, GLenum buf) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    if (OsmesaContext* c = b->current(); c && fb == 0) b->select_draw(*c, buf);
+    b->next_.glNamedFramebufferDrawBuffer(fb, buf);
+  }
+  static void named_draw_buffers(void* self, GLuint fb, GLsizei n, const GLenum* bufs) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    if (OsmesaContext* c = b->current(); c && fb == 0 && n >= 1 && bufs)
+      b->select_draw(*c, bufs[0]);
+    b->next_.glNamedFramebufferDrawBuffers(fb, n, bufs);
+  }
+  // GL checks the name against framebuffer 0 itself; then the right buffer is bound.
+  void select_read(OsmesaContext& c, GLenum buf) {
+    if (!c.double_buffered || !names_buffer(buf)) return;
+    if (!c.front && buf != GL_FRONT && buf != GL_FRONT_LEFT && buf != GL_LEFT) return;
+    front_of(c).read_selected = buf;
+    update_read(c);
+  }
+  static void read_buffer(void* self, GLenum buf) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    OsmesaContext* c = b->current();
+    GLint read = 0;
+    if (c) b->gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
+    const bool zero = c && (read == 0 || is_private_read(*c, static_cast<GLuint>(read)));
+    if (zero && read != 0) b->gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    b->next_.glReadBuffer(buf);
+    if (zero) {
+      b->select_read(*c, buf);
+      b->update_read(*c);
+    }
+  }
+  static void named_read_buffer(void* self, GLuint fb, GLenum buf) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    b->next_.glNamedFramebufferReadBuffer(fb, buf);
+    if (OsmesaContext* c = b->current(); c && fb == 0) b->select_read(*c, buf);
+  }
+  template <auto Member>
+  static void bind_framebuffer(void* self, GLenum target, GLuint fb) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    (b->next_.*Member)(target, fb);
+    if (fb == 0 && target != GL_DRAW_FRAMEBUFFER)
+      if (OsmesaContext* c = b->current()) b->update_read(*c);
+  }
+  template <auto Member>
+  static void delete_framebuffers(void* self, GLsizei n, const GLuint* names) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    (b->next_.*Member)(n, names);
+    // Deleting the bound read FBO binds 0, which may mean the other buffer.
+    if (OsmesaContext* c = b->current()) b->update_read(*c);
+  }
+  template <class T, auto Member>
+  static void get(void* self, GLenum pname, T* out) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    (b->next_.*Member)(pname, out);
+    if (pname != GL_READ_FRAMEBUFFER_BINDING && pname != GL_READ_BUFFER) return;
+    OsmesaContext* c = b->current();
+    if (!c || !out || !c->front) return;
+    GLint read = 0;
+    b->gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
+    if (!is_private_read(*c, static_cast<GLuint>(read))) return;
+    *out =
+        static_cast<T>(pname == GL_READ_BUFFER ? static_cast<GLint>(c->front->read_selected) : 0);
+  }
+
   std::string description_ = "the osmesa backend (Mesa OSMesa)";
   MesaNames names_;
   OwnGL gl_;
+  DispatchTable next_{};  // the slots before install() replaced any
+  GLuint next_private_ = kPrivateTop;
+  std::mutex map_mu_;  // by_osmesa_ is read by the translations, outside the SPU's lock
+  std::unordered_map<OSMesaContext, OsmesaContext*> by_osmesa_;
 };
+
+OsmesaContext::~OsmesaContext() {
+  backend.destroy_context(*this);
+}
+
+void OsmesaBackend::install(DispatchTable& t) {
+  next_ = t;
+  t.glDrawBuffer = {&draw_buffer, this};
+  t.glDrawBuffers = {&draw_buffers<&DispatchTable::glDrawBuffers>, this};
+  t.glDrawBuffersARB = {&draw_buffers<&DispatchTable::glDrawBuffersARB>, this};
+  t.glDrawBuffersATI = {&draw_buffers<&DispatchTable::glDrawBuffersATI>, this};
+  t.glNamedFramebufferDrawBuffer = {&named_draw_buffer, this};
+  t.glNamedFramebufferDrawBuffers = {&named_draw_buffers, this};
+  t.glReadBuffer = {&read_buffer, this};
+  t.glNamedFramebufferReadBuffer = {&named_read_buffer, this};
+  t.glBindFramebuffer = {&bind_framebuffer<&DispatchTable::glBindFramebuffer>, this};
+  t.glBindFramebufferEXT = {&bind_framebuffer<&DispatchTable::glBindFramebufferEXT>, this};
+  t.glDeleteFramebuffers = {&delete_framebuffers<&DispatchTable::glDeleteFramebuffers>, this};
+  t.glDeleteFramebuffersEXT = {&delete_framebuffers<&DispatchTable::glDeleteFramebuffersEXT>, this};
+  t.glGetBooleanv = {&get<GLboolean, &DispatchTable::glGetBooleanv>, this};
+  t.glGetIntegerv = {&get<GLint, &DispatchTable::glGetIntegerv>, this};
+  t.glGetInteger64v = {&get<GLint64, &DispatchTable::glGetInteger64v>, this};
+  t.glGetFloatv = {&get<GLfloat, &DispatchTable::glGetFloatv>, this};
+  t.glGetDoublev = {&get<GLdouble, &DispatchTable::glGetDoublev>, this};
+}
 
 }  // namespace
 

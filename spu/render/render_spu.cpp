@@ -88,6 +88,9 @@ class RenderSpuImpl final : public RenderSpu {
                         self(s)->size_window(w, width, height);
                       },
                       this};
+    t.crWindowTile = {[](void* s, GLuint w, GLint tile, GLint x, GLint y, GLsizei width,
+                         GLsizei height) { self(s)->tile_window(w, tile, x, y, width, height); },
+                      this};
     t.crMakeCurrent = {
         [](void* s, GLuint w, GLuint read, GLuint ctx) { self(s)->make_current(w, read, ctx); },
         this};
@@ -139,6 +142,7 @@ class RenderSpuImpl final : public RenderSpu {
     png::Image front;  // what the last swap showed
     bool shown = false;
     bool write_failed = false;  // reported once until a write succeeds again
+    GLint tile = -1;            // the mural tile it shows (crWindowTile); -1: none
   };
   // What one thread has current. It holds its objects: a context or window destroyed while
   // current stays alive until it is released, as in GLX.
@@ -224,6 +228,7 @@ class RenderSpuImpl final : public RenderSpu {
     auto win = std::make_shared<Window>();
     win->id = id;
     win->impl = std::move(impl);
+    backend_->set_title(*win->impl, "Tessera " + frames_.prefix + " window " + std::to_string(id));
     windows_[id] = std::move(win);
   }
 
@@ -252,6 +257,26 @@ class RenderSpuImpl final : public RenderSpu {
     auto cur = current_.find(std::this_thread::get_id());
     if (cur != current_.end() && (cur->second.draw == it->second || cur->second.read == it->second))
       rebind(cur->second, what);
+  }
+
+  void tile_window(GLuint id, GLint tile, GLint x, GLint y, GLsizei w, GLsizei h) {
+    std::string what = ids("crWindowTile(window %u, tile %d, %d,%d %dx%d)", id, tile, x, y, w, h);
+    std::lock_guard lock(mu_);
+    auto it = windows_.find(id);
+    if (it == windows_.end()) return log_error("render: " + what + ": no such window; ignored");
+    if (tile < 0) return log_error("render: " + what + ": a tile number is 0 or more; ignored");
+    if (x < 0 || y < 0)
+      return log_error("render: " + what +
+                       ": a tile's origin is inside the mural (x and y 0 or more); ignored");
+    if (!size_ok(w, h))
+      return log_error("render: " + what + ": a tile is 1 to " + std::to_string(kMaxWindowSize) +
+                       " pixels each way; ignored");
+    // Only the number names frames; the rectangle is checked so a confused sender is seen
+    // here, at the window it confused, rather than as a wrongly assembled wall.
+    it->second->tile = tile;
+    backend_->set_title(*it->second->impl, "Tessera " + frames_.prefix + " tile " +
+                                               std::to_string(tile) + " (window " +
+                                               std::to_string(id) + ")");
   }
 
   // Binds `b` again so the backend sees resized windows.
@@ -327,7 +352,7 @@ class RenderSpuImpl final : public RenderSpu {
     }
     std::string error;
     png::Image frame;
-    if (!backend_->read_frame(current, *win.impl, &frame, &error)) {
+    if (!backend_->swap(current, *win.impl, &frame, &error)) {
       log_error("render: " + what + ": reading the frame failed: " + error);
       ++win.swaps;
       return;
@@ -339,9 +364,13 @@ class RenderSpuImpl final : public RenderSpu {
     // Encoding takes long; other threads' window commands need not wait for it.
     png::Image copy = win.front;
     std::shared_ptr<Window> keep = it->second;
+    const GLint tile = win.tile;
     lock.unlock();
     char name[64];
-    std::snprintf(name, sizeof name, "-w%u-%06" PRIu64 ".png", window, number);
+    if (tile >= 0)
+      std::snprintf(name, sizeof name, "-tile%d-%06" PRIu64 ".png", tile, number);
+    else
+      std::snprintf(name, sizeof name, "-w%u-%06" PRIu64 ".png", window, number);
     std::string path = frames_.dir + "/" + frames_.prefix + name;
     bool ok = png::write(path, copy, png::Channels::kRgb, &error);
     lock.lock();
@@ -398,9 +427,14 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
       return nullptr;
     }
   }
+  const std::string& display = args.options.get_string("display");
+  if (!display.empty() && backend != "glx")
+    log_warn("render: display '" + display + "' is only used by backend glx; backend " + backend +
+             " draws without one");
   std::string why;
-  std::unique_ptr<Backend> b =
-      backend == "egl" ? make_egl_backend(&why) : make_osmesa_backend(&why);
+  std::unique_ptr<Backend> b = backend == "egl"   ? make_egl_backend(&why)
+                               : backend == "glx" ? make_glx_backend(display, &why)
+                                                  : make_osmesa_backend(&why);
   if (!b) {
     *error = "render: backend " + backend + ": " + why;
     return nullptr;
@@ -410,9 +444,13 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
 
 const OptionSpec kOptions[] = {
     {"backend", OptionType::kEnum, "osmesa",
-     "GL implementation: osmesa (Mesa off-screen) or egl (Mesa EGL, surfaceless)", "osmesa|egl"},
+     "GL implementation: osmesa (Mesa off-screen), egl (Mesa EGL, surfaceless) or glx (an X "
+     "window per window, drawn by the system libGL)",
+     "osmesa|egl|glx"},
+    {"display", OptionType::kString, "", "backend glx: the X display; empty: $DISPLAY"},
     {"frame_dir", OptionType::kString, "",
-     "folder for one PNG per shown frame, <prefix>-w<window>-<swap>.png; empty: none"},
+     "folder for one PNG per shown frame, <prefix>-w<window>-<swap>.png, or "
+     "<prefix>-tile<tile>-<swap>.png for a window given a tile by crWindowTile; empty: none"},
     {"frame_every", OptionType::kInt, "1", "write swaps 0, N, 2N, ... of each window"},
     {"frame_prefix", OptionType::kString, "frame", "how frame file names start"},
 };
@@ -420,8 +458,8 @@ const OptionSpec kOptions[] = {
 const SpuDescriptor kDescriptor{kSpuAbi,
                                 kDispatchAbi,
                                 "render",
-                                "draws with Mesa (OSMesa or EGL) into windows the cr* commands "
-                                "make; writes frames as PNG",
+                                "draws with Mesa (OSMesa or EGL) or the system GLX into windows "
+                                "the cr* commands make; writes frames as PNG",
                                 true,
                                 kOptions,
                                 sizeof kOptions / sizeof kOptions[0],

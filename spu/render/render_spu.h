@@ -31,7 +31,7 @@ inline constexpr int kMaxWindowSize = 16384;
 
 class RenderSpu : public Spu {
  public:
-  // "osmesa" or "egl".
+  // "osmesa", "egl" or "glx".
   virtual const char* backend_name() const = 0;
   // The picture window `window` showed at its last crSwapBuffers: 8-bit RGBA, rows top to
   // bottom, as written to the PNG (which drops alpha). False when the window does not exist

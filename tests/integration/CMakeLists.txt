@@ -12,6 +12,7 @@ set(TESSERA_IT_ENV
     TESSERA_IMGCMP=$<TARGET_FILE:crimgcmp>
     TESSERA_CRSERVER=$<TARGET_FILE:crserver>
     TESSERA_CRREPLAY=$<TARGET_FILE:crreplay>
+    TESSERA_CRWALL=$<TARGET_FILE:crwall>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
 
 function(tessera_integration_test name)
@@ -37,3 +38,5 @@ tessera_integration_test(config)
 tessera_integration_test(stream)
 tessera_integration_test(stream_pixels)
 tessera_integration_test(stream_glmark2)
+tessera_integration_test(render_glx)
+tessera_integration_test(wall)

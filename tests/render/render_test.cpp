@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <future>
@@ -33,6 +34,8 @@ constexpr GLenum kGL_DRAW_FRAMEBUFFER = 0x8CA9, kGL_READ_FRAMEBUFFER = 0x8CA8,
                  kGL_FRAMEBUFFER_BINDING = 0x8CA6, kGL_FRAMEBUFFER_COMPLETE = 0x8CD5;
 constexpr GLenum kGL_BACK_LEFT = 0x0402, kGL_DEPTH = 0x1801, kGL_QUADS = 0x0007,
                  kGL_NEAREST = 0x2600, kGL_DEPTH_TEST = 0x0B71;
+constexpr GLenum kGL_READ_BUFFER = 0x0C02, kGL_READ_FRAMEBUFFER_BINDING = 0x8CAA,
+                 kGL_FRONT_AND_BACK = 0x0408, kGL_LESS = 0x0201;
 constexpr GLenum kGL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE = 0x8CD0, kGL_FRAMEBUFFER_DEFAULT = 0x8218,
                  kGL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE = 0x8216;
 
@@ -58,6 +61,13 @@ struct Rgba {
 
 class Render : public ::testing::TestWithParam<std::string> {
  protected:
+  void SetUp() override {
+    // The glx backend needs an X server; ctest's integration runs and tools/setup/test.sh
+    // give one.
+    const char* display = std::getenv("DISPLAY");
+    if (GetParam() == "glx" && (!display || !*display)) GTEST_SKIP() << "DISPLAY is not set";
+  }
+
   // A chain of one render SPU with `settings` (besides the backend under test).
   std::unique_ptr<tessera::Chain> load(std::map<std::string, std::string> settings = {}) {
     settings["backend"] = GetParam();
@@ -267,7 +277,7 @@ TEST_P(Render, BadFrameOptionsAreRefusedAtCreate) {
   EXPECT_NE(error.find("frame_prefix"), std::string::npos) << error;
   entries[0].settings = {{"backend", "x11"}};
   EXPECT_FALSE(tessera::Chain::load(entries, TESSERA_SPU_DIR, host_, &error));
-  EXPECT_NE(error.find("osmesa|egl"), std::string::npos) << error;
+  EXPECT_NE(error.find("osmesa|egl|glx"), std::string::npos) << error;
 }
 
 TEST_P(Render, ResizeChangesTheFrameSize) {
@@ -607,6 +617,14 @@ TEST_P(Render, FramebufferZeroIsTheWindow) {
   EXPECT_EQ(t.glGetError(), 0u);
 }
 
+TEST(RenderGlx, ABadDisplayIsNamed) {
+  TestHost host;
+  std::vector<tessera::ChainEntry> entries{{"render", {{"backend", "glx"}, {"display", ":4711"}}}};
+  std::string error;
+  EXPECT_FALSE(tessera::Chain::load(entries, TESSERA_SPU_DIR, host, &error));
+  EXPECT_NE(error.find("cannot open the X display ':4711'"), std::string::npos) << error;
+}
+
 TEST_P(Render, ContextsShareTheWindowTheyDrawTo) {
   if (GetParam() == "osmesa")
     GTEST_SKIP() << "OSMesa keeps the pixels with the context, not the window";
@@ -645,7 +663,150 @@ TEST_P(Render, ContextsShareTheWindowTheyDrawTo) {
   EXPECT_EQ(t.glGetError(), 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Render, ::testing::Values("osmesa", "egl"),
+TEST_P(Render, WindowTileNamesItsFrames) {
+  std::string dir = temp_dir("tile");
+  auto chain = load({{"frame_dir", dir}});
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 3, 40, 30);
+  t.crWindowTile(3, 12, 40, 0, 40, 30);
+  clear(t, 0, 1, 0);
+  t.crSwapBuffers(3, 0);
+  t.crSwapBuffers(3, 0);
+  // A window without a tile, and bad tiles that leave a window as it was.
+  open(t, 4, 8, 8);
+  t.crWindowTile(99, 1, 0, 0, 8, 8);  // no such window
+  t.crWindowTile(4, -1, 0, 0, 8, 8);
+  t.crWindowTile(4, 2, 0, 0, -8, 8);
+  t.crWindowTile(4, 2, 0, 0, 8, 0);
+  t.crWindowTile(4, 2, -1, 0, 8, 8);
+  t.crSwapBuffers(4, 0);
+  for (const char* n :
+       {"frame-tile12-000000.png", "frame-tile12-000001.png", "frame-w4-000000.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + n)) << n;
+  for (const char* n : {"frame-w3-000000.png", "frame-tile2-000000.png", "frame-tile-1-000000.png"})
+    EXPECT_FALSE(std::filesystem::exists(dir + "/" + n)) << n;
+  tessera::png::Image file;
+  ASSERT_TRUE(tessera::png::read(dir + "/frame-tile12-000001.png", &file));
+  EXPECT_EQ(file.width, 40u);
+  EXPECT_TRUE(near(pixel(file, 5, 5), {0, 255, 0, 255}));
+  // A tile given later renames the frames from then on; the swap count goes on.
+  t.crWindowTile(4, 0, 0, 0, 8, 8);
+  t.crSwapBuffers(4, 0);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/frame-tile0-000001.png"));
+  std::filesystem::remove_all(dir);
+}
+
+// What piglit's gl-1.0-front-invalidate-back does: the front keeps what was drawn to it
+// while the back is cleared.
+TEST_P(Render, FrontAndBackAreTwoBuffers) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 24, 16, kVisualDouble);
+  t.glDrawBuffer(kGL_FRONT);
+  t.glClearColor(0, 1, 0, 1);
+  t.glClear(kGL_COLOR_BUFFER_BIT);
+  t.glDrawBuffer(kGL_BACK);
+  t.glDrawBuffer(kGL_FRONT);
+  t.glReadBuffer(kGL_BACK);
+  t.glDrawBuffer(kGL_BACK);
+  t.glClearColor(1, 0, 0, 1);
+  t.glClear(kGL_COLOR_BUFFER_BIT);
+  t.glReadBuffer(kGL_FRONT);
+  EXPECT_TRUE(near(pixel(t, 0, 0), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(t, 23, 15), {0, 255, 0, 255}));
+  GLint v = 0;
+  t.glGetIntegerv(kGL_READ_BUFFER, &v);
+  EXPECT_EQ(static_cast<GLenum>(v), kGL_FRONT);
+  t.glGetIntegerv(kGL_DRAW_BUFFER, &v);
+  EXPECT_EQ(static_cast<GLenum>(v), kGL_BACK);
+  t.glGetIntegerv(kGL_READ_FRAMEBUFFER_BINDING, &v);
+  EXPECT_EQ(v, 0);
+  // Binding framebuffer 0 again still reads the front.
+  t.glBindFramebuffer(kGL_FRAMEBUFFER, 0);
+  EXPECT_TRUE(near(pixel(t, 5, 5), {0, 255, 0, 255}));
+  t.glReadBuffer(kGL_BACK);
+  EXPECT_TRUE(near(pixel(t, 5, 5), {255, 0, 0, 255}));
+  // Copying from the front into the back works with the two selected.
+  t.glReadBuffer(kGL_FRONT);
+  t.glRasterPos2f(-1, -1);
+  t.glCopyPixels(0, 0, 12, 16, 0x1800 /* GL_COLOR */);
+  t.glReadBuffer(kGL_BACK);
+  EXPECT_TRUE(near(pixel(t, 2, 2), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(t, 20, 2), {255, 0, 0, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+  // The swap shows the back buffer, whichever buffer is selected.
+  t.glDrawBuffer(kGL_FRONT);
+  t.crSwapBuffers(1, 0);
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_TRUE(near(pixel(frame, 2, 2), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(frame, 20, 2), {255, 0, 0, 255}));
+  // glx: the front is the driver's; Mesa's drisw under Xvfb was seen to give the front as it
+  // was before the swap here.
+  if (GetParam() == "glx") return;
+  t.glReadBuffer(kGL_FRONT);
+  EXPECT_TRUE(near(pixel(t, 20, 2), {255, 0, 0, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+TEST_P(Render, SwapCopiesBackToFront) {
+  // The glx backend's front buffer is the X window, read back by the driver; Mesa's drisw
+  // under Xvfb was seen to read black there after a swap.
+  if (GetParam() == "glx") GTEST_SKIP() << "the front is the driver's";
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 16, 16);
+  clear(t, 0, 0, 1);
+  t.crSwapBuffers(1, 0);
+  // What piglit's read-front does: the front is the frame just swapped.
+  t.glReadBuffer(kGL_FRONT);
+  EXPECT_TRUE(near(pixel(t, 8, 8), {0, 0, 255, 255}));
+  clear(t, 1, 1, 0);  // the back
+  EXPECT_TRUE(near(pixel(t, 8, 8), {0, 0, 255, 255}));
+  t.glReadBuffer(kGL_BACK);
+  EXPECT_TRUE(near(pixel(t, 8, 8), {255, 255, 0, 255}));
+  t.crSwapBuffers(1, 0);
+  t.glReadBuffer(kGL_FRONT);
+  EXPECT_TRUE(near(pixel(t, 8, 8), {255, 255, 0, 255}));
+  // Drawing into the front shares the depth buffer with the back, as in GLX: a far quad
+  // drawn into the front is hidden where the back's near triangle set the depth.
+  t.glReadBuffer(kGL_BACK);
+  t.glEnable(kGL_DEPTH_TEST);
+  t.glDepthFunc(kGL_LESS);
+  clear(t, 0, 0, 0);
+  t.glColor3f(1, 1, 1);
+  t.glBegin(kGL_TRIANGLES);
+  t.glVertex3f(-1, -1, -0.5f);
+  t.glVertex3f(1, -1, -0.5f);
+  t.glVertex3f(-1, 1, -0.5f);
+  t.glEnd();
+  t.glDrawBuffer(kGL_FRONT);
+  t.glColor3f(1, 0, 1);
+  t.glBegin(kGL_QUADS);
+  t.glVertex3f(-1, -1, 0.5f);
+  t.glVertex3f(1, -1, 0.5f);
+  t.glVertex3f(1, 1, 0.5f);
+  t.glVertex3f(-1, 1, 0.5f);
+  t.glEnd();
+  t.glReadBuffer(kGL_FRONT);
+  EXPECT_TRUE(near(pixel(t, 1, 1), {255, 255, 0, 255}));    // hidden: still the old front
+  EXPECT_TRUE(near(pixel(t, 14, 14), {255, 0, 255, 255}));  // drawn
+  t.glReadBuffer(kGL_BACK);
+  EXPECT_TRUE(near(pixel(t, 1, 1), {255, 255, 255, 255}));
+  EXPECT_TRUE(near(pixel(t, 14, 14), {0, 0, 0, 255}));
+  // Both at once.
+  t.glDisable(kGL_DEPTH_TEST);
+  t.glDrawBuffer(kGL_FRONT_AND_BACK);
+  t.glClearColor(0, 1, 1, 1);
+  t.glClear(kGL_COLOR_BUFFER_BIT);
+  EXPECT_TRUE(near(pixel(t, 3, 3), {0, 255, 255, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, Render, ::testing::Values("osmesa", "egl", "glx"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

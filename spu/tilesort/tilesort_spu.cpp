@@ -1061,6 +1061,14 @@ class TilesortSpu : public Spu,
     // Servers that have the texture get this change with their next draw that uses it.
   }
 
+  // Points an alias's slot at the handler of its core command (same C signature).
+  template <class A, class B>
+  static void alias(A& a, const B& b) {
+    static_assert(sizeof(A) == sizeof(B));
+    a.fn = reinterpret_cast<typename A::Fn>(b.fn);
+    a.self = b.self;
+  }
+
   static std::int64_t image_key(GLenum target, GLint level) {
     return (std::int64_t(target) << 16) | std::int64_t(level);
   }
@@ -1163,6 +1171,106 @@ class TilesortSpu : public Spu,
         [](void* s, GLenum tg, GLint l, GLint xo, GLint yo, GLint x, GLint y, GLsizei w,
            GLsizei h) { self(s)->copy_tex_sub_image(tg, l, xo, yo, x, y, w, h); },
         this};
+    t.glCompressedTexImage1D = {
+        [](void* s, GLenum tg, GLint l, GLenum ifmt, GLsizei w, GLint b, GLsizei n, const void* p) {
+          self(s)->texture_change(tg, image_key(tg, l), true, [&] {
+            self(s)->next_.glCompressedTexImage1D(tg, l, ifmt, w, b, n, p);
+          });
+        },
+        this};
+    t.glCompressedTexImage2D = {[](void* s, GLenum tg, GLint l, GLenum ifmt, GLsizei w, GLsizei h,
+                                   GLint b, GLsizei n, const void* p) {
+                                  self(s)->texture_change(tg, image_key(tg, l), true, [&] {
+                                    self(s)->next_.glCompressedTexImage2D(tg, l, ifmt, w, h, b, n,
+                                                                          p);
+                                  });
+                                },
+                                this};
+    t.glCompressedTexImage3D = {[](void* s, GLenum tg, GLint l, GLenum ifmt, GLsizei w, GLsizei h,
+                                   GLsizei d, GLint b, GLsizei n, const void* p) {
+                                  self(s)->texture_change(tg, image_key(tg, l), true, [&] {
+                                    self(s)->next_.glCompressedTexImage3D(tg, l, ifmt, w, h, d, b,
+                                                                          n, p);
+                                  });
+                                },
+                                this};
+    t.glCompressedTexSubImage2D = {[](void* s, GLenum tg, GLint l, GLint x, GLint y, GLsizei w,
+                                      GLsizei h, GLenum f, GLsizei n, const void* p) {
+                                     self(s)->texture_change(tg, image_key(tg, l), false, [&] {
+                                       self(s)->next_.glCompressedTexSubImage2D(tg, l, x, y, w, h,
+                                                                                f, n, p);
+                                     });
+                                   },
+                                   this};
+    t.glTexStorage1D = {[](void* s, GLenum tg, GLsizei n, GLenum f, GLsizei w) {
+                          self(s)->texture_change(tg, Retained::kAllKeys, true, [&] {
+                            self(s)->next_.glTexStorage1D(tg, n, f, w);
+                          });
+                        },
+                        this};
+    t.glTexStorage2D = {[](void* s, GLenum tg, GLsizei n, GLenum f, GLsizei w, GLsizei h) {
+                          self(s)->texture_change(tg, Retained::kAllKeys, true, [&] {
+                            self(s)->next_.glTexStorage2D(tg, n, f, w, h);
+                          });
+                        },
+                        this};
+    t.glTexStorage3D = {
+        [](void* s, GLenum tg, GLsizei n, GLenum f, GLsizei w, GLsizei h, GLsizei d) {
+          self(s)->texture_change(tg, Retained::kAllKeys, true,
+                                  [&] { self(s)->next_.glTexStorage3D(tg, n, f, w, h, d); });
+        },
+        this};
+    // A texture a framebuffer object draws into changes on the servers themselves: from then
+    // on every server must hold it, so its definition goes everywhere first.
+#define TS_FB_TEXTURE(name, ...)                                                             \
+  t.name = {[](void* s, GLenum a, GLenum b, GLenum c, GLuint tex, GLint level __VA_ARGS__) { \
+              self(s)->flush_state();                                                        \
+              self(s)->ensure_texture_everywhere(tex);                                       \
+              self(s)->next_.name(a, b, c, tex, level TS_FB_REST);                           \
+            },                                                                               \
+            this};
+#define TS_FB_REST
+    TS_FB_TEXTURE(glFramebufferTexture1D)
+    TS_FB_TEXTURE(glFramebufferTexture2D)
+    TS_FB_TEXTURE(glFramebufferTexture1DEXT)
+    TS_FB_TEXTURE(glFramebufferTexture2DEXT)
+#undef TS_FB_REST
+#define TS_FB_REST , z
+    TS_FB_TEXTURE(glFramebufferTexture3D, , GLint z)
+    TS_FB_TEXTURE(glFramebufferTexture3DEXT, , GLint z)
+#undef TS_FB_REST
+#undef TS_FB_TEXTURE
+#define TS_FB_LAYER(name)                                                           \
+  t.name = {[](void* s, GLenum a, GLenum b, GLuint tex, GLint level, GLint layer) { \
+              self(s)->flush_state();                                               \
+              self(s)->ensure_texture_everywhere(tex);                              \
+              self(s)->next_.name(a, b, tex, level, layer);                         \
+            },                                                                      \
+            this};
+    TS_FB_LAYER(glFramebufferTextureLayer)
+    TS_FB_LAYER(glFramebufferTextureLayerEXT)
+#undef TS_FB_LAYER
+    t.glFramebufferTexture = {[](void* s, GLenum a, GLenum b, GLuint tex, GLint level) {
+                                self(s)->flush_state();
+                                self(s)->ensure_texture_everywhere(tex);
+                                self(s)->next_.glFramebufferTexture(a, b, tex, level);
+                              },
+                              this};
+    // Extension names of the same commands take the same way (the servers get the core
+    // command, which GL defines to be the same).
+    alias(t.glBindTextureEXT, t.glBindTexture);
+    alias(t.glDeleteTexturesEXT, t.glDeleteTextures);
+    alias(t.glTexImage3DEXT, t.glTexImage3D);
+    alias(t.glTexSubImage1DEXT, t.glTexSubImage1D);
+    alias(t.glTexSubImage2DEXT, t.glTexSubImage2D);
+    alias(t.glTexSubImage3DEXT, t.glTexSubImage3D);
+    alias(t.glGenerateMipmapEXT, t.glGenerateMipmap);
+    alias(t.glCompressedTexImage1DARB, t.glCompressedTexImage1D);
+    alias(t.glCompressedTexImage2DARB, t.glCompressedTexImage2D);
+    alias(t.glCompressedTexImage3DARB, t.glCompressedTexImage3D);
+    alias(t.glCompressedTexSubImage2DARB, t.glCompressedTexSubImage2D);
+    alias(t.glCopyTexImage2DEXT, t.glCopyTexImage2D);
+    alias(t.glCopyTexSubImage2DEXT, t.glCopyTexSubImage2D);
     // Buffer objects: a copy is kept here for bounds and for mapping.
     t.glBindBuffer = {[](void* s, GLenum target, GLuint b) {
                         TilesortSpu* ts = self(s);
@@ -1201,6 +1309,12 @@ class TilesortSpu : public Spu,
                           this};
     t.glUnmapBuffer = {
         [](void* s, GLenum target) -> GLboolean { return self(s)->unmap_buffer(target); }, this};
+    alias(t.glBindBufferARB, t.glBindBuffer);
+    alias(t.glBufferDataARB, t.glBufferData);
+    alias(t.glBufferSubDataARB, t.glBufferSubData);
+    alias(t.glDeleteBuffersARB, t.glDeleteBuffers);
+    alias(t.glMapBufferARB, t.glMapBuffer);
+    alias(t.glUnmapBufferARB, t.glUnmapBuffer);
     // Display lists.
     t.glNewList = {[](void* s, GLuint list, GLenum mode) { self(s)->new_list(list, mode); }, this};
     t.glEndList = {[](void* s) { self(s)->end_list(); }, this};

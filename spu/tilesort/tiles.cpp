@@ -15,6 +15,21 @@ Rect Rect::intersect(const Rect& o) const {
 bool Layout::parse(const std::string& spec, const std::string& mural, int server_count,
                    std::string* error) {
   tiles_.clear();
+  if (spec.rfind("grid:", 0) == 0) {
+    char extra = 0;
+    if (std::sscanf(spec.c_str() + 5, "%dx%d%c", &cols_, &rows_, &extra) != 2 || cols_ < 1 ||
+        rows_ < 1 || cols_ * rows_ > 1024) {
+      *error = "tiles '" + spec + "': grid:COLUMNSxROWS wants two numbers from 1 up";
+      return false;
+    }
+    if (!mural.empty()) {
+      *error = "a grid of tiles follows the window: give no mural (got '" + mural + "')";
+      return false;
+    }
+    servers_ = server_count;
+    fit(cols_, rows_);  // placeholder sizes until the window is known
+    return true;
+  }
   std::string text = spec;
   for (char& c : text)
     if (c == '/' || c == ';') c = ' ';
@@ -66,17 +81,46 @@ bool Layout::parse(const std::string& spec, const std::string& mural, int server
     }
   }
   for (std::size_t i = 0; i < tiles_.size(); ++i) {
-    Tile& t = tiles_[i];
-    t.gl = Rect{t.x, mural_h_ - t.y - t.height, t.width, t.height};
     for (std::size_t j = 0; j < i; ++j) {
-      if (!tiles_[j].gl.intersect(t.gl).empty()) {
+      const Tile &a = tiles_[j], &b = tiles_[i];
+      Rect ra{a.x, a.y, a.width, a.height}, rb{b.x, b.y, b.width, b.height};
+      if (!ra.intersect(rb).empty()) {
         *error = "tiles " + std::to_string(j) + " and " + std::to_string(i) + " overlap";
         return false;
       }
     }
   }
-  build_grid();
+  finish();
   return true;
+}
+
+void Layout::fit(int width, int height) {
+  if (!cols_) return;
+  width = std::max(width, cols_);
+  height = std::max(height, rows_);
+  tiles_.clear();
+  for (int r = 0; r < rows_; ++r) {
+    for (int c = 0; c < cols_; ++c) {
+      Tile t;
+      t.server = (r * cols_ + c) % servers_;
+      t.x = c * width / cols_;
+      t.y = r * height / rows_;
+      t.width = (c + 1) * width / cols_ - t.x;
+      t.height = (r + 1) * height / rows_ - t.y;
+      tiles_.push_back(t);
+    }
+  }
+  mural_w_ = width;
+  mural_h_ = height;
+  finish();
+}
+
+void Layout::finish() {
+  for (std::size_t i = 0; i < tiles_.size(); ++i) {
+    Tile& t = tiles_[i];
+    t.gl = Rect{t.x, mural_h_ - t.y - t.height, t.width, t.height};
+  }
+  build_grid();
 }
 
 void Layout::build_grid() {

@@ -24,10 +24,16 @@ struct Tile {
 
 class Layout {
  public:
-  // `tiles`: "S:X,Y,W,H" entries separated by '/', ';' or white space. `mural`: "WxH" or
+  // `tiles`: "S:X,Y,W,H" entries separated by '/', ';' or white space, or "grid:CxR" for
+  // C columns and R rows that split the program's window evenly whatever its size (tile i
+  // on server i modulo the server count; the mural is then the window). `mural`: "WxH" or
   // empty for the bounding box of the tiles. Errors name the entry and what is allowed.
   bool parse(const std::string& tiles, const std::string& mural, int server_count,
              std::string* error);
+  bool follows_window() const { return cols_ > 0; }
+  // A grid layout's tiles for a window of this size (nothing for fixed tiles).
+  void fit(int width, int height);
+  std::size_t tile_count() const { return tiles_.size(); }
   int mural_width() const { return mural_w_; }
   int mural_height() const { return mural_h_; }
   const std::vector<Tile>& tiles() const { return tiles_; }
@@ -38,7 +44,9 @@ class Layout {
 
  private:
   void build_grid();
+  void finish();
   int mural_w_ = 0, mural_h_ = 0;
+  int cols_ = 0, rows_ = 0, servers_ = 1;
   std::vector<Tile> tiles_;
   // The uniform grid: cell edges are the distinct tile edges, each cell lists its tiles.
   std::vector<int> xs_, ys_;

@@ -198,8 +198,9 @@ class TilesortSpu : public Spu,
     saved_record_ = recording_;
     router_.record_into(nullptr);
     if (query) {
-      // Queries of objects are answered by server 0, which must have them.
-      ensure_bound_objects(0);
+      // Queries of textures and buffers are answered by server 0, which must have them.
+      if (std::strstr(name, "Tex") || std::strstr(name, "Buffer") || std::strstr(name, "Image"))
+        ensure_bound_objects(0);
       sync_server_ = 0;
       router_.to_one(0, Traffic::kState);
     } else {
@@ -1660,6 +1661,11 @@ class TilesortSpu : public Spu,
     AppWindow& w = windows_[drawable];
     int width = 0, height = 0;
     drawable_size(d, drawable, &width, &height);
+    if (layout_.follows_window() && width > 0 && height > 0 &&
+        (width != layout_.mural_width() || height != layout_.mural_height())) {
+      layout_.fit(width, height);
+      refit_windows();
+    }
     if (!w.id) {
       w.id = ++next_window_;
       flush_state();
@@ -1674,6 +1680,21 @@ class TilesortSpu : public Spu,
     w.width = width;
     w.height = height;
     return w;
+  }
+
+  // A grid of tiles follows the window: the servers' windows take the new tile sizes.
+  void refit_windows() {
+    flush_state();
+    for (auto& [drawable, w] : windows_) {
+      if (!w.id) continue;
+      for (std::size_t s = 0; s < links_.size(); ++s) {
+        const Tile& t = layout_.tiles()[s];
+        emit_to(int(s), Traffic::kState, [&](packer::Packer& p) {
+          packer::pack_crWindowSize(p, w.id, t.width, t.height);
+          packer::pack_crWindowTile(p, w.id, GLint(s), t.x, t.y, t.width, t.height);
+        });
+      }
+    }
   }
 
   void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c) override {
@@ -1889,7 +1910,8 @@ const OptionSpec kOptions[] = {
     {"servers", OptionType::kString, "",
      "the wall's servers, comma-separated addresses (tcp://HOST:PORT, unix:///PATH)"},
     {"tiles", OptionType::kString, "",
-     "the tiles, SERVER:X,Y,WIDTH,HEIGHT separated by '/' (mural pixels, origin top-left)"},
+     "the tiles, SERVER:X,Y,WIDTH,HEIGHT separated by '/' (mural pixels, origin top-left), "
+     "or grid:COLUMNSxROWS to split the program's window evenly whatever its size"},
     {"mural", OptionType::kString, "",
      "the mural's size WIDTHxHEIGHT (default: the tiles' extent)"},
     {"bucket", OptionType::kEnum, "test_all_tiles",
@@ -1935,7 +1957,7 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   }
   std::vector<ServerLink> links;
   std::vector<net::ServerInfo> infos;
-  for (const Tile& t : layout.tiles()) {
+  for (const Tile& t : layout.tiles()) {  // a grid's count is fixed, only sizes follow
     pack::ServerStream stream;
     const std::string& where = servers[std::size_t(t.server)];
     if (!pack::open_server_stream(where, args.options.get_string("secret_file"),

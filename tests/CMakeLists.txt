@@ -1,6 +1,8 @@
 add_subdirectory(unit)
+add_subdirectory(config)
 add_subdirectory(net)
 add_subdirectory(codec)
 add_subdirectory(programs)
 add_subdirectory(integration)
 add_subdirectory(render)
+add_subdirectory(perf)

@@ -26,7 +26,10 @@ ClientSession::ClientSession(std::unique_ptr<net::Connection> connection, const 
     : connection_(std::move(connection)), config_(config), name_(std::move(name)) {}
 
 bool ClientSession::run() {
-  ServerHost host;
+  // Numbers the chains of this process for SPUs that name files after them (perf's
+  // {instance}): clients in the order their chains start, from 1.
+  static std::atomic<int> sessions{0};
+  ServerHost host(connection_.get(), ++sessions);
   std::string error;
   std::unique_ptr<Chain> chain = load_chain(config_, host, &error);
   if (!chain) {

@@ -7,7 +7,7 @@ std::unique_ptr<Chain> load_chain(const ChainConfig& config, ServerHost& host, s
 }
 
 bool probe_server_info(const ChainConfig& config, net::ServerInfo* info, std::string* error) {
-  ServerHost host;
+  ServerHost host = ServerHost::probe_host();
   std::unique_ptr<Chain> chain = load_chain(config, host, error);
   if (!chain) return false;
   const DispatchTable& t = chain->head();

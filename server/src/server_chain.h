@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "tessera/net/connection.h"
 #include "tessera/net/handshake.h"
 #include "tessera/spu/chain.h"
 
@@ -17,9 +18,33 @@ struct ChainConfig {
 
 class ServerHost : public SpuHost {
  public:
+  ServerHost() = default;
+  // A client's chain: SPUs may ask for its connection's counters (perf).
+  ServerHost(const net::Connection* client, int number) : client_(client), number_(number) {}
+  // The start-up probe's chain.
+  static ServerHost probe_host() {
+    ServerHost h;
+    h.probe_ = true;
+    return h;
+  }
+
   void enter() override {}
   void leave() override {}
   std::string process_name() const override { return "crserver"; }
+  bool client_connection(ConnectionCounters* out) const override {
+    if (!client_) return false;
+    net::ConnectionStats s = client_->stats();
+    *out = {client_->peer(),   s.messages_sent,      s.messages_received,  s.bytes_sent_raw,
+            s.bytes_sent_wire, s.bytes_received_raw, s.bytes_received_wire};
+    return true;
+  }
+  int chain_number() const override { return number_; }
+  bool probe() const override { return probe_; }
+
+ private:
+  const net::Connection* client_ = nullptr;
+  int number_ = 0;
+  bool probe_ = false;
 };
 
 // Loads one chain for one client.

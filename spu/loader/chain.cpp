@@ -159,12 +159,14 @@ std::unique_ptr<Chain> Chain::load(const std::vector<ChainEntry>& entries,
   }
   const DispatchTable* next = &chain->end_table_;
   std::vector<std::unique_ptr<Spu>> built(entries.size());
+  std::vector<const Spu*> downstream;  // built[k + 1 ...], nearest first
   for (size_t k = entries.size(); k-- > 0;) {
     const SpuDescriptor* d = modules[k].descriptor;
     OptionValues values;
     if (!values.parse(entries[k].name, d->options, d->option_count, entries[k].settings, error))
       return nullptr;
-    SpuArgs args{*next, values, host, static_cast<int>(k)};
+    if (k + 1 < entries.size()) downstream.insert(downstream.begin(), built[k + 1].get());
+    SpuArgs args{*next, values, host, static_cast<int>(k), downstream};
     std::string why;
     built[k] = d->create(args, &why);
     if (!built[k]) {

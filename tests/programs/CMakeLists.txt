@@ -3,3 +3,9 @@
 # that needs libGL.so.1 exercises it.
 add_executable(tessera-testdraw testdraw.cpp)
 target_link_libraries(tessera-testdraw PRIVATE GL X11::X11 tessera_png)
+# GL/tessera_cr.h, Tessera's GL_CR_* tokens, as a program would use them (the perf scene).
+target_include_directories(tessera-testdraw PRIVATE ${CMAKE_SOURCE_DIR}/sdk/include)
+
+add_executable(tessera-wallscene wallscene.cpp)
+target_link_libraries(tessera-wallscene PRIVATE GL X11::X11 tessera_png)
+target_include_directories(tessera-wallscene PRIVATE ${CMAKE_SOURCE_DIR}/sdk/include)

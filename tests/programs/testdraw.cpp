@@ -10,11 +10,16 @@
 //
 //   tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] [--fbconfig]
 //
+// --scene perf draws instead a scene whose counts are known exactly (vertices per primitive
+// mode and kind of draw, texture and buffer bytes, display lists), for the perf SPU's test;
+// the numbers are in perf_scene() and tests/integration/test_perf.sh.
+//
 // Exit status 0 on success; 1 on a GL error, an X/GLX failure or a bad argument.
 // GL 1.5 buffer objects are called directly: libGL exports them, as every program expects.
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/gl.h>
 #include <GL/glx.h>
+#include <GL/tessera_cr.h>
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
 
@@ -40,6 +45,7 @@ struct Options {
   // "basic" leaves out pixel transfer (textures, glDrawPixels, glBitmap), so the scene can be
   // drawn through a stream that does not carry images yet.
   bool basic = false;
+  bool perf = false;
 };
 
 [[noreturn]] void fail(const std::string& message) {
@@ -51,7 +57,7 @@ struct Options {
   if (!message.empty()) std::fprintf(stderr, "tessera-testdraw: %s\n", message.c_str());
   std::fprintf(stderr,
                "usage: tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] "
-               "[--fbconfig] [--scene full|basic]\n");
+               "[--fbconfig] [--scene full|basic|perf]\n");
   std::exit(message.empty() ? 0 : 1);
 }
 
@@ -83,8 +89,10 @@ Options parse_options(int argc, char** argv) {
       o.height = static_cast<int>(h);
     } else if (arg == "--scene") {
       std::string v = value();
-      if (v != "full" && v != "basic") usage("--scene wants full or basic, got '" + v + "'");
+      if (v != "full" && v != "basic" && v != "perf")
+        usage("--scene wants full, basic or perf, got '" + v + "'");
       o.basic = v == "basic";
+      o.perf = v == "perf";
     } else if (arg == "--fbconfig") {
       o.fbconfig = true;
     } else if (arg == "-h" || arg == "--help") {
@@ -595,6 +603,117 @@ void draw_frame(const Resources& r, int frame, int width, int height, bool basic
   check_gl("drawing");
 }
 
+// --- The perf scene --------------------------------------------------------------------------
+
+// Tessera's GL_CR_* functions are not in the system libGL: ask for them, as a program would.
+template <class F>
+F cr_function(const char* name) {
+  auto f = reinterpret_cast<F>(glXGetProcAddress(reinterpret_cast<const GLubyte*>(name)));
+  if (!f) fail(std::string("glXGetProcAddress(\"") + name + "\") returned NULL");
+  return f;
+}
+
+// Every frame: 14 immediate-mode vertices (GL_TRIANGLES 6, GL_LINE_STRIP 5, GL_POINTS 3),
+// glDrawArrays(GL_TRIANGLE_STRIP, 4) and glDrawElements(GL_TRIANGLES, 6) from client arrays,
+// glDrawArraysInstanced(GL_TRIANGLES, 3 vertices, 4 instances) from a buffer object, lists
+// called 4 times (list A, a GL_QUADS of 4, twice directly and once through glCallLists with
+// list B, a GL_TRIANGLES of 3), subimages of 64 (1D), 192 (2D) and 128 (3D) bytes, 12 bytes
+// of glBufferSubData and one glGetError. Before the first frame: images of 256 (1D),
+// 3072 (2D) and 8192 (3D) bytes, 2 lists defined, glBufferData of 36 bytes, one glGetError.
+// In frame 1 the program asks perf for a dump between the immediate-mode and the array draws.
+void perf_scene(const GlWindow& w, const Options& o) {
+  auto parameter_i = cr_function<PFNGLCHROMIUMPARAMETERICRPROC>("glChromiumParameteriCR");
+  auto parameter_v = cr_function<PFNGLCHROMIUMPARAMETERVCRPROC>("glChromiumParametervCR");
+  static const char kToken[] = "testdraw-perf";
+  parameter_v(GL_PERF_SET_TOKEN_CR, GL_UNSIGNED_BYTE, sizeof kToken, kToken);
+
+  std::vector<uint8_t> texels(16 * 16 * 8 * 4);
+  for (size_t i = 0; i < texels.size(); ++i) texels[i] = static_cast<uint8_t>(i * 7);
+  GLuint tex[3];
+  glGenTextures(3, tex);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glBindTexture(GL_TEXTURE_1D, tex[0]);
+  glTexImage1D(GL_TEXTURE_1D, 0, GL_RGBA, 64, 0, GL_RGBA, GL_UNSIGNED_BYTE, texels.data());
+  glBindTexture(GL_TEXTURE_2D, tex[1]);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB, 32, 32, 0, GL_RGB, GL_UNSIGNED_BYTE, texels.data());
+  glBindTexture(GL_TEXTURE_3D, tex[2]);
+  glTexImage3D(GL_TEXTURE_3D, 0, GL_RGBA, 16, 16, 8, 0, GL_RGBA, GL_UNSIGNED_BYTE, texels.data());
+
+  GLuint lists = glGenLists(2);
+  glNewList(lists, GL_COMPILE);
+  glBegin(GL_QUADS);
+  glVertex2f(-0.9f, -0.9f);
+  glVertex2f(-0.7f, -0.9f);
+  glVertex2f(-0.7f, -0.7f);
+  glVertex2f(-0.9f, -0.7f);
+  glEnd();
+  glEndList();
+  glNewList(lists + 1, GL_COMPILE);
+  glBegin(GL_TRIANGLES);
+  glVertex2f(0.7f, 0.7f);
+  glVertex2f(0.9f, 0.7f);
+  glVertex2f(0.8f, 0.9f);
+  glEnd();
+  glEndList();
+
+  static const GLfloat kTriangle[9] = {-0.2f, -0.2f, 0.0f, 0.2f, -0.2f, 0.0f, 0.0f, 0.2f, 0.0f};
+  GLuint vbo = 0;
+  glGenBuffers(1, &vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, vbo);
+  glBufferData(GL_ARRAY_BUFFER, sizeof kTriangle, kTriangle, GL_STATIC_DRAW);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  check_gl("creating the perf scene's textures, lists and buffer");
+
+  static const GLfloat kQuad[8] = {0.3f, -0.9f, 0.5f, -0.9f, 0.3f, -0.7f, 0.5f, -0.7f};
+  static const GLushort kIndices[6] = {0, 1, 2, 2, 1, 3};
+  static const GLubyte kListOffsets[2] = {0, 1};
+  for (int frame = 0; frame < o.frames; ++frame) {
+    glViewport(0, 0, o.width, o.height);
+    glClearColor(0.0f, 0.0f, 0.1f * frame, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+
+    glTexSubImage1D(GL_TEXTURE_1D, 0, 8, 16, GL_RGBA, GL_UNSIGNED_BYTE, texels.data() + frame);
+    glTexSubImage2D(GL_TEXTURE_2D, 0, 4, 4, 8, 8, GL_RGB, GL_UNSIGNED_BYTE, texels.data() + frame);
+    glTexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, 4, 4, 2, GL_RGBA, GL_UNSIGNED_BYTE,
+                    texels.data() + frame);
+    GLfloat moved[3] = {0.1f * frame, 0.0f, 0.0f};
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, sizeof moved, moved);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+
+    glBegin(GL_TRIANGLES);
+    for (int i = 0; i < 6; ++i) glVertex3f(-0.5f + 0.1f * i, (i % 3) * 0.1f, 0.0f);
+    glEnd();
+    glBegin(GL_LINE_STRIP);
+    for (int i = 0; i < 5; ++i) glVertex2f(-0.9f + 0.1f * i, 0.5f + 0.05f * (i % 2));
+    glEnd();
+    glBegin(GL_POINTS);
+    for (int i = 0; i < 3; ++i) glVertex2f(0.6f + 0.1f * i, -0.5f);
+    glEnd();
+    if (frame == 1) parameter_i(GL_PERF_DUMP_COUNTERS_CR, 0);
+
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glVertexPointer(2, GL_FLOAT, 0, kQuad);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    glDrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_SHORT, kIndices);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glVertexPointer(3, GL_FLOAT, 0, nullptr);
+    glDrawArraysInstanced(GL_TRIANGLES, 0, 3, 4);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+    glDisableClientState(GL_VERTEX_ARRAY);
+
+    glCallList(lists);
+    glCallList(lists);
+    glListBase(lists);
+    glCallLists(2, GL_UNSIGNED_BYTE, kListOffsets);
+    glListBase(0);
+    check_gl("drawing the perf scene");
+    glXSwapBuffers(w.dpy, w.drawable);
+  }
+  std::printf("tessera-testdraw: perf scene, %d frames\n", o.frames);
+  std::fflush(stdout);
+}
+
 uint32_t fnv1a(const std::vector<uint8_t>& data) {
   uint32_t h = 2166136261u;
   for (uint8_t b : data) h = (h ^ b) * 16777619u;
@@ -606,6 +725,11 @@ uint32_t fnv1a(const std::vector<uint8_t>& data) {
 int main(int argc, char** argv) {
   Options o = parse_options(argc, argv);
   GlWindow w = open_window(o);
+  if (o.perf) {
+    perf_scene(w, o);
+    close_window(w);
+    return 0;
+  }
   Resources r = create_resources(o.basic);
 
   tessera::png::Image picture(o.width, o.height);

@@ -7,7 +7,9 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "tessera/dispatch/command_info.h"
 #include "tessera/dispatch/tables.h"
@@ -16,20 +18,47 @@
 namespace tessera {
 
 // Bumped when this header changes incompatibly.
-inline constexpr std::uint32_t kSpuAbi = 1;
+inline constexpr std::uint32_t kSpuAbi = 2;
+
+// Traffic of one network connection since it was made, for SPUs that report it (perf).
+// "raw" is before compression, "wire" what travelled; both include the 32-byte headers.
+struct ConnectionCounters {
+  std::string peer;  // the other end, as net names it ("tcp://127.0.0.1:7000")
+  std::uint64_t messages_sent = 0;
+  std::uint64_t messages_received = 0;
+  std::uint64_t bytes_sent_raw = 0;
+  std::uint64_t bytes_sent_wire = 0;
+  std::uint64_t bytes_received_raw = 0;
+  std::uint64_t bytes_received_wire = 0;
+};
 
 // Services of the process an SPU runs in (the faker, crserver, or a test).
 class SpuHost : public RealCallGuard {
  public:
   // Where messages of this process go and what it is called in them.
   virtual std::string process_name() const = 0;
+  // crserver: the counters of the client connection whose stream this chain decodes. False
+  // where a chain serves no connection (the faker, tests).
+  virtual bool client_connection(ConnectionCounters* out) const {
+    (void)out;
+    return false;
+  }
+  // Tells chains of one process apart (crserver numbers its clients from 1); 0 elsewhere.
+  virtual int chain_number() const { return 0; }
+  // A chain loaded only to ask its SPUs something (crserver's start-up probe of the
+  // renderer's strings): it should leave no output behind.
+  virtual bool probe() const { return false; }
 };
+
+class Spu;
 
 struct SpuArgs {
   const DispatchTable& next;  // the finished table of the next SPU in the chain
   const OptionValues& options;
   SpuHost& host;
   int position;  // 0 is the head of the chain
+  // The SPUs after this one, nearest first, already created; they live as long as it does.
+  std::span<const Spu* const> downstream = {};
 };
 
 class Spu {
@@ -39,6 +68,8 @@ class Spu {
   DispatchTable table{};
   // Called at orderly shutdown, before the chain is destroyed.
   virtual void shutdown() {}
+  // Appends the connections this SPU sends over (pack: its server), for perf.
+  virtual void connections(std::vector<ConnectionCounters>* out) const { (void)out; }
 };
 
 struct SpuDescriptor {

@@ -1,0 +1,6 @@
+find_package(GTest REQUIRED)
+add_executable(perf_tests perf_test.cpp)
+target_link_libraries(perf_tests PRIVATE tessera_perf_core GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_definitions(perf_tests PRIVATE TESSERA_SPU_DIR="${TESSERA_SPU_DIR}")
+add_dependencies(perf_tests perfspu nullspu)
+gtest_discover_tests(perf_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

@@ -425,4 +425,19 @@ void pack_glGetPolygonStipple(packer::Packer& pk, std::uint64_t request_id, cons
   pk.end();
 }
 
+void pack_glGetTexImage(packer::Packer& pk, std::uint64_t request_id, const Source& dst,
+                        GLenum target, GLint level, GLenum format, GLenum type) {
+  pk.begin(kCommands[slot::glGetTexImage].opcode, 8 + 8 + 8 * 4 + 8 + 8 + 8 * 8);
+  pk.put<std::uint64_t>(request_id);
+  for (GLint v :
+       {static_cast<GLint>(target), level, static_cast<GLint>(format), static_cast<GLint>(type)})
+    pk.put<GLint>(v);
+  pk.put<std::uint32_t>(dst.buffer ? kSourceBuffer : kSourceClient);
+  if (dst.buffer) {
+    pk.put<std::uint64_t>(dst.offset);
+    put_store(pk, dst.store ? *dst.store : PixelStore{});
+  }
+  pk.end();
+}
+
 }  // namespace tessera::pixels

@@ -172,6 +172,34 @@ void PixelState::read_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum form
   if (rr.ok()) pixels::scatter(*g, pack, w, h, 1, 2, image.data(), p);
 }
 
+void PixelState::get_tex_image(GLenum target, GLint level, GLenum format, GLenum type, void* p) {
+  packer::Packer& pk = target_->packer();
+  if (pack_buffer) {
+    pixels::pack_glGetTexImage(pk, 0, pack_destination(p), target, level, format, type);
+    return;
+  }
+  std::optional<pixels::PixelGroup> g = pixels::pixel_group(format, type);
+  if (!g) unknown("glGetTexImage", format, type);
+  const std::uint64_t id = target_->next_request_id();
+  pixels::pack_glGetTexImage(pk, id, pack_destination(nullptr), target, level, format, type);
+  ReplyReader rr = target_->round_trip(id, "glGetTexImage");
+  GLint w = 0, h = 0, d = 0;
+  rr.result(w);
+  rr.result(h);
+  rr.result(d);
+  bool layered3 = target == 0x806F || target == 0x8C1A || target == 0x8513 || target == 0x9009;
+  std::optional<std::uint64_t> tight =
+      pixels::tight_bytes(format, type, w, h, layered3 ? std::max(d, 1) : 1);
+  if (!g || !p || !tight || w <= 0 || h <= 0) return;
+  std::vector<unsigned char> image(*tight);
+  rr.output(image.data(), image.size());
+  // 3D images (and the layers of arrays and cube maps) take the pack state's image height
+  // and skipped images; the others do not.
+  bool layered = target == 0x806F || target == 0x8C1A || target == 0x8513 || target == 0x9009;
+  if (rr.ok())
+    pixels::scatter(*g, pack, w, h, layered ? std::max(d, 1) : 1, layered ? 3 : 2, image.data(), p);
+}
+
 void PixelState::get_polygon_stipple(GLubyte* mask) {
   packer::Packer& pk = target_->packer();
   if (pack_buffer) {
@@ -354,6 +382,10 @@ void install_pixel_commands(DispatchTable& t, PackTarget* target, PixelState* st
                        void* p) { self(s)->read_pixels(x, y, w, h, format, type, p); },
                     st};
   t.glGetPolygonStipple = {[](void* s, GLubyte* mask) { self(s)->get_polygon_stipple(mask); }, st};
+  t.glGetTexImage = {[](void* s, GLenum target, GLint level, GLenum format, GLenum type, void* p) {
+                       self(s)->get_tex_image(target, level, format, type, p);
+                     },
+                     st};
 }
 
 }  // namespace tessera::pack

@@ -42,6 +42,7 @@ class PixelState {
   void unknown(const char* command, GLenum format, GLenum type);
   void read_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type, void* p);
   void get_polygon_stipple(GLubyte* mask);
+  void get_tex_image(GLenum target, GLint level, GLenum format, GLenum type, void* p);
 };
 
 // Overrides the pixel-transfer, pixel-store and pixel-buffer slots of `table`.

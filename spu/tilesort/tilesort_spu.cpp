@@ -1302,12 +1302,17 @@ class TilesortSpu : public Spu,
                            ts->next_.glDeleteBuffers(n, names);
                          },
                          this};
-    t.glMapBuffer = {
-        [](void* s, GLenum target, GLenum) -> void* { return self(s)->map_buffer(target, 0, -1); },
+    t.glMapBuffer = {[](void* s, GLenum target, GLenum access) -> void* {
+                       if (!self(s)->buffer_data_.count(self(s)->bound_buffer(target)))
+                         return self(s)->next_.glMapBuffer(target, access);
+                       return self(s)->map_buffer(target, 0, -1, 0x3);
+                     },
+                     this};
+    t.glMapBufferRange = {
+        [](void* s, GLenum target, GLintptr off, GLsizeiptr len, GLbitfield access) -> void* {
+          return self(s)->map_buffer(target, off, len, access);
+        },
         this};
-    t.glMapBufferRange = {[](void* s, GLenum target, GLintptr off, GLsizeiptr len,
-                             GLbitfield) -> void* { return self(s)->map_buffer(target, off, len); },
-                          this};
     t.glUnmapBuffer = {
         [](void* s, GLenum target) -> GLboolean { return self(s)->unmap_buffer(target); }, this};
     alias(t.glBindBufferARB, t.glBindBuffer);
@@ -1369,14 +1374,12 @@ class TilesortSpu : public Spu,
            : target == kGL_ELEMENT_ARRAY_BUFFER ? cur_->element_buffer
                                                 : 0;
   }
-  void* map_buffer(GLenum target, GLintptr off, GLsizeiptr len) {
+  void* map_buffer(GLenum target, GLintptr off, GLsizeiptr len, GLbitfield access) {
     GLuint name = bound_buffer(target);
     auto it = buffer_data_.find(name);
     if (!name || it == buffer_data_.end() || off < 0 || std::size_t(off) > it->second.size()) {
-      log_warn_once(
-          "glMapBuffer of a buffer tilesort has no copy of (only array and element "
-          "buffers are kept): NULL");
-      return nullptr;
+      // No copy here (a pixel buffer, say): read from server 0, written back to every server.
+      return pack::map_buffer_range(&names_, target, off, len < 0 ? 0 : len, access);
     }
     if (len < 0) len = GLsizeiptr(it->second.size()) - off;
     if (std::size_t(off + len) > it->second.size()) return nullptr;
@@ -1385,7 +1388,7 @@ class TilesortSpu : public Spu,
   }
   GLboolean unmap_buffer(GLenum target) {
     auto m = mapped_.find(target);
-    if (m == mapped_.end()) return 0;
+    if (m == mapped_.end()) return pack::unmap_buffer(&names_, target);
     auto [name, off, len] = m->second;
     mapped_.erase(m);
     const std::byte* data = buffer_data_[name].data() + off;

@@ -274,6 +274,50 @@ bool d_glGetPolygonStipple(Reader& r, const DispatchTable& t, ReplySink& reply) 
   return true;
 }
 
+bool d_glGetTexImage(Reader& r, const DispatchTable& t, ReplySink& reply) {
+  std::uint64_t id = 0;
+  GLenum target{}, format{}, type{};
+  GLint level{};
+  Image img;
+  if (!get_all(r, id, target, level, format, type) || !read_destination(r, img)) return false;
+  if (img.buffer) {
+    return with_image(r, t, true, img, [&](const void* p) {
+      t.glGetTexImage(target, level, format, type, const_cast<void*>(p));
+    });
+  }
+  // GL_TEXTURE_WIDTH, GL_TEXTURE_HEIGHT, GL_TEXTURE_DEPTH of the level.
+  GLint w = 0, h = 0, d = 0;
+  GLenum query_target = target == 0x8513 ? 0x8515 : target;  // a cube map: its +X face's size
+  t.glGetTexLevelParameteriv(query_target, level, 0x1000, &w);
+  t.glGetTexLevelParameteriv(query_target, level, 0x1001, &h);
+  t.glGetTexLevelParameteriv(query_target, level, 0x8071, &d);
+  if (target == 0x8513) d = 6;  // the whole cube map (GL 4.5): six faces
+  ReplyWriter out(reply, id);
+  bool layered = target == 0x806F || target == 0x8C1A || target == 0x8513 || target == 0x9009;
+  std::optional<std::uint64_t> tight =
+      pixels::tight_bytes(format, type, w, h, layered ? std::max(d, 1) : 1);
+  out.result<GLint>(w);
+  out.result<GLint>(h);
+  out.result<GLint>(d);
+  if (!tight || w <= 0 || h <= 0) {
+    if (!with_image(r, t, true, img,
+                    [&](const void*) { t.glGetTexImage(target, level, format, type, nullptr); }))
+      return false;
+    out.result<std::uint64_t>(codec::kNullArray);
+    out.send();
+    return true;
+  }
+  Output<unsigned char> pixels(r, *tight, "pixels");
+  if (!pixels.ok()) return false;
+  if (!with_image(r, t, true, img, [&](const void*) {
+        t.glGetTexImage(target, level, format, type, pixels.data());
+      }))
+    return false;
+  out.output(pixels);
+  out.send();
+  return true;
+}
+
 }  // namespace
 
 void register_pixel_decoders(Unpacker& u) {
@@ -288,6 +332,7 @@ void register_pixel_decoders(Unpacker& u) {
   u.set_decoder(slot::glPolygonStipple, &d_glPolygonStipple);
   u.set_decoder(slot::glReadPixels, &d_glReadPixels);
   u.set_decoder(slot::glGetPolygonStipple, &d_glGetPolygonStipple);
+  u.set_decoder(slot::glGetTexImage, &d_glGetTexImage);
 }
 
 }  // namespace tessera::unpacker

@@ -127,5 +127,9 @@ void pack_glPolygonStipple(packer::Packer& pk, const Source& src);
 void pack_glReadPixels(packer::Packer& pk, std::uint64_t request_id, const Source& dst, GLint x,
                        GLint y, GLsizei width, GLsizei height, GLenum format, GLenum type);
 void pack_glGetPolygonStipple(packer::Packer& pk, std::uint64_t request_id, const Source& dst);
+// The texture's size is the server's to know: its reply starts with width, height and depth,
+// then the tight image.
+void pack_glGetTexImage(packer::Packer& pk, std::uint64_t request_id, const Source& dst,
+                        GLenum target, GLint level, GLenum format, GLenum type);
 
 }  // namespace tessera::pixels

@@ -1,7 +1,9 @@
 #include "client_arrays.h"
 
+#include <algorithm>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "tessera/log.h"
 #include "tessera/packer/generated.h"
@@ -105,6 +107,80 @@ ClientArrays::Source ClientArrays::source() const {
   for (const Array& a : attrib_) see(a);
   if (client && buffers) return Source::kMixed;
   return client ? Source::kClient : buffers ? Source::kBuffers : Source::kNone;
+}
+
+void ClientArrays::upload_client_arrays(GLuint lo, GLuint hi) {
+  // Names far above the ones the client hands out (counting up from 1).
+  constexpr GLuint kScratchBase = 0xFFFF0000u;
+  constexpr GLenum kSTREAM_DRAW = 0x88E0;
+  GLuint next = kScratchBase;
+  auto upload = [&](Array& a, std::size_t comps) -> bool {
+    if (!a.enabled || a.buffer || !a.pointer) return false;
+    std::size_t elem = comps * type_size(a.type);
+    if (!elem) return false;
+    std::size_t stride = a.stride ? static_cast<std::size_t>(a.stride) : elem;
+    std::size_t start = std::size_t(lo) * stride, end = std::size_t(hi) * stride + elem;
+    packer::pack_glBindBuffer(*pk_, kARRAY_BUFFER, next++);
+    packer::pack_glBufferData(*pk_, kARRAY_BUFFER, GLsizeiptr(end), nullptr, kSTREAM_DRAW);
+    packer::pack_glBufferSubData(*pk_, kARRAY_BUFFER, GLintptr(start), GLsizeiptr(end - start),
+                                 static_cast<const unsigned char*>(a.pointer) + start);
+    return true;
+  };
+  auto fixed = [&](Array& a, GLenum cap, std::size_t comps) {
+    if (upload(a, comps)) packer::pack_crArrayPointerOffset(*pk_, cap, a.size, a.type, a.stride, 0);
+  };
+  fixed(vertex_, kVERTEX_ARRAY, std::size_t(vertex_.size));
+  fixed(normal_, kNORMAL_ARRAY, 3);
+  fixed(color_, kCOLOR_ARRAY, std::size_t(color_.size));
+  fixed(secondary_, kSECONDARY_COLOR_ARRAY, std::size_t(secondary_.size));
+  fixed(fog_, kFOG_COORD_ARRAY, 1);
+  for (int u = 0; u < kTextureUnits; ++u) {
+    Array& a = tex_[std::size_t(u)];
+    if (!a.enabled || a.buffer) continue;
+    packer::pack_glClientActiveTexture(*pk_, kTEXTURE0 + GLenum(u));
+    fixed(a, kTEXTURE_COORD_ARRAY, std::size_t(a.size));
+    packer::pack_glClientActiveTexture(*pk_, kTEXTURE0 + client_active_);
+  }
+  for (int k = 0; k < kAttribs; ++k) {
+    Array& a = attrib_[std::size_t(k)];
+    if (upload(a, std::size_t(a.size)))
+      packer::pack_crVertexAttribPointerOffset(*pk_, GLuint(k), a.size, a.type, a.normalized,
+                                               a.stride, 0);
+  }
+  packer::pack_glBindBuffer(*pk_, kARRAY_BUFFER, array_buffer_);
+  // Those arrays now point into the scratch buffers on the server; their next use as
+  // client arrays uploads again, and a new pointer call sets them afresh.
+}
+
+bool ClientArrays::index_range(GLsizei count, GLenum type, const void* indices, GLuint* lo,
+                               GLuint* hi) {
+  std::size_t size = type_size(type);
+  if ((size != 1 && size != 2 && size != 4) || count <= 0) return false;
+  std::vector<unsigned char> fetched;
+  const unsigned char* p = static_cast<const unsigned char*>(indices);
+  if (element_buffer_) {
+    // The indices are on the server: fetched to know which vertices the draw reads.
+    fetched.resize(std::size_t(count) * size);
+    out_->glGetBufferSubData(kELEMENT_ARRAY_BUFFER, reinterpret_cast<GLintptr>(indices),
+                             GLsizeiptr(fetched.size()), fetched.data());
+    p = fetched.data();
+  }
+  if (!p) return false;
+  *lo = ~0u;
+  *hi = 0;
+  for (GLsizei k = 0; k < count; ++k) {
+    GLuint idx = 0;
+    if (size == 1) idx = p[k];
+    if (size == 2) {
+      GLushort v;
+      std::memcpy(&v, p + std::size_t(k) * 2, 2);
+      idx = v;
+    }
+    if (size == 4) std::memcpy(&idx, p + std::size_t(k) * 4, 4);
+    *lo = std::min(*lo, idx);
+    *hi = std::max(*hi, idx);
+  }
+  return true;
 }
 
 bool ClientArrays::refuse_mixed(const char* what) {
@@ -288,8 +364,10 @@ void ClientArrays::draw(GLenum mode, GLint first, GLsizei count) {
   if (src == Source::kNone || src == Source::kBuffers)
     return next_.glDrawArrays(mode, first, count);
   if (src == Source::kMixed) {
-    refuse_mixed("glDrawArrays");
-    return;
+    // The client arrays become buffer objects on the server for this draw.
+    if (count <= 0 || first < 0) return next_.glDrawArrays(mode, first, count);
+    upload_client_arrays(GLuint(first), GLuint(first + count - 1));
+    return next_.glDrawArrays(mode, first, count);
   }
   if (count <= 0) return;
   out_->glBegin(mode);
@@ -299,11 +377,14 @@ void ClientArrays::draw(GLenum mode, GLint first, GLsizei count) {
 
 void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices) {
   Source src = source();
-  if (src == Source::kMixed) {
-    refuse_mixed("glDrawElements");
-    return;
-  }
   std::size_t size = type_size(type);
+  if (src == Source::kMixed || (src == Source::kClient && element_buffer_)) {
+    // Client arrays become buffer objects on the server, over the range the indices use.
+    GLuint lo = 0, hi = 0;
+    if (!index_range(count, type, indices, &lo, &hi)) return;
+    upload_client_arrays(lo, hi);
+    src = Source::kBuffers;
+  }
   if (src != Source::kClient) {
     // The vertices are on the server; the indices are an offset into its element buffer,
     // or travel with the draw.
@@ -313,15 +394,6 @@ void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const v
     } else {
       GLsizei bytes = count > 0 ? static_cast<GLsizei>(count * size) : 0;
       packer::pack_crDrawElementsData(*pk_, mode, count, type, bytes, indices);
-    }
-    return;
-  }
-  if (element_buffer_) {
-    if (!reported_) {
-      reported_ = true;
-      log_error(
-          "glDrawElements: indices in a buffer object with client arrays cannot be sent "
-          "through the stream yet; the draw is dropped");
     }
     return;
   }
@@ -438,8 +510,9 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
                         auto* c = self(s);
                         Source src = c->source();
                         if (src == Source::kClient) return c->element(i);
-                        if (src == Source::kMixed) c->refuse_mixed("glArrayElement");
-                        if (src != Source::kMixed) c->next_.glArrayElement(i);
+                        if (src == Source::kMixed && i >= 0)
+                          c->upload_client_arrays(GLuint(i), GLuint(i));
+                        c->next_.glArrayElement(i);
                       },
                       this};
   t.glDrawArrays = {
@@ -449,6 +522,42 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
                         self(s)->draw_indexed(mode, count, type, idx);
                       },
                       this};
+  // One draw per range, each as its own glDrawArrays/glDrawElements (GL defines them so).
+  t.glMultiDrawArrays = {
+      [](void* s, GLenum mode, const GLint* first, const GLsizei* count, GLsizei n) {
+        for (GLsizei i = 0; first && count && i < n; ++i)
+          self(s)->out_->glDrawArrays(mode, first[i], count[i]);
+      },
+      this};
+  t.glMultiDrawElements = {[](void* s, GLenum mode, const GLsizei* count, GLenum type,
+                              const void* const* idx, GLsizei n) {
+                             for (GLsizei i = 0; count && idx && i < n; ++i)
+                               self(s)->out_->glDrawElements(mode, count[i], type, idx[i]);
+                           },
+                           this};
+  // IBM's form: a mode per draw, `stride` bytes apart.
+  t.glMultiModeDrawArraysIBM = {[](void* s, const GLenum* mode, const GLint* first,
+                                   const GLsizei* count, GLsizei n, GLint stride) {
+                                  auto* m = reinterpret_cast<const unsigned char*>(mode);
+                                  for (GLsizei i = 0; mode && first && count && i < n; ++i) {
+                                    GLenum mi;
+                                    std::memcpy(&mi, m + std::size_t(i) * std::size_t(stride), 4);
+                                    self(s)->out_->glDrawArrays(mi, first[i], count[i]);
+                                  }
+                                },
+                                this};
+  t.glMultiModeDrawElementsIBM = {[](void* s, const GLenum* mode, const GLsizei* count, GLenum type,
+                                     const void* const* idx, GLsizei n, GLint stride) {
+                                    auto* m = reinterpret_cast<const unsigned char*>(mode);
+                                    for (GLsizei i = 0; mode && count && idx && i < n; ++i) {
+                                      GLenum mi;
+                                      std::memcpy(&mi, m + std::size_t(i) * std::size_t(stride), 4);
+                                      self(s)->out_->glDrawElements(mi, count[i], type, idx[i]);
+                                    }
+                                  },
+                                  this};
+  t.glMultiDrawArraysEXT = t.glMultiDrawArrays;
+  t.glMultiDrawElementsEXT = t.glMultiDrawElements;
   t.glDrawRangeElements = {[](void* s, GLenum mode, GLuint, GLuint, GLsizei count, GLenum type,
                               const void* idx) { self(s)->draw_indexed(mode, count, type, idx); },
                            this};

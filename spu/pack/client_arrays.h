@@ -6,7 +6,8 @@
 // immediate-mode attribute calls. The server then renders exactly what the arrays say.
 // Arrays in buffer objects, whose data is on the server already, go as offsets
 // (crArrayPointerOffset, crVertexAttribPointerOffset) and their draws as they are. A draw that
-// mixes the two kinds is reported once and dropped.
+// mixes the two kinds (or reads client arrays through indices in a buffer object) sends the
+// used range of its client arrays as scratch buffer objects and draws from buffers only.
 
 #include <array>
 #include <map>
@@ -40,6 +41,11 @@ class ClientArrays {
   enum class Source { kNone, kClient, kBuffers, kMixed };
   Source source() const;
   bool refuse_mixed(const char* what);
+  // Sends the enabled client arrays' elements lo..hi as scratch buffer objects and points the
+  // server's arrays at them, so that a draw mixing them with buffer objects can run there.
+  void upload_client_arrays(GLuint lo, GLuint hi);
+  // The smallest and largest index of a draw (fetched from the server when in a buffer).
+  bool index_range(GLsizei count, GLenum type, const void* indices, GLuint* lo, GLuint* hi);
   void element(GLint i);
   void draw(GLenum mode, GLint first, GLsizei count);
   void draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices);

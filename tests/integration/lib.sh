@@ -276,3 +276,34 @@ wait_tiles() {
   done
   return 1
 }
+
+# piglit_like_direct NAME WRAP...: runs the public piglit list (data/piglit-gl12-public.txt)
+# in both modes, -fbo and window (which reads back with glReadPixels and never swaps),
+# directly and with WRAP in front of every test; every test that passes directly must pass
+# through WRAP. Results are in NAME-{direct,through}-{fbo,window}.tsv.
+piglit_like_direct() {
+  local name=$1 mode nofbo bad total
+  shift
+  require_file /usr/lib/x86_64-linux-gnu/piglit/bin/shader_runner
+  for mode in fbo window; do
+    nofbo=0
+    [ $mode = window ] && nofbo=1
+    NOFBO=$nofbo TMO=30 LOGDIR=$PWD/$name-direct-$mode.logs GLWRAP="" \
+      bash "$it_src_dir/run-piglit-list.sh" "$it_src_dir/data/piglit-gl12-public.txt" \
+      >"$name-direct-$mode.tsv" 2>&1
+    NOFBO=$nofbo TMO=30 LOGDIR=$PWD/$name-through-$mode.logs GLWRAP="$*" \
+      bash "$it_src_dir/run-piglit-list.sh" "$it_src_dir/data/piglit-gl12-public.txt" \
+      >"$name-through-$mode.tsv" 2>&1
+    say "piglit $mode direct: $(tail -n 1 "$name-direct-$mode.tsv")"
+    say "piglit $mode through $name: $(tail -n 1 "$name-through-$mode.tsv")"
+    total=$(grep -c '^pass' "$name-direct-$mode.tsv")
+    [ "$total" -ge 40 ] || soft_fail "piglit $mode: only $total tests pass directly"
+    bad=$(awk -F'\t' 'NR == FNR { if ($1 == "pass") want[$3] = 1; next }
+                      ($3 in want) && $1 != "pass" { print $1 "\t" $3 }' \
+      "$name-direct-$mode.tsv" "$name-through-$mode.tsv")
+    if [ -n "$bad" ]; then
+      soft_fail "piglit $mode: these pass directly but not through $name:"
+      echo "$bad"
+    fi
+  done
+}

@@ -1,1 +1,3 @@
 add_subdirectory(imgcmp)
+add_subdirectory(crwall)
+add_subdirectory(crperf)

@@ -1,12 +1,14 @@
 // The faker's hand-written half: the chain it runs, the contexts it made, the calling
-// thread's current table, glXGetProcAddress, and the dlopen hook for programs that open
-// libGL themselves (glmark2, glretrace, piglit's waffle).
+// thread's current table, glXGetProcAddress, the dlopen hook for programs that open
+// libGL themselves (glmark2, glretrace, piglit's waffle), and CR_FRAMES.
 
 #include <dlfcn.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <string>
@@ -48,16 +50,61 @@ class FakerHost : public SpuHost {
   std::string process_name() const override { return "faker"; }
 };
 
+// CR_FRAMES=N: after the program's Nth swap has gone through the chain, the chain is shut
+// down in order (so servers get everything) and the program ends with status 0. The swap
+// slots of a copy of the chain head count; every other slot is the head's own.
+struct FrameLimit {
+  long limit = 0;
+  std::atomic<long> swaps{0};
+  decltype(DispatchTable::glXSwapBuffers) swap{};
+  decltype(DispatchTable::glXSwapBuffersMscOML) swap_msc{};
+  DispatchTable table{};
+};
+
 struct ChainState {
   std::once_flag once;
   FakerHost host;
   std::unique_ptr<Chain> chain;
+  std::unique_ptr<FrameLimit> frames;  // null without CR_FRAMES
 };
 
 ChainState& chain_state() {
   // Never destroyed: other threads may still be calling GL while the process exits.
   static ChainState* s = new ChainState;
   return *s;
+}
+
+void count_frame() {
+  FrameLimit& f = *chain_state().frames;
+  if (f.swaps.fetch_add(1) + 1 != f.limit) return;
+  log_info("CR_FRAMES: frame " + std::to_string(f.limit) + " done; ending the program");
+  chain_state().chain->shutdown();
+  // _Exit, not exit: the program's own destructors and atexit handlers could call GL into
+  // the chain that was just shut down.
+  std::fflush(nullptr);
+  std::_Exit(0);
+}
+
+void limit_frames(ChainState& s, long n) {
+  s.frames = std::make_unique<FrameLimit>();
+  FrameLimit& f = *s.frames;
+  f.limit = n;
+  f.table = s.chain->head();
+  f.swap = f.table.glXSwapBuffers;
+  f.swap_msc = f.table.glXSwapBuffersMscOML;
+  f.table.glXSwapBuffers = {[](void* self, Display* dpy, GLXDrawable d) {
+                              static_cast<FrameLimit*>(self)->swap(dpy, d);
+                              count_frame();
+                            },
+                            &f};
+  f.table.glXSwapBuffersMscOML = {[](void* self, Display* dpy, GLXDrawable d, int64_t target,
+                                     int64_t divisor, int64_t remainder) -> int64_t {
+                                    int64_t r = static_cast<FrameLimit*>(self)->swap_msc(
+                                        dpy, d, target, divisor, remainder);
+                                    count_frame();
+                                    return r;
+                                  },
+                                  &f};
 }
 
 void load_chain() {
@@ -76,6 +123,16 @@ void load_chain() {
   }
   log_info("SPU chain: " + std::string(chain ? chain : "passthrough (default)") + " from " + dir);
   std::atexit([] { chain_state().chain->shutdown(); });
+  if (const char* frames = std::getenv("CR_FRAMES"); frames && *frames) {
+    char* end = nullptr;
+    long n = std::strtol(frames, &end, 10);
+    if (*end || n < 1) {
+      log_error(std::string("CR_FRAMES='") + frames +
+                "' is not a frame count (a whole number >= 1; unset it to run to the end)");
+      std::_Exit(1);
+    }
+    limit_frames(s, n);
+  }
 }
 
 struct Contexts {
@@ -114,7 +171,7 @@ constinit thread_local int tls_real_depth = 0;
 const DispatchTable& chain_head() {
   ChainState& s = chain_state();
   std::call_once(s.once, load_chain);
-  return s.chain->head();
+  return s.frames ? s.frames->table : s.chain->head();
 }
 
 void* real_proc(std::size_t slot) {

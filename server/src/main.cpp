@@ -1,10 +1,11 @@
 // crserver: accepts clients, authenticates them, and renders each one's stream through its
-// own server-side SPU chain (render, by default). Until the config file exists, everything
-// is set with flags; see `crserver --help`.
+// own server-side SPU chain (render, by default). Set with flags, or as one server of a
+// configuration file (--config FILE --name NAME, docs/config.md); see `crserver --help`.
 
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstring>
@@ -16,11 +17,13 @@
 
 #include "client_session.h"
 #include "server_chain.h"
+#include "tessera/config/config.h"
 #include "tessera/log.h"
 #include "tessera/net/address.h"
 #include "tessera/net/handshake.h"
 #include "tessera/net/listener.h"
 #include "tessera/net/transport.h"
+#include "tessera/text.h"
 
 namespace tessera::server {
 namespace {
@@ -29,6 +32,7 @@ const char* kUsage =
     "usage: crserver [--listen ADDR] [--chain SPUS] [--options OPTS] [--secret-file FILE]\n"
     "                [--spu-dir DIR] [--port-file FILE] [--clients N]\n"
     "       crserver --replay FILE [--chain SPUS] [--options OPTS]\n"
+    "       crserver --config FILE --name NAME [--out DIR] [--port-file FILE] [--spu-dir DIR]\n"
     "  --listen ADDR       tcp://HOST:PORT or unix:///PATH (default tcp://127.0.0.1:7000;\n"
     "                      port 0 lets the system choose, see --port-file)\n"
     "  --chain SPUS        server-side SPU chain, head first (default render)\n"
@@ -38,7 +42,12 @@ const char* kUsage =
     "  --port-file FILE    write the listening address here once accepting clients\n"
     "  --clients N         exit after N clients have come and gone (default: run until\n"
     "                      SIGINT/SIGTERM)\n"
-    "  --replay FILE       decode a recorded stream (crreplay) instead of listening\n";
+    "  --replay FILE       decode a recorded stream (crreplay) instead of listening\n"
+    "  --config FILE       run server NAME of a configuration file (docs/config.md): its\n"
+    "                      address, chain, frames and the file's secret; a server whose\n"
+    "                      transport is \"file\" replays its recording\n"
+    "  --name NAME         which [[server]] of --config\n"
+    "  --out DIR           with --config: the value of ${OUT}; frames default to DIR/frames\n";
 
 struct Flags {
   std::string listen = "tcp://127.0.0.1:7000";
@@ -48,6 +57,10 @@ struct Flags {
   std::string spu_dir;
   std::string port_file;
   std::string replay;
+  std::string config;
+  std::string name;
+  std::string out;
+  std::vector<std::string> given;  // flags given, to refuse those --config decides
   long clients = 0;
 };
 
@@ -63,6 +76,7 @@ bool parse_flags(int argc, char** argv, Flags* f) {
       return true;
     };
     std::string n;
+    f->given.push_back(a);
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(0);
@@ -80,6 +94,12 @@ bool parse_flags(int argc, char** argv, Flags* f) {
       if (!value(&f->port_file)) return false;
     } else if (a == "--replay") {
       if (!value(&f->replay)) return false;
+    } else if (a == "--config") {
+      if (!value(&f->config)) return false;
+    } else if (a == "--name") {
+      if (!value(&f->name)) return false;
+    } else if (a == "--out") {
+      if (!value(&f->out)) return false;
     } else if (a == "--clients") {
       if (!value(&n)) return false;
       char* end = nullptr;
@@ -93,6 +113,56 @@ bool parse_flags(int argc, char** argv, Flags* f) {
       return false;
     }
   }
+  if (f->config.empty() && (!f->name.empty() || !f->out.empty())) {
+    std::fprintf(stderr, "crserver: --name and --out go with --config\n%s", kUsage);
+    return false;
+  }
+  return true;
+}
+
+// --config FILE --name NAME: the flags and chain of that server of the file.
+bool apply_config(Flags* f, ChainConfig* chain) {
+  for (const char* own : {"--listen", "--chain", "--options", "--secret-file", "--replay"}) {
+    if (std::find(f->given.begin(), f->given.end(), own) != f->given.end()) {
+      std::fprintf(stderr, "crserver: %s cannot be combined with --config (the file says it)\n",
+                   own);
+      return false;
+    }
+  }
+  tessera::config::LoadOptions options;
+  options.spu_dir = f->spu_dir;
+  options.out_dir = f->out;
+  tessera::config::Config c;
+  std::string error;
+  if (!tessera::config::load(f->config, options, &c, &error)) {
+    std::fprintf(stderr, "crserver: %s\n", error.c_str());
+    return false;
+  }
+  int i = f->name.empty() ? -1 : c.find_server(f->name);
+  if (i < 0) {
+    std::vector<std::string> names;
+    for (const auto& s : c.servers) names.push_back(s.name);
+    std::string list = names.empty() ? "none" : tessera::join(names, ", ");
+    if (f->name.empty()) {
+      std::fprintf(stderr, "crserver: --config needs --name (servers in %s: %s)\n",
+                   f->config.c_str(), list.c_str());
+    } else {
+      std::fprintf(stderr, "crserver: %s has no server '%s' (its servers: %s)\n", f->config.c_str(),
+                   f->name.c_str(), list.c_str());
+    }
+    return false;
+  }
+  const tessera::config::Server& s = c.servers[i];
+  if (!c.global.log_level.empty()) setenv("CR_LOG_LEVEL", c.global.log_level.c_str(), 0);
+  if (!s.display.empty()) setenv("DISPLAY", s.display.c_str(), 1);
+  if (s.transport == tessera::config::Transport::kFile) {
+    f->replay = s.path;
+  } else {
+    f->listen = s.listen_address();
+  }
+  f->secret_file = c.global.secret_file;
+  chain->entries = s.chain;
+  chain->spu_dir = c.global.spu_dir;
   return true;
 }
 
@@ -210,6 +280,10 @@ int main(int argc, char** argv) {
   Flags f;
   if (!parse_flags(argc, argv, &f)) return 2;
   ChainConfig config;
+  if (!f.config.empty()) {
+    if (!apply_config(&f, &config)) return 2;
+    return f.replay.empty() ? serve(f, config) : replay(f, config);
+  }
   config.spu_dir = f.spu_dir.empty() ? tessera::default_spu_dir() : f.spu_dir;
   std::string error;
   if (!tessera::parse_chain_spec(f.chain, f.options, &config.entries, &error)) {

@@ -40,6 +40,7 @@ class Router : public packer::Sink {
   // Into a record (a display list, a texture's history) instead of any server.
   void record_into(std::vector<std::byte>* record) { record_ = record; }
   bool recording() const { return record_ != nullptr; }
+  std::vector<std::byte>* recording_target() const { return record_; }
 
   void send_commands(std::span<const std::span<const std::byte>> parts) override;
   // Bytes that are already encoded commands (a record), to one server.

@@ -195,12 +195,15 @@ class TilesortSpu : public Spu,
                  std::strcmp(name, "glAreTexturesResident") == 0 ||
                  std::strcmp(name, "glCheckFramebufferStatus") == 0;
     flush_state();
-    saved_record_ = recording_;
+    // Sync commands nest (a mapping asks for the buffer's size): each restores the routing
+    // of the one around it.
+    sync_stack_.push_back({sync_all_, sync_server_, router_.recording_target()});
     router_.record_into(nullptr);
     if (query) {
       // Queries of textures and buffers are answered by server 0, which must have them.
       if (std::strstr(name, "Tex") || std::strstr(name, "Buffer") || std::strstr(name, "Image"))
         ensure_bound_objects(0);
+      sync_all_ = false;
       sync_server_ = 0;
       router_.to_one(0, Traffic::kState);
     } else {
@@ -210,9 +213,15 @@ class TilesortSpu : public Spu,
   }
   void after_sync(std::size_t) override {
     packer_.flush();
-    sync_all_ = false;
-    router_.to_all(Traffic::kState);
-    router_.record_into(saved_record_);
+    SyncScope outer = sync_stack_.back();
+    sync_stack_.pop_back();
+    sync_all_ = outer.all;
+    sync_server_ = outer.server;
+    if (sync_stack_.empty() || sync_all_)
+      router_.to_all(Traffic::kState);
+    else
+      router_.to_one(sync_server_, Traffic::kState);
+    router_.record_into(outer.record);
   }
 
  private:
@@ -754,7 +763,12 @@ class TilesortSpu : public Spu,
     ContextState& c = cs();
     if (c.vertex.enabled && c.vertex.buffer == 0 && c.vertex_array_object == 0 &&
         !bounds_unknowable() && !c.bbox_set) {
-      inner();  // expanded into Begin/End through this table
+      if (recording_) return inner();
+      flush_state();
+      inner();  // expanded into Begin/End through this table, which routes it
+      // A draw that also reads buffer objects is not expanded: it is encoded as it is, and
+      // goes everywhere with the objects it may read.
+      if (!packer_.empty()) route_block(std::vector<bool>(links_.size(), true), false);
       return;
     }
     if (!recording_) flush_state();
@@ -1866,7 +1880,12 @@ class TilesortSpu : public Spu,
   std::uint64_t request_id_ = 0;
   int sync_server_ = 0;
   bool sync_all_ = false;
-  std::vector<std::byte>* saved_record_ = nullptr;
+  struct SyncScope {
+    bool all;
+    int server;
+    std::vector<std::byte>* record;
+  };
+  std::vector<SyncScope> sync_stack_;
 
   // Immediate mode.
   Box prim_box_;

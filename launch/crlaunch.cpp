@@ -251,6 +251,7 @@ class Launcher {
   void reap();
   bool wait_signal(int ms, int* sig);
   void report_outputs();
+  void plot_perf(const std::vector<std::string>& files);
   std::vector<std::string> program_env(int rank);
   pid_t spawn(const std::vector<std::string>& argv, const std::vector<std::string>& env,
               pid_t group, int death_signal, int in_fd, int out_fd, int err_fd);
@@ -778,11 +779,45 @@ void Launcher::report_outputs() {
       if (e.name == "perf" && e.settings.count("file")) perf.push_back(e.settings.at("file"));
     }
   }
+  std::vector<std::string> written;
   for (const std::string& f : perf) {
     std::error_code ec;
-    say("perf: " + f + (fs::exists(f, ec) ? "" : " (not written)"));
+    bool there = fs::exists(f, ec);
+    say("perf: " + f + (there ? "" : " (not written)"));
+    if (there) written.push_back(f);
   }
+  plot_perf(written);
   say("logs: " + log_dir_);
+}
+
+// crperf's summary and plots of this run's perf files, in OUT/plots.
+void Launcher::plot_perf(const std::vector<std::string>& files) {
+  std::string crperf = bin_ + "/crperf";
+  std::error_code ec;
+  if (files.empty() || o_.out.empty() || !fs::exists(crperf, ec)) return;
+  std::string plots = o_.out + "/plots";
+  std::vector<std::string> args = {crperf, "--out", plots};
+  args.insert(args.end(), files.begin(), files.end());
+  std::string log = log_dir_ + "/crperf.log";
+  pid_t pid = fork();
+  if (pid == 0) {
+    int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+    }
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    say("crperf failed (see " + log + ")");
+    return;
+  }
+  say("perf summary: " + log + "; plots: " + plots);
 }
 
 int Launcher::run() {

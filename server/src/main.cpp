@@ -155,6 +155,8 @@ bool apply_config(Flags* f, ChainConfig* chain) {
   const tessera::config::Server& s = c.servers[i];
   if (!c.global.log_level.empty()) setenv("CR_LOG_LEVEL", c.global.log_level.c_str(), 0);
   if (!s.display.empty()) setenv("DISPLAY", s.display.c_str(), 1);
+  // How server-side SPUs (perf) label what they write.
+  setenv("CR_SERVER_NAME", s.name.c_str(), 0);
   if (s.transport == tessera::config::Transport::kFile) {
     f->replay = s.path;
   } else {

@@ -166,6 +166,16 @@ class TilesortSpu : public Spu,
     write_stats();
   }
 
+  // One entry per tile's connection, for a perf SPU in front of this one.
+  void connections(std::vector<ConnectionCounters>* out) const override {
+    for (const ServerLink& l : links_) {
+      if (!l.conn) continue;
+      net::ConnectionStats s = l.conn->stats();
+      out->push_back({l.conn->peer(), s.messages_sent, s.messages_received, s.bytes_sent_raw,
+                      s.bytes_sent_wire, s.bytes_received_raw, s.bytes_received_wire});
+    }
+  }
+
   // PackTarget
   std::uint64_t next_request_id() override { return ++request_id_; }
   ReplyReader round_trip(std::uint64_t id, const char* command) override {

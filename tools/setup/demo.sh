@@ -1,46 +1,43 @@
 #!/bin/bash
-# The main job: builds Tessera, then runs glxgears through the faker (print + passthrough
-# SPUs) on a private Xvfb, takes a screenshot, and says where everything went.
-# DEMO_SECONDS sets how long glxgears runs (default 5).
+# The main job: builds Tessera, then runs glxgears, unmodified, on a 2x2 wall of crservers
+# (conf/wall-2x2.toml: tilesort on the application side, four servers rendering with OSMesa,
+# the perf SPU on both sides) under a private Xvfb for DEMO_FRAMES frames (default 60), and
+# says where the assembled wall image, the perf files and crperf's plots are.
 set -euo pipefail
 
 REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$REPO_ROOT"
 BUILD_DIR="${TESSERA_BUILD_DIR:-build}"
-SECONDS_TO_RUN="${DEMO_SECONDS:-5}"
+FRAMES="${DEMO_FRAMES:-60}"
 OUT=out/demo
 
 bash tools/setup/build.sh
 
-FAKER="$REPO_ROOT/$BUILD_DIR/lib/libcrfaker.so"
-[[ "$BUILD_DIR" == /* ]] && FAKER="$BUILD_DIR/lib/libcrfaker.so"
-if [[ ! -f "$FAKER" ]]; then
-  echo "demo: $FAKER was not built" >&2
+BIN="$REPO_ROOT/$BUILD_DIR/bin"
+[[ "$BUILD_DIR" == /* ]] && BIN="$BUILD_DIR/bin"
+if [[ ! -x "$BIN/crlaunch" ]]; then
+  echo "demo: $BIN/crlaunch was not built" >&2
   exit 1
 fi
 
+rm -rf "$OUT"
 mkdir -p "$OUT"
-rm -f "$OUT/print.log" "$OUT/screen.xwd" "$OUT/screen.png" "$OUT/window.png"
 
 XVFB_PID=""
-GEARS_PID=""
 stop() {
-  # Processes are stopped by the ids this script started, never by name.
-  local pid
-  for pid in "$GEARS_PID" "$XVFB_PID"; do
-    [[ -n "$pid" ]] || continue
-    if kill -0 "$pid" 2>/dev/null; then
-      kill "$pid" 2>/dev/null || true
-      # Give it a moment, then make sure.
-      for _ in 1 2 3 4 5 6 7 8 9 10; do
-        kill -0 "$pid" 2>/dev/null || break
-        sleep 0.2
-      done
-      kill -9 "$pid" 2>/dev/null || true
-    fi
-    wait "$pid" 2>/dev/null || true
-  done
-  GEARS_PID=""
+  # Processes are stopped by the ids this script started, never by name; crlaunch stops
+  # its own servers and program.
+  local pid=$XVFB_PID
+  [[ -n "$pid" ]] || return 0
+  if kill -0 "$pid" 2>/dev/null; then
+    kill "$pid" 2>/dev/null || true
+    for _ in 1 2 3 4 5 6 7 8 9 10; do
+      kill -0 "$pid" 2>/dev/null || break
+      sleep 0.2
+    done
+    kill -9 "$pid" 2>/dev/null || true
+  fi
+  wait "$pid" 2>/dev/null || true
   XVFB_PID=""
 }
 trap stop EXIT
@@ -73,58 +70,20 @@ DISPLAY_NUM=""
 start_xvfb
 export DISPLAY=":$DISPLAY_NUM"
 echo "demo: Xvfb on $DISPLAY (pid $XVFB_PID)"
-
-LD_PRELOAD="$FAKER" CR_SPU_CHAIN=print,passthrough \
-  CR_SPU_OPTIONS="print.file=$OUT/print.log" \
-  glxgears >"$OUT/glxgears.log" 2>&1 </dev/null &
-GEARS_PID=$!
-echo "demo: glxgears running through the faker (pid $GEARS_PID) for ${SECONDS_TO_RUN}s"
-
-# The screenshot is taken near the end so the window has been drawn many times over.
-sleep "$(awk -v s="$SECONDS_TO_RUN" 'BEGIN { print (s > 1 ? s - 1 : s / 2) }')"
-if ! kill -0 "$GEARS_PID" 2>/dev/null; then
-  rc=0
-  wait "$GEARS_PID" || rc=$?
-  GEARS_PID=""
-  echo "demo: glxgears exited early with status $rc; its output:" >&2
-  tail -n 20 "$OUT/glxgears.log" >&2 || true
-  exit 1
-fi
-xwd -root -silent -display "$DISPLAY" >"$OUT/screen.xwd"
-geometry=$(xwininfo -display "$DISPLAY" -name glxgears 2>/dev/null |
-  awk '/Absolute upper-left X/ {x=$NF} /Absolute upper-left Y/ {y=$NF}
-       /Width:/ {w=$NF} /Height:/ {h=$NF} END { if (w) print x "," y "," w "," h }')
-sleep "$(awk -v s="$SECONDS_TO_RUN" 'BEGIN { print (s > 1 ? 1 : s / 2) }')"
+echo "demo: glxgears on the 2x2 wall of conf/wall-2x2.toml for $FRAMES frames"
+"$BIN/crlaunch" conf/wall-2x2.toml --frames "$FRAMES" --out "$OUT" -- glxgears 2>&1 |
+  tee "$OUT/crlaunch.log"
+rc=${PIPESTATUS[0]}
 stop
-echo "demo: glxgears and Xvfb stopped"
-
-/usr/bin/python3 tools/setup/xwd2png.py "$OUT/screen.xwd" "$OUT/screen.png" >/dev/null
-if [[ -n "$geometry" ]]; then
-  /usr/bin/python3 tools/setup/xwd2png.py --crop "$geometry" "$OUT/screen.xwd" \
-    "$OUT/window.png" >/dev/null
-fi
-rm -f "$OUT/screen.xwd"
 
 echo
 echo "=== demo summary ==="
-echo "faker:        $FAKER"
-echo "SPU chain:    print,passthrough"
-if [[ -f "$OUT/print.log" ]]; then
-  echo "print log:    $REPO_ROOT/$OUT/print.log ($(wc -l <"$OUT/print.log") lines)"
-  echo "first distinct commands:"
-  awk 'match($0, /gl[A-Z][A-Za-z0-9_]*/) { c = substr($0, RSTART, RLENGTH); if (!seen[c]++) print "  " c }' \
-    "$OUT/print.log" | head -n 12
-else
-  echo "print log:    none written (expected $REPO_ROOT/$OUT/print.log)"
-fi
-echo "glxgears out: $REPO_ROOT/$OUT/glxgears.log"
-grep -m 3 'frames' "$OUT/glxgears.log" | sed 's/^/  /' || true
-echo "screenshot:   $REPO_ROOT/$OUT/screen.png (whole screen)"
-if [[ -n "$geometry" ]]; then
-  echo "window:       $REPO_ROOT/$OUT/window.png (glxgears window at $geometry)"
-fi
-# No log means the calls never went through the print SPU: the demo did not do its job.
-if [[ ! -s "$OUT/print.log" ]]; then
-  echo "demo: FAILED: the print SPU wrote nothing" >&2
+echo "wall image:  $REPO_ROOT/$OUT/wall.png (the four tiles of the last frame, assembled)"
+echo "tile frames: $REPO_ROOT/$OUT/frames/"
+echo "perf files:  $(ls "$OUT"/perf-*.jsonl 2>/dev/null | sed "s|^|$REPO_ROOT/|" | tr '\n' ' ')"
+echo "plots:       $(ls "$OUT"/plots/*.svg 2>/dev/null | sed "s|^|$REPO_ROOT/|" | tr '\n' ' ')"
+[[ -f "$OUT/logs/crperf.log" ]] && sed 's/^/  /' "$OUT/logs/crperf.log" | head -n 8
+if [[ $rc != 0 || ! -f "$OUT/wall.png" ]]; then
+  echo "demo: FAILED (crlaunch status $rc; logs in $REPO_ROOT/$OUT/logs)" >&2
   exit 1
 fi

@@ -1610,13 +1610,34 @@ class TilesortSpu : public Spu,
            ifmt == 0x84F9 || ifmt == 0x88F0;
   }
 
-  void copy_tex_image(GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h,
-                      GLint b) {
-    if (!window_readable() || recording_) return next_.glCopyTexImage2D(tg, l, ifmt, x, y, w, h, b);
+  // The copy itself goes to every server first, for the level's allocation in its internal
+  // format and for GL's checks (the program may expect its errors); the gathered pixels then
+  // replace what each server copied from its own tile.
+  template <class Copy>
+  void copy_tex_level(GLenum tg, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h, Copy&& copy,
+                      bool one_d, GLint l, GLint b) {
+    flush_state();
+    if (GLuint name = is_proxy(tg) ? 0 : bound_texture(base_target(tg)))
+      ensure_texture_everywhere(name);
+    copy();
+    flush_state();
     GLenum format = depth_format(ifmt) ? 0x1902 : kGL_RGBA;
     std::vector<float> data = gather_tight(x, y, w, h, format);
-    with_tight_unpack(
-        [&] { table.glTexImage2D(tg, l, GLint(ifmt), w, h, b, format, kGL_FLOAT, data.data()); });
+    with_tight_unpack([&] {
+      if (one_d)
+        table.glTexSubImage1D(tg, l, -b, w, format, kGL_FLOAT, data.data());
+      else
+        table.glTexSubImage2D(tg, l, -b, -b, w, h, format, kGL_FLOAT, data.data());
+    });
+  }
+
+  void copy_tex_image(GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h,
+                      GLint b) {
+    if (!window_readable() || recording_ || w <= 0 || h <= 0)
+      return next_.glCopyTexImage2D(tg, l, ifmt, x, y, w, h, b);
+    copy_tex_level(
+        tg, ifmt, x, y, w, h, [&] { next_.glCopyTexImage2D(tg, l, ifmt, x, y, w, h, b); }, false, l,
+        b);
   }
 
   void copy_tex_sub_image(GLenum tg, GLint l, GLint xo, GLint yo, GLint x, GLint y, GLsizei w,
@@ -1629,16 +1650,50 @@ class TilesortSpu : public Spu,
   }
 
   void copy_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum type) {
-    // Colour copies are gathered and drawn back at the raster position on every tile; depth
-    // and stencil copies stay on each server (right when the copy stays inside a tile).
-    if (!window_readable() || recording_ || type != kGL_COLOR || w <= 0 || h <= 0) {
+    // Gathered from every tile, then drawn back at the raster position on every tile: the
+    // fragments go through the same tests as a copy's would.
+    GLenum format = type == kGL_COLOR ? kGL_RGBA : type == 0x1801 ? 0x1902 : 0x1901;
+    if (!window_readable() || recording_ ||
+        (type != kGL_COLOR && type != 0x1801 && type != 0x1802) || w <= 0 || h <= 0) {
       flush_state();
       next_.glCopyPixels(x, y, w, h, type);
       if (!recording_) route_all(Traffic::kGeometry);
       return;
     }
+    std::vector<float> data = gather_tight(x, y, w, h, format);
+    with_tight_unpack([&] { table.glDrawPixels(w, h, format, kGL_FLOAT, data.data()); });
+  }
+
+  void copy_tex_sub_image_3d(GLenum tg, GLint l, GLint xo, GLint yo, GLint zo, GLint x, GLint y,
+                             GLsizei w, GLsizei h) {
+    if (!window_readable() || recording_)
+      return next_.glCopyTexSubImage3D(tg, l, xo, yo, zo, x, y, w, h);
     std::vector<float> data = gather_tight(x, y, w, h, kGL_RGBA);
-    with_tight_unpack([&] { table.glDrawPixels(w, h, kGL_RGBA, kGL_FLOAT, data.data()); });
+    with_tight_unpack([&] {
+      table.glTexSubImage3D(tg, l, xo, yo, zo, w, h, 1, kGL_RGBA, kGL_FLOAT, data.data());
+    });
+  }
+
+  void copy_tex_1d(bool sub, GLenum tg, GLint l, GLenum ifmt, GLint xo, GLint x, GLint y, GLsizei w,
+                   GLint b) {
+    if (!window_readable() || recording_ || w <= 0) {
+      if (sub) return next_.glCopyTexSubImage1D(tg, l, xo, x, y, w);
+      return next_.glCopyTexImage1D(tg, l, ifmt, x, y, w, b);
+    }
+    if (!sub) {
+      copy_tex_level(
+          tg, ifmt, x, y, w, 1, [&] { next_.glCopyTexImage1D(tg, l, ifmt, x, y, w, b); }, true, l,
+          b);
+      return;
+    }
+    GLenum format = !sub && depth_format(ifmt) ? 0x1902 : kGL_RGBA;
+    std::vector<float> data = gather_tight(x, y, w, 1, format);
+    with_tight_unpack([&] {
+      if (sub)
+        table.glTexSubImage1D(tg, l, xo, w, format, kGL_FLOAT, data.data());
+      else
+        table.glTexImage1D(tg, l, GLint(ifmt), w, b, format, kGL_FLOAT, data.data());
+    });
   }
 
   void install_pixels() {
@@ -1647,6 +1702,18 @@ class TilesortSpu : public Spu,
     t.glReadPixels = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h, GLenum f, GLenum ty,
                          void* p) { self(s)->read_pixels(x, y, w, h, f, ty, p); },
                       this};
+    t.glCopyTexSubImage3D = {
+        [](void* s, GLenum tg, GLint l, GLint xo, GLint yo, GLint zo, GLint x, GLint y, GLsizei w,
+           GLsizei h) { self(s)->copy_tex_sub_image_3d(tg, l, xo, yo, zo, x, y, w, h); },
+        this};
+    t.glCopyTexSubImage1D = {
+        [](void* s, GLenum tg, GLint l, GLint xo, GLint x, GLint y, GLsizei w) {
+          self(s)->copy_tex_1d(true, tg, l, 0, xo, x, y, w, 0);
+        },
+        this};
+    t.glCopyTexImage1D = {[](void* s, GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w,
+                             GLint b) { self(s)->copy_tex_1d(false, tg, l, ifmt, 0, x, y, w, b); },
+                          this};
     t.glCopyPixels = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h, GLenum type) {
                         self(s)->copy_pixels(x, y, w, h, type);
                       },

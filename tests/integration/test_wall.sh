@@ -16,23 +16,26 @@ start_xvfb
 
 timeout -k 5 20 "$TESSERA_TESTDRAW" --size 256x256 --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
+timeout -k 5 20 "$TESSERA_TESTDRAW" --size 256x256 --frames 4 --out direct4.png >direct4.out 2>&1
+check_exit $? ok "direct tessera-testdraw, 4 frames" || show_tail direct4.out
 
-# wall NAME SERVERS TILES TOLERANCE: one run of tessera-testdraw on a wall.
+# wall NAME SERVERS TILES TOLERANCE [OPTIONS [FRAMES]]: one run of tessera-testdraw on a
+# wall, with more tilesort OPTIONS (";opt=value...") if given; the last frame is compared.
 wall() {
-  local name=$1 nservers=$2 tiles=$3 tol=$4 ntiles
+  local name=$1 nservers=$2 tiles=$3 tol=$4 extra=${5:-} frames=${6:-1} ntiles
   ntiles=$(echo "$tiles" | tr '/' '\n' | wc -l)
   start_wall "$name" "$nservers"
-  faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=$tiles;tilesort.stats_file=$PWD/$name.stats"
-  timeout -k 5 30 "${FAKED[@]}" "$TESSERA_TESTDRAW" --size 256x256 --out "$name.read.png" \
-    >"$name.out" 2>"$name.err"
+  faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=$tiles;tilesort.stats_file=$PWD/$name.stats$extra"
+  timeout -k 5 30 "${FAKED[@]}" "$TESSERA_TESTDRAW" --size 256x256 --frames "$frames" \
+    --out "$name.read.png" >"$name.out" 2>"$name.err"
   check_exit $? ok "tessera-testdraw on wall $name" || { show_tail "$name.err"; return; }
   check_faker_stderr "$name.err"
-  if ! wait_tiles "$name" "$ntiles" 0; then
-    soft_fail "wall $name: not every tile wrote frame 0"
+  if ! wait_tiles "$name" "$ntiles" $((frames - 1)); then
+    soft_fail "wall $name: not every tile wrote frame $((frames - 1))"
     ls "$name"
     return
   fi
-  "$TESSERA_CRWALL" --tiles "$tiles" --dir "$name" --frame 0 --out "$name.png" >"$name.crwall" 2>&1 ||
+  "$TESSERA_CRWALL" --tiles "$tiles" --dir "$name" --frame $((frames - 1)) --out "$name.png" >"$name.crwall" 2>&1 ||
     { soft_fail "crwall for $name failed: $(cat "$name.crwall")"; return; }
   same_image direct.png "$name.png" --tol "$tol" --diff "diff-$name.png" &&
     say "wall $name ($ntiles tiles on $nservers servers) equals direct (tolerance $tol)"
@@ -47,5 +50,18 @@ wall two-by-two 4 "0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/3:128,128,128,1
 wall three-by-two 6 "0:0,0,100,140/1:100,0,80,140/2:180,0,76,140/3:0,140,100,116/4:100,140,80,116/5:180,140,76,116" 1
 # Two tiles on one server (server 0 shows the top-left and the bottom-right tile).
 wall shared 3 "0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/0:128,128,128,128" 1
+# The other bucketing modes, and pipelined swaps (4 frames, 2 in flight), give the same wall.
+Q="0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/3:128,128,128,128"
+wall grid 4 "$Q" 1 ";tilesort.bucket=uniform_grid"
+wall broadcast 4 "$Q" 1 ";tilesort.bucket=broadcast"
+cp direct4.png direct.png
+wall pipelined 4 "$Q" 1 ";tilesort.swap=pipelined;tilesort.frames_ahead=2" 4
+# Broadcast sends every tile the geometry that test_all_tiles sorts.
+python3 - two-by-two.stats broadcast.stats <<'PY' || soft_fail "broadcast should send more geometry than sorting"
+import json, sys
+sorted_, bcast = (sum(t["geometry_bytes"] for t in json.load(open(f))["tiles"]) for f in sys.argv[1:])
+print(f"geometry bytes to all tiles: sorted {sorted_}, broadcast {bcast}")
+sys.exit(0 if bcast > sorted_ else 1)
+PY
 
 finish

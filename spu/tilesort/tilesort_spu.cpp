@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -1546,11 +1547,10 @@ class TilesortSpu : public Spu,
   // the pack state (each tile's part lands where it belongs in the program's image).
   void gather_read(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type, void* p) {
     flush_state();
+    double sx = scale_x(), sy = scale_y();
+    if (sx != 1.0 || sy != 1.0) return scaled_read(x, y, w, h, format, type, p, sx, sy);
     pixels::PixelStore saved = pixels_.pack;
     GLint row = saved.row_length > 0 ? saved.row_length : w;
-    double sx = scale_x(), sy = scale_y();
-    if (sx != 1.0 || sy != 1.0)
-      log_warn_once("glReadPixels with the mural scaled to the window reads mural pixels 1:1");
     Rect want{x, y, w, h};
     for (std::size_t s = 0; s < links_.size(); ++s) {
       const Tile& t = layout_.tiles()[s];
@@ -1569,6 +1569,51 @@ class TilesortSpu : public Spu,
     }
     pixels_.pack = saved;
     sync_server_ = 0;
+  }
+
+  // The mural is larger or smaller than the window: the window's pixel (i, j) is the mural
+  // pixel under its centre, so the program reads back the wall at its own size.
+  void scaled_read(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type, void* p,
+                   double sx, double sy) {
+    std::optional<pixels::PixelGroup> g = pixels::pixel_group(format, type);
+    std::optional<std::uint64_t> one = pixels::tight_bytes(format, type, 1, 1, 1);
+    std::optional<std::uint64_t> all = pixels::tight_bytes(format, type, w, h, 1);
+    int keep_w = app_w_, keep_h = app_h_;
+    if (!g || !one || !all || *one == 0 || type == 0x1A00 /* GL_BITMAP */) {
+      log_warn_once("glReadPixels of a scaled mural in this format reads mural pixels 1:1");
+      app_w_ = layout_.mural_width();
+      app_h_ = layout_.mural_height();
+      gather_read(x, y, w, h, format, type, p);
+      app_w_ = keep_w;
+      app_h_ = keep_h;
+      return;
+    }
+    auto map = [](int i, double scale) { return int(std::floor((i + 0.5) * scale)); };
+    int mx0 = map(x, sx), my0 = map(y, sy);
+    int mx1 = map(x + w - 1, sx) + 1, my1 = map(y + h - 1, sy) + 1;
+    GLsizei mw = mx1 - mx0, mh = my1 - my0;
+    std::size_t px = std::size_t(*one);
+    std::vector<unsigned char> mural(std::size_t(mw) * std::size_t(mh) * px);
+    std::vector<unsigned char> window(static_cast<std::size_t>(*all));
+    pixels::PixelStore saved = pixels_.pack;
+    pixels_.pack = pixels::kTight;
+    // Read the mural rectangle 1:1 (the tiles' own coordinates).
+    app_w_ = layout_.mural_width();
+    app_h_ = layout_.mural_height();
+    gather_read(mx0, my0, mw, mh, format, type, mural.data());
+    app_w_ = keep_w;
+    app_h_ = keep_h;
+    pixels_.pack = saved;
+    // Rows of the tight images are whole pixels (alignment 1).
+    for (GLsizei j = 0; j < h; ++j) {
+      int mj = map(y + j, sy) - my0;
+      for (GLsizei i = 0; i < w; ++i) {
+        int mi = map(x + i, sx) - mx0;
+        std::memcpy(&window[(std::size_t(j) * std::size_t(w) + std::size_t(i)) * px],
+                    &mural[(std::size_t(mj) * std::size_t(mw) + std::size_t(mi)) * px], px);
+      }
+    }
+    pixels::scatter(*g, pixels_.pack, w, h, 1, 2, window.data(), p);
   }
 
   bool window_readable() const {

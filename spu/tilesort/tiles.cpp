@@ -95,6 +95,30 @@ bool Layout::parse(const std::string& spec, const std::string& mural, int server
 }
 
 void Layout::fit(int width, int height) {
+  if (follow_ && !cols_) {
+    if (given_.empty()) {
+      given_ = tiles_;
+      given_w_ = mural_w_;
+      given_h_ = mural_h_;
+    }
+    width = std::max(width, 1);
+    height = std::max(height, 1);
+    // Edges are scaled, not sizes, so that neighbouring tiles still meet exactly.
+    auto sx = [&](int v) { return int((long long)v * width / given_w_); };
+    auto sy = [&](int v) { return int((long long)v * height / given_h_); };
+    tiles_ = given_;
+    for (Tile& t : tiles_) {
+      int x1 = sx(t.x + t.width), y1 = sy(t.y + t.height);
+      t.x = sx(t.x);
+      t.y = sy(t.y);
+      t.width = std::max(1, x1 - t.x);
+      t.height = std::max(1, y1 - t.y);
+    }
+    mural_w_ = width;
+    mural_h_ = height;
+    finish();
+    return;
+  }
   if (!cols_) return;
   width = std::max(width, cols_);
   height = std::max(height, rows_);

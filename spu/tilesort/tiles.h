@@ -30,8 +30,11 @@ class Layout {
   // empty for the bounding box of the tiles. Errors name the entry and what is allowed.
   bool parse(const std::string& tiles, const std::string& mural, int server_count,
              std::string* error);
-  bool follows_window() const { return cols_ > 0; }
-  // A grid layout's tiles for a window of this size (nothing for fixed tiles).
+  bool follows_window() const { return cols_ > 0 || follow_; }
+  // Fixed tiles that follow the window too: each keeps its share of the mural.
+  void follow_window() { follow_ = true; }
+  // The tiles for a window of this size (a grid's, or fixed tiles scaled from the mural's
+  // size to it); nothing for fixed tiles that do not follow the window.
   void fit(int width, int height);
   std::size_t tile_count() const { return tiles_.size(); }
   int mural_width() const { return mural_w_; }
@@ -47,6 +50,9 @@ class Layout {
   void finish();
   int mural_w_ = 0, mural_h_ = 0;
   int cols_ = 0, rows_ = 0, servers_ = 1;
+  bool follow_ = false;
+  std::vector<Tile> given_;  // fixed tiles as given, on the mural
+  int given_w_ = 0, given_h_ = 0;
   std::vector<Tile> tiles_;
   // The uniform grid: cell edges are the distinct tile edges, each cell lists its tiles.
   std::vector<int> xs_, ys_;

@@ -2058,6 +2058,9 @@ const OptionSpec kOptions[] = {
      "or grid:COLUMNSxROWS to split the program's window evenly whatever its size"},
     {"mural", OptionType::kString, "",
      "the mural's size WIDTHxHEIGHT (default: the tiles' extent)"},
+    {"follow_window", OptionType::kBool, "false",
+     "the tiles keep their share of the mural but the mural takes the program's window size "
+     "(servers' windows follow it): the program's pixels are drawn 1:1, never scaled"},
     {"bucket", OptionType::kEnum, "test_all_tiles",
      "how geometry finds its tiles: broadcast (every tile), test_all_tiles, uniform_grid",
      "broadcast|test_all_tiles|uniform_grid"},
@@ -2099,6 +2102,7 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
     *error = "option 'tiles': " + *error;
     return nullptr;
   }
+  if (args.options.get_bool("follow_window")) layout.follow_window();
   std::vector<ServerLink> links;
   std::vector<net::ServerInfo> infos;
   for (const Tile& t : layout.tiles()) {  // a grid's count is fixed, only sizes follow

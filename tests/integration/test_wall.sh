@@ -54,6 +54,9 @@ wall shared 3 "0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/0:128,128,128,128" 
 Q="0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/3:128,128,128,128"
 wall grid 4 "$Q" 1 ";tilesort.bucket=uniform_grid"
 wall broadcast 4 "$Q" 1 ";tilesort.bucket=broadcast"
+# Tiles of a 512x512 mural that follow the 256x256 window (follow_window): each keeps its
+# quarter, drawn 1:1; crwall finds the window size from the tiles' images.
+wall follow 4 "0:0,0,256,256/1:256,0,256,256/2:0,256,256,256/3:256,256,256,256" 1 ";tilesort.follow_window=true"
 cp direct4.png direct.png
 wall pipelined 4 "$Q" 1 ";tilesort.swap=pipelined;tilesort.frames_ahead=2" 4
 # Broadcast sends every tile the geometry that test_all_tiles sorts.

@@ -151,6 +151,52 @@ bool from_config(const config::Config& c, const std::string& dir, const std::str
   return true;
 }
 
+namespace {
+
+bool fits(const Layout& l, const std::vector<png::Image>& images) {
+  for (std::size_t t = 0; t < l.tiles.size(); ++t)
+    if (int(images[t].width) != l.tiles[t].width || int(images[t].height) != l.tiles[t].height)
+      return false;
+  return true;
+}
+
+// The layout scaled to a mural of width x height, edges as tilesort's Layout::fit makes them.
+Layout scaled(const Layout& l, int width, int height) {
+  Layout out = l;
+  auto sx = [&](int v) { return int(static_cast<long long>(v) * width / l.width); };
+  auto sy = [&](int v) { return int(static_cast<long long>(v) * height / l.height); };
+  for (TilePlace& t : out.tiles) {
+    int x1 = sx(t.x + t.width), y1 = sy(t.y + t.height);
+    t.x = sx(t.x);
+    t.y = sy(t.y);
+    t.width = std::max(1, x1 - t.x);
+    t.height = std::max(1, y1 - t.y);
+  }
+  out.width = width;
+  out.height = height;
+  return out;
+}
+
+// Finds the window size the tiles were fitted to: near what tile 0's image says.
+bool follow_window(const Layout& l, const std::vector<png::Image>& images, Layout* out) {
+  if (l.tiles.empty() || l.tiles[0].width <= 0 || l.tiles[0].height <= 0) return false;
+  int ew = int(static_cast<long long>(images[0].width) * l.width / l.tiles[0].width);
+  int eh = int(static_cast<long long>(images[0].height) * l.height / l.tiles[0].height);
+  for (int dw = -8; dw <= 8; ++dw) {
+    for (int dh = -8; dh <= 8; ++dh) {
+      if (ew + dw < 1 || eh + dh < 1) continue;
+      Layout candidate = scaled(l, ew + dw, eh + dh);
+      if (fits(candidate, images)) {
+        *out = candidate;
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 bool assemble(const Layout& layout, long frame, png::Image* out, long* frame_used,
               std::string* error) {
   if (layout.tiles.empty()) {
@@ -184,26 +230,39 @@ bool assemble(const Layout& layout, long frame, png::Image* out, long* frame_use
     }
   }
   *frame_used = frame;
-  *out = png::Image(layout.width, layout.height);
-  for (std::size_t i = 3; i < out->rgba.size(); i += 4) out->rgba[i] = 255;
+  std::vector<png::Image> images(layout.tiles.size());
   for (std::size_t t = 0; t < layout.tiles.size(); ++t) {
-    const TilePlace& p = layout.tiles[t];
-    std::string file = tile_file(p, static_cast<int>(t), frame);
-    png::Image img;
+    std::string file = tile_file(layout.tiles[t], static_cast<int>(t), frame);
     std::string why;
-    if (!png::read(file, &img, &why)) {
+    if (!png::read(file, &images[t], &why)) {
       *error = "tile " + std::to_string(t) + " of frame " + std::to_string(frame) + ": " + why;
       if (why.find(file) == std::string::npos) *error += " (" + file + ")";
       return false;
     }
-    if (static_cast<int>(img.width) != p.width || static_cast<int>(img.height) != p.height) {
-      *error = file + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
-               " but tile " + std::to_string(t) + " is " + std::to_string(p.width) + "x" +
-               std::to_string(p.height);
-      return false;
+  }
+  Layout placed = layout;
+  if (!fits(placed, images)) {
+    // tilesort.follow_window: the tiles kept their share of a mural the size of the
+    // program's window. Their edges were scaled as tilesort scales them.
+    if (!follow_window(layout, images, &placed)) {
+      for (std::size_t t = 0; t < layout.tiles.size(); ++t) {
+        const TilePlace& p = layout.tiles[t];
+        if (int(images[t].width) == p.width && int(images[t].height) == p.height) continue;
+        *error = tile_file(p, static_cast<int>(t), frame) + " is " +
+                 std::to_string(images[t].width) + "x" + std::to_string(images[t].height) +
+                 " but tile " + std::to_string(t) + " is " + std::to_string(p.width) + "x" +
+                 std::to_string(p.height) +
+                 " (nor do the tiles fit a mural that followed the window)";
+        return false;
+      }
     }
+  }
+  *out = png::Image(placed.width, placed.height);
+  for (std::size_t i = 3; i < out->rgba.size(); i += 4) out->rgba[i] = 255;
+  for (std::size_t t = 0; t < placed.tiles.size(); ++t) {
+    const TilePlace& p = placed.tiles[t];
     for (int y = 0; y < p.height; ++y) {
-      std::memcpy(out->pixel(p.x, p.y + y), img.pixel(0, y), std::size_t(p.width) * 4);
+      std::memcpy(out->pixel(p.x, p.y + y), images[t].pixel(0, y), std::size_t(p.width) * 4);
     }
   }
   return true;

@@ -38,6 +38,7 @@ MatrixState::MatrixState() {
 }
 
 void MatrixState::mode(unsigned int gl_mode) {
+  gl_mode_ = gl_mode;
   mode_ = gl_mode == 0x1700 ? kModelview : gl_mode == 0x1701 ? kProjection : kOther;
 }
 

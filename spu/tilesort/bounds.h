@@ -49,6 +49,7 @@ class MatrixState {
   enum Mode { kModelview = 0, kProjection = 1, kOther = 2 };
   MatrixState();
   void mode(unsigned int gl_mode);
+  unsigned int gl_mode() const { return gl_mode_; }
   void load(const Mat4& m);
   void mult(const Mat4& m);
   void push();
@@ -64,6 +65,7 @@ class MatrixState {
 
  private:
   Mode mode_ = kModelview;
+  unsigned int gl_mode_ = 0x1700;  // GL_MODELVIEW
   std::array<std::vector<Mat4>, 3> stacks_;
 };
 

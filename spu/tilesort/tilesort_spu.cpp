@@ -91,6 +91,14 @@ struct ContextState {
   float point_size = 1, line_width = 1;
   bool bbox_set = false;
   Box bbox;
+  // What glPushAttrib saved of the state above, for glPopAttrib to restore here too.
+  struct Saved {
+    GLbitfield mask;
+    GLint viewport[4], scissor[4];
+    GLenum matrix_mode, active_texture;
+    std::map<std::pair<GLenum, GLenum>, GLuint> textures;
+  };
+  std::vector<Saved> attrib_stack;
 };
 
 class OneServerSink : public packer::Sink {
@@ -396,7 +404,73 @@ class TilesortSpu : public Spu,
     }
   }
 
+  void push_attrib(GLbitfield mask) {
+    ContextState& c = cs();
+    ContextState::Saved sv{mask, {}, {}, c.matrices.gl_mode(), c.active_texture, c.textures};
+    std::memcpy(sv.viewport, c.viewport, sizeof sv.viewport);
+    std::memcpy(sv.scissor, c.scissor, sizeof sv.scissor);
+    c.attrib_stack.push_back(std::move(sv));
+  }
+  void pop_attrib() {
+    ContextState& c = cs();
+    if (c.attrib_stack.empty()) return;  // GL's stack underflow: the server reports it
+    ContextState::Saved sv = std::move(c.attrib_stack.back());
+    c.attrib_stack.pop_back();
+    constexpr GLbitfield kViewport = 0x800, kTransform = 0x1000, kTexture = 0x40000,
+                         kScissor = 0x80000;
+    // The servers restore their own (offset) viewport and scissor; these are the program's.
+    if (sv.mask & kViewport) std::memcpy(c.viewport, sv.viewport, sizeof sv.viewport);
+    if (sv.mask & kScissor) std::memcpy(c.scissor, sv.scissor, sizeof sv.scissor);
+    if (sv.mask & kTransform) c.matrices.mode(sv.matrix_mode);
+    if (sv.mask & kTexture) {
+      c.active_texture = sv.active_texture;
+      c.textures = std::move(sv.textures);
+    }
+  }
+
+  // State the program set that this SPU follows: answered without a round trip.
   bool local_query(GLenum pname, GLint* out) {
+    const ContextState& c = *cur_;
+    auto one = [&](GLint v) {
+      out[0] = v;
+      return true;
+    };
+    switch (pname) {
+      case 0x0BA0:  // GL_MATRIX_MODE
+        return one(GLint(c.matrices.gl_mode()));
+      case 0x84E0:  // GL_ACTIVE_TEXTURE
+        return one(GLint(c.active_texture));
+      case 0x8069:  // GL_TEXTURE_BINDING_2D
+        return one(GLint(bound_texture(0x0DE1)));
+      case 0x8068:  // GL_TEXTURE_BINDING_1D
+        return one(GLint(bound_texture(0x0DE0)));
+      case 0x806A:  // GL_TEXTURE_BINDING_3D
+        return one(GLint(bound_texture(0x806F)));
+      case 0x8514:  // GL_TEXTURE_BINDING_CUBE_MAP
+        return one(GLint(bound_texture(kGL_TEXTURE_CUBE_MAP)));
+      case 0x8894:  // GL_ARRAY_BUFFER_BINDING
+        return one(GLint(c.array_buffer));
+      case 0x8895:  // GL_ELEMENT_ARRAY_BUFFER_BINDING (vertex array objects keep their own)
+        if (c.vertex_array_object) return false;
+        return one(GLint(c.element_buffer));
+      case 0x8B8D:  // GL_CURRENT_PROGRAM
+        return one(GLint(c.program));
+      case 0x8CA6:  // GL_DRAW_FRAMEBUFFER_BINDING
+        return one(GLint(c.draw_fbo));
+      case 0x8CAA:  // GL_READ_FRAMEBUFFER_BINDING
+        return one(GLint(c.read_fbo));
+    }
+    return local_query4(pname, out);
+  }
+
+  bool local_matrix(GLenum pname, double* out) {
+    if (pname != 0x0BA6 && pname != 0x0BA7) return false;  // GL_MODELVIEW/PROJECTION_MATRIX
+    const Mat4& m = pname == 0x0BA6 ? cur_->matrices.modelview() : cur_->matrices.projection();
+    for (int i = 0; i < 16; ++i) out[i] = m[std::size_t(i)];
+    return true;
+  }
+
+  bool local_query4(GLenum pname, GLint* out) {
     if (pname == kGL_VIEWPORT) {
       std::memcpy(out, cur_->viewport, sizeof(GLint) * 4);
       return true;
@@ -408,8 +482,22 @@ class TilesortSpu : public Spu,
     return false;
   }
 
+  static int local_count(GLenum pname) {
+    return pname == kGL_VIEWPORT || pname == kGL_SCISSOR_BOX ? 4 : 1;
+  }
+
   void install_state() {
     DispatchTable& t = table;
+    t.glPushAttrib = {[](void* s, GLbitfield mask) {
+                        if (!self(s)->recording_) self(s)->push_attrib(mask);
+                        self(s)->next_.glPushAttrib(mask);
+                      },
+                      this};
+    t.glPopAttrib = {[](void* s) {
+                       if (!self(s)->recording_) self(s)->pop_attrib();
+                       self(s)->next_.glPopAttrib();
+                     },
+                     this};
     t.glViewport = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h) {
                       ContextState& c = self(s)->cs();
                       GLint v[4] = {x, y, w, h};
@@ -438,16 +526,17 @@ class TilesortSpu : public Spu,
                      this};
     t.glGetDoublev = {[](void* s, GLenum pname, GLdouble* v) {
                         GLint i[4];
+                        if (self(s)->local_matrix(pname, v)) return;
                         if (!self(s)->local_query(pname, i))
                           return self(s)->next_.glGetDoublev(pname, v);
-                        for (int k = 0; k < 4; ++k) v[k] = i[k];
+                        for (int k = 0; k < local_count(pname); ++k) v[k] = i[k];
                       },
                       this};
     t.glGetBooleanv = {[](void* s, GLenum pname, GLboolean* v) {
                          GLint i[4];
                          if (!self(s)->local_query(pname, i))
                            return self(s)->next_.glGetBooleanv(pname, v);
-                         for (int k = 0; k < 4; ++k) v[k] = i[k] != 0;
+                         for (int k = 0; k < local_count(pname); ++k) v[k] = i[k] != 0;
                        },
                        this};
 #define TS_WINDOW_POS2(name, T) \

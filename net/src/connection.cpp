@@ -12,9 +12,12 @@ namespace tessera::net {
 
 namespace {
 
-// Reads go through a staging buffer so that a small message (header and payload) usually
-// costs one recv; payload bytes beyond what it holds are read straight into the payload.
-constexpr std::size_t kStageSize = 64 * 1024;
+// Every read fills what is missing of the header or payload being received and spills what
+// follows into a staging buffer of this size: several small messages cost one recvmsg, and a
+// large payload is read straight into its buffer with the next message's header (and the
+// start of its payload) in the same call. Bytes that land in the stage are copied once more,
+// so the stage is small next to a large payload: at most this much of each is copied twice.
+constexpr std::size_t kStageSize = 16 * 1024;
 
 std::string type_name(std::uint16_t type) {
   if (is_known_message_type(type)) {
@@ -228,17 +231,17 @@ Status Connection::fill(std::span<std::byte> dest, std::size_t& got, Deadline de
       got += n;
       continue;
     }
+    if (rx_stage_.size() != kStageSize) rx_stage_.resize_discarding(kStageSize);
+    const std::size_t want = dest.size() - got;
     std::size_t n = 0;
-    if (dest.size() - got >= kStageSize) {
-      Status s = transport_->read_some(dest.subspan(got), deadline, n);
-      if (!s.is_ok()) return s;
+    Status s = transport_->read_some(dest.subspan(got), rx_stage_.span(), deadline, n);
+    if (!s.is_ok()) return s;
+    if (n <= want) {
       got += n;
     } else {
-      if (rx_stage_.size() != kStageSize) rx_stage_.resize_discarding(kStageSize);
-      Status s = transport_->read_some(rx_stage_.span(), deadline, n);
-      if (!s.is_ok()) return s;
+      got = dest.size();
       rx_stage_begin_ = 0;
-      rx_stage_end_ = n;
+      rx_stage_end_ = n - want;
     }
   }
   return Status::ok();
@@ -274,6 +277,10 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
     }
     rx_phase_ = RxPhase::kPayload;
     rx_payload_got_ = 0;
+    // `out` brings back the buffer of the caller's last message, which it is done with:
+    // receiving into that same memory again keeps one buffer warm in the cache instead of
+    // two taking turns (the swap at the end hands it back filled).
+    std::swap(rx_payload_, out.payload);
     if ((rx_header_.flags & kFlagZstd) != 0) {
       rx_compressed_.resize_discarding(rx_header_.length);
     } else {

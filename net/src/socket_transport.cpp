@@ -108,11 +108,20 @@ class SocketTransport final : public Transport {
   }
 
   Status read_some(std::span<std::byte> buffer, Deadline deadline, std::size_t& got) override {
+    return read_some(buffer, {}, deadline, got);
+  }
+
+  Status read_some(std::span<std::byte> buffer, std::span<std::byte> spill, Deadline deadline,
+                   std::size_t& got) override {
     got = 0;
+    iovec iov[2] = {{buffer.data(), buffer.size()}, {spill.data(), spill.size()}};
+    msghdr msg{};
+    msg.msg_iov = iov;
+    msg.msg_iovlen = spill.empty() ? 1 : 2;
     for (;;) {
       if (shut_.load(std::memory_order_relaxed)) return Status::closed();
-      // Without a deadline a plain blocking recv is one system call; shutdown() wakes it.
-      ssize_t n = ::recv(fd_.get(), buffer.data(), buffer.size(), deadline ? MSG_DONTWAIT : 0);
+      // Without a deadline a plain blocking recvmsg is one system call; shutdown() wakes it.
+      ssize_t n = ::recvmsg(fd_.get(), &msg, deadline ? MSG_DONTWAIT : 0);
       if (n > 0) {
         got = static_cast<std::size_t>(n);
         return Status::ok();

@@ -1,5 +1,6 @@
 #include "tessera/packer/packer.h"
 
+#include <algorithm>
 #include <array>
 
 #include "tessera/log.h"
@@ -10,32 +11,54 @@ const std::array<std::byte, 8> kZeros{};
 }
 
 Packer::Packer(Sink& sink, std::size_t capacity, std::size_t direct_threshold)
-    : sink_(sink), capacity_(capacity), direct_threshold_(direct_threshold) {
-  buf_.resize(capacity_);
+    : sink_(sink),
+      capacity_(std::clamp<std::size_t>(capacity, 64, codec::kMaxArrayBytes)),
+      direct_threshold_(direct_threshold) {
+  allocate(capacity_);
+}
+
+void Packer::allocate(std::size_t size) {
+  // Uninitialized: every byte that is sent has been written, and zero-filling a buffer grown
+  // for one large command would cost as much as sending it.
+  buf_ = std::make_unique_for_overwrite<std::byte[]>(size + kSlack);
+  base_ = cur_ = cmd_ = buf_.get();
+  end_ = base_ + size;
+  flush_at_ = base_ + std::min(size, capacity_);
+}
+
+void Packer::drop(std::uint32_t opcode, std::uint64_t bytes, std::byte* resume) {
+  // Say so and send nothing rather than a command the server would have to refuse.
+  log_error("opcode " + std::to_string(opcode) + ": command of " +
+            (bytes >= codec::kTooBig ? "more than " + std::to_string(codec::kMaxArrayBytes)
+                                     : std::to_string(bytes)) +
+            " bytes is larger than the " + std::to_string(codec::kMaxArrayBytes) +
+            "-byte limit; dropped");
+  last_refused_ = opcode;
+  // Its remaining scalars still arrive (put() does not test for a dropped command); they land
+  // in the drop area and end() forgets them, with what it had written.
+  slow_ = drop_ = true;
+  drop_resume_ = resume;
+  cur_ = cmd_ = drop_area_;
+  direct_ = nullptr;
+  direct_bytes_ = 0;
 }
 
 void Packer::begin_slow(std::uint32_t opcode, std::uint64_t max_bytes) {
   opcode_ = opcode;
-  drop_ = false;
   if (max_bytes > codec::kMaxArrayBytes) {
-    // One of its arrays is over the limit: say so and send nothing rather than a command the
-    // server would have to refuse.
-    log_error("opcode " + std::to_string(opcode) + ": command of " + std::to_string(max_bytes) +
-              " bytes is larger than the " + std::to_string(codec::kMaxArrayBytes) +
-              "-byte limit; dropped");
-    drop_ = true;
-    last_refused_ = opcode;
+    drop(opcode, max_bytes, cur_);
     return;
   }
-  // Arrays that go direct do not need buffer room, but the bound is cheap to honour.
+  // Arrays that go direct do not need buffer room, but the bound is cheap to honour: the
+  // buffer is not initialized, so growing it costs no more than the pages the command uses.
   std::size_t need = static_cast<std::size_t>(max_bytes);
-  if (used_ + need > buf_.size()) {
+  if (need > static_cast<std::size_t>(end_ - cur_)) {
     flush();
-    if (need > buf_.size()) buf_.resize(need);
+    if (need > static_cast<std::size_t>(end_ - base_)) allocate(need);
   }
-  cmd_start_ = used_;
-  put<std::uint32_t>(opcode);
-  put<std::uint32_t>(0);  // length, patched by end()
+  cmd_ = cur_;
+  store<std::uint64_t>(cur_, opcode);
+  cur_ += 8;
 }
 
 void Packer::array(const void* p, std::uint64_t bytes) {
@@ -44,53 +67,66 @@ void Packer::array(const void* p, std::uint64_t bytes) {
     put<std::uint64_t>(codec::kNullArray);
     return;
   }
+  // The bound given to begin() counts an array too large to size (codec::kTooBig) as an
+  // empty cell, so such an array is only seen here.
+  if (bytes > codec::kMaxArrayBytes) {
+    std::uint32_t opcode;
+    std::memcpy(&opcode, cmd_, 4);
+    drop(opcode, bytes, cmd_);
+    return;
+  }
   put<std::uint64_t>(bytes);
   if (bytes >= direct_threshold_ && !direct_) {
     direct_ = p;
     direct_bytes_ = bytes;
-    direct_split_ = used_;
+    direct_split_ = static_cast<std::size_t>(cur_ - base_);
+    slow_ = true;
     return;
   }
-  std::memcpy(cur(), p, bytes);
-  used_ += bytes;
-  align8();
+  std::memcpy(cur_, p, bytes);
+  cur_ += bytes;
+  // An array's length is any number of bytes: pad it to 8 in full.
+  while ((cur_ - base_) & 7) *cur_++ = std::byte{0};
 }
 
 void Packer::end_slow() {
+  slow_ = false;
   if (drop_) {
     drop_ = false;
-    used_ = cmd_start_;
+    cur_ = drop_resume_;
+    cmd_ = cur_;
     return;
   }
   align8();
-  std::uint64_t len = used_ - cmd_start_ + (direct_ ? codec::pad8(direct_bytes_) : 0);
-  std::uint32_t len32 = static_cast<std::uint32_t>(len);
-  std::memcpy(buf_.data() + cmd_start_ + 4, &len32, 4);
+  std::uint64_t len =
+      static_cast<std::uint64_t>(cur_ - cmd_) + (direct_ ? codec::pad8(direct_bytes_) : 0);
+  store<std::uint32_t>(cmd_ + 4, static_cast<std::uint32_t>(len));
   ++commands_;
   if (!direct_) {
-    if (used_ >= capacity_) flush();
+    if (cur_ >= flush_at_) flush();
     return;
   }
   // The direct array goes out from the program's memory between the operands before it and
   // those after it, so the whole payload must leave now, while that memory is valid. Its
   // padding is a separate part: the buffer stays 8-aligned on both sides of it.
+  const std::size_t used = static_cast<std::size_t>(cur_ - base_);
   const std::span<const std::byte> parts[] = {
-      {buf_.data(), direct_split_},
+      {base_, direct_split_},
       {static_cast<const std::byte*>(direct_), static_cast<std::size_t>(direct_bytes_)},
       {kZeros.data(), static_cast<std::size_t>(codec::pad8(direct_bytes_) - direct_bytes_)},
-      {buf_.data() + direct_split_, used_ - direct_split_},
+      {base_ + direct_split_, used - direct_split_},
   };
   sink_.send_commands(parts);
-  used_ = 0;
+  cur_ = cmd_ = base_;
   direct_ = nullptr;
   direct_bytes_ = 0;
 }
 
 void Packer::flush() {
-  if (used_ == 0) return;
-  const std::span<const std::byte> parts[] = {{buf_.data(), used_}};
+  if (cur_ == base_) return;
+  const std::span<const std::byte> parts[] = {{base_, static_cast<std::size_t>(cur_ - base_)}};
   sink_.send_commands(parts);
-  used_ = 0;
+  cur_ = cmd_ = base_;
 }
 
 ReplyReader::ReplyReader(std::span<const std::byte> payload, const char* command)

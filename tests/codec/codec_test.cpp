@@ -61,6 +61,23 @@ TEST(Codec, ValidBufferDecodes) {
   EXPECT_EQ(c.begin, 1);
 }
 
+TEST(Codec, ACommandOverTheLimitIsDroppedAndItsNeighboursArrive) {
+  // A buffer of 64 bytes: the commands around the dropped one flush it many times.
+  CaptureSink sink;
+  packer::Packer pk(sink, 64);
+  packer::pack_glClearColor(pk, 0.f, 0.5f, 1.f, 1.f);
+  unsigned char never_read = 0;
+  packer::pack_glBufferData(pk, 0x8892, GLsizeiptr{1} << 31, &never_read, 0x88E4);
+  EXPECT_EQ(pk.last_refused(), kCommands[slot::glBufferData].opcode);
+  for (int i = 0; i < 20; ++i) packer::pack_glBegin(pk, 4);
+  pk.flush();
+  EXPECT_GT(sink.payloads.size(), 5u);
+  Counting c;
+  for (const auto& p : sink.payloads) EXPECT_EQ(decode_error(p, &c), "");
+  EXPECT_EQ(c.clear_color, 1);
+  EXPECT_EQ(c.begin, 20);
+}
+
 TEST(Codec, TruncatedBufferIsRefused) {
   auto p = two_commands();
   p.resize(p.size() - 4);

@@ -10,10 +10,8 @@ bool Reader::fail(const std::string& why) {
   return false;
 }
 
-bool Reader::need(std::uint64_t n, const char* what) {
-  if (static_cast<std::uint64_t>(end_ - p_) < n)
-    return fail(std::string("command ends before ") + what);
-  return true;
+void Reader::short_of(const char* what) {
+  fail(std::string("command ends before ") + what);
 }
 
 bool Reader::raw_array(const void** out, std::uint64_t expected, const char* what) {
@@ -75,60 +73,83 @@ void ReplyWriter::send() {
 
 void register_protocol_decoders(Unpacker& u);
 
-Unpacker::Unpacker() : decoders_(kGeneratedDecoders, kGeneratedDecoders + kCommandCount) {
+Unpacker::Unpacker() {
   // Opcodes are dense (1, 2, 3, ...): a direct table keeps the lookup off the per-command cost.
   std::uint32_t max = 0;
   for (const CommandInfo& c : kCommands) max = std::max(max, c.opcode);
-  by_opcode_.assign(max + 1, -1);
-  for (std::size_t i = 0; i < kCommandCount; ++i)
-    by_opcode_[kCommands[i].opcode] = static_cast<int>(i);
+  by_opcode_.assign(max + 1, Entry{});
+  slot_by_opcode_.assign(max + 1, -1);
+  for (std::size_t i = 0; i < kCommandCount; ++i) {
+    by_opcode_[kCommands[i].opcode] = Entry{kGeneratedDecoders[i], kCommands[i].name};
+    slot_by_opcode_[kCommands[i].opcode] = static_cast<int>(i);
+  }
   // Tessera's own stand-ins for pointer-carrying GL calls are part of the protocol: every
   // decoder has them.
   register_protocol_decoders(*this);
 }
 
+bool Unpacker::refuse(std::span<const std::byte> payload, std::size_t at, std::uint64_t index,
+                      const Reader* r, std::string* error) {
+  decoded_ += index;
+  *error = "command " + std::to_string(index) + " at byte " + std::to_string(at) + ": ";
+  if (r) {
+    *error += r->error();
+    return false;
+  }
+  const std::size_t left = payload.size() - at;
+  if (left < 8) {
+    *error += std::to_string(left) + " bytes left, less than a header";
+    return false;
+  }
+  std::uint32_t opcode, length;
+  std::memcpy(&opcode, payload.data() + at, 4);
+  std::memcpy(&length, payload.data() + at + 4, 4);
+  if (!length_ok(length, left)) {
+    *error += "opcode " + std::to_string(opcode) + " has length " + std::to_string(length) + " (" +
+              std::to_string(left) + " bytes left; lengths are multiples of 8, at least 8)";
+    return false;
+  }
+  int slot = opcode < slot_by_opcode_.size() ? slot_by_opcode_[opcode] : -1;
+  if (slot < 0) {
+    *error += "unknown opcode " + std::to_string(opcode);
+  } else {
+    *error += std::string(kCommands[slot].name) + " cannot be decoded (" +
+              kUndecodableReasons[slot] + ")";
+  }
+  return false;
+}
+
 bool Unpacker::decode(std::span<const std::byte> payload, const DispatchTable& table,
                       ReplySink& reply, std::string* error) {
-  const std::byte* base = payload.data();
-  std::size_t at = 0;
+  // The loop keeps to what fits in callee-saved registers across the decoder call (the
+  // cursor, the end, the count, this, table, reply); everything for an error message is
+  // worked out again by refuse(), off the hot path.
+  const std::byte* const base = payload.data();
+  const std::byte* const end = base + payload.size();
+  const std::byte* p = base;
+  Reader r(base, base, base, nullptr);
+  // The count lives in a local until the end: the decoders are opaque calls, so a member
+  // would be stored and reloaded around every one of them.
   std::uint64_t index = 0;
-  auto where = [&] {
-    return "command " + std::to_string(index) + " at byte " + std::to_string(at) + ": ";
-  };
-  while (at < payload.size()) {
-    if (payload.size() - at < 8) {
-      *error = where() + std::to_string(payload.size() - at) + " bytes left, less than a header";
-      return false;
-    }
+  while (p != end) {
+    const std::size_t left = static_cast<std::size_t>(end - p);
     std::uint32_t opcode, length;
-    std::memcpy(&opcode, base + at, 4);
-    std::memcpy(&length, base + at + 4, 4);
-    if (length < 8 || (length & 7) || length > payload.size() - at) {
-      *error = where() + "opcode " + std::to_string(opcode) + " has length " +
-               std::to_string(length) + " (" + std::to_string(payload.size() - at) +
-               " bytes left; lengths are multiples of 8, at least 8)";
-      return false;
-    }
-    int slot = opcode < by_opcode_.size() ? by_opcode_[opcode] : -1;
-    if (slot < 0) {
-      *error = where() + "unknown opcode " + std::to_string(opcode);
-      return false;
-    }
-    DecodeFn fn = decoders_[slot];
-    if (!fn) {
-      *error =
-          where() + kCommands[slot].name + " cannot be decoded (" + kUndecodableReasons[slot] + ")";
-      return false;
-    }
-    Reader r(base, base + at + 8, base + at + length, kCommands[slot].name);
-    if (!fn(r, table, reply)) {
-      *error = where() + r.error();
-      return false;
-    }
-    ++decoded_;
+    if (left < 8) [[unlikely]]
+      return refuse(payload, static_cast<std::size_t>(p - base), index, nullptr, error);
+    std::memcpy(&opcode, p, 4);
+    std::memcpy(&length, p + 4, 4);
+    if (!length_ok(length, left) || opcode >= by_opcode_.size()) [[unlikely]]
+      return refuse(payload, static_cast<std::size_t>(p - base), index, nullptr, error);
+    const Entry& e = by_opcode_[opcode];
+    if (!e.fn) [[unlikely]]
+      return refuse(payload, static_cast<std::size_t>(p - base), index, nullptr, error);
+    r.start(p + 8, p + length, e.name);
+    if (!e.fn(r, table, reply)) [[unlikely]]
+      return refuse(payload, static_cast<std::size_t>(p - base), index, &r, error);
     ++index;
-    at += length;
+    p += length;
   }
+  decoded_ += index;
   return true;
 }
 

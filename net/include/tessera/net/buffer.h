@@ -38,7 +38,7 @@ class Buffer {
   // Like resize, but without keeping the contents: no copy when the buffer must grow.
   void resize_discarding(std::size_t n) {
     if (n > capacity_) {
-      data_ = std::make_unique_for_overwrite<std::byte[]>(n);
+      data_ = allocate(n);
       capacity_ = n;
     }
     size_ = n;
@@ -55,6 +55,9 @@ class Buffer {
   }
 
  private:
+  // Uninitialized memory; a large block is backed by huge pages where the system allows it,
+  // so that the first payload into it takes a few page faults rather than one per 4 KiB.
+  static std::unique_ptr<std::byte[]> allocate(std::size_t n);
   std::unique_ptr<std::byte[]> data_;
   std::size_t size_ = 0;
   std::size_t capacity_ = 0;

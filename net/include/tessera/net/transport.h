@@ -38,6 +38,13 @@ class Transport {
   // Reads at least one byte and at most buffer.size() into `buffer`, setting `got`.
   // kEndOfStream when the peer has closed and nothing is left, kTimeout at the deadline.
   virtual Status read_some(std::span<std::byte> buffer, Deadline deadline, std::size_t& got) = 0;
+  // The same into `buffer` and then on into `spill`, in one system call where the transport
+  // can: the end of one message straight into its payload and the start of the next into a
+  // staging buffer. `got` counts the bytes of both. By default only `buffer` is filled.
+  virtual Status read_some(std::span<std::byte> buffer, std::span<std::byte> /*spill*/,
+                           Deadline deadline, std::size_t& got) {
+    return read_some(buffer, deadline, got);
+  }
 
   // Tells the peer nothing more will be written, keeping the reading side open.
   virtual void shutdown_write() {}

@@ -6,8 +6,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "tessera/packer/codec.h"
@@ -28,73 +30,109 @@ class Packer {
   // is flushed with the array as a second part of the same payload.
   explicit Packer(Sink& sink, std::size_t capacity = 1 << 20,
                   std::size_t direct_threshold = 256 << 10);
+  // It points into itself (cur_, the drop area): never copied or moved.
+  Packer(const Packer&) = delete;
+  Packer& operator=(const Packer&) = delete;
 
-  // Starts a command of at most `max_bytes` bytes (header included). The common case, room
-  // in the buffer, stays inline; the rest is begin_slow.
-  void begin(std::uint32_t opcode, std::uint64_t max_bytes) {
-    if (max_bytes > buf_.size() - used_ || max_bytes > codec::kMaxArrayBytes) {
+  // begin, put and end are the whole cost of an immediate-mode call on the client, so they
+  // are forced inline and keep the common case to a few instructions: one bounds check per
+  // command, typed stores, and no per-operand test. Everything else is in the _slow paths.
+
+  // Starts a command of at most `max_bytes` bytes (header and padding included). The common
+  // case, room in the buffer, stays inline; the rest is begin_slow. (The buffer is never
+  // larger than codec::kMaxArrayBytes, so this one test also catches a command too large to
+  // send.)
+  [[gnu::always_inline]] void begin(std::uint32_t opcode, std::uint64_t max_bytes) {
+    if (max_bytes > static_cast<std::uint64_t>(end_ - cur_)) [[unlikely]] {
       begin_slow(opcode, max_bytes);
       return;
     }
-    drop_ = false;
-    cmd_start_ = used_;
-    std::uint64_t header = opcode;  // the length half is patched by end()
-    std::memcpy(cur(), &header, 8);
-    used_ += 8;
+    cmd_ = cur_;
+    store<std::uint64_t>(cur_, opcode);  // the length half is patched by end()
+    cur_ += 8;
   }
   template <class T>
-  void put(T v) {
-    if (drop_) return;
+  [[gnu::always_inline]] void put(T v) {
     if constexpr (codec::cell_size<T>() == 8) {
+      std::uint64_t u;
+      std::memcpy(&u, &v, 8);
       align8();
-      std::memcpy(cur(), &v, 8);
-      used_ += 8;
+      store<std::uint64_t>(cur_, u);
+      cur_ += 8;
     } else if constexpr (std::is_floating_point_v<T>) {
-      std::memcpy(cur(), &v, 4);
-      used_ += 4;
+      store<float>(cur_, v);
+      cur_ += 4;
     } else {
       std::uint32_t u = std::is_signed_v<T>
                             ? static_cast<std::uint32_t>(static_cast<std::int32_t>(v))
                             : static_cast<std::uint32_t>(v);
-      std::memcpy(cur(), &u, 4);
-      used_ += 4;
+      store<std::uint32_t>(cur_, u);
+      cur_ += 4;
     }
   }
   // An input array of `bytes` bytes (a NULL pointer travels as a NULL array).
   void array(const void* p, std::uint64_t bytes);
-  void end() {
-    if (drop_ || direct_) {
+  [[gnu::always_inline]] void end() {
+    if (slow_) [[unlikely]] {
       end_slow();
       return;
     }
     align8();
-    std::uint32_t len = static_cast<std::uint32_t>(used_ - cmd_start_);
-    std::memcpy(buf_.data() + cmd_start_ + 4, &len, 4);
+    store<std::uint32_t>(cmd_ + 4, static_cast<std::uint32_t>(cur_ - cmd_));
     ++commands_;
-    if (used_ >= capacity_) flush();
+    if (cur_ >= flush_at_) [[unlikely]]
+      flush();
   }
 
   // Sends what is buffered.
   void flush();
-  bool empty() const { return used_ == 0; }
+  bool empty() const { return cur_ == base_; }
   std::uint64_t commands() const { return commands_; }
   // Opcode of the command refused last (too large), for tests.
   std::uint32_t last_refused() const { return last_refused_; }
 
  private:
-  void begin_slow(std::uint32_t opcode, std::uint64_t max_bytes);
-  void end_slow();
-  std::byte* cur() { return buf_.data() + used_; }
-  void align8() {
-    while (used_ & 7) buf_[used_++] = std::byte{0};
+  // Bytes after the usable buffer: align8() stores a whole zero cell, so it may write up to 4
+  // bytes past a command that ends exactly at the end of its bound.
+  static constexpr std::size_t kSlack = 8;
+  // Where a dropped command's scalars go: no command has anywhere near this many operands,
+  // and its arrays are never written (array() checks drop_).
+  static constexpr std::size_t kDropArea = 4096;
+
+  // A store of the operand's own type rather than a byte copy: a byte store may alias the
+  // packer's fields, so after each one the compiler would reload cur_ from memory. The
+  // buffer is an array of std::byte, whose storage may hold objects of any type (C++20
+  // implicit object creation), and every cell is aligned to its size.
+  template <class T>
+  [[gnu::always_inline]] static void store(std::byte* p, T v) {
+    *reinterpret_cast<T*>(p) = v;
   }
+  // Operands are 4-byte cells, so a command is at most 4 bytes off its 8-byte alignment: a
+  // zero cell and a round-up pad it without a branch.
+  [[gnu::always_inline]] void align8() {
+    store<std::uint32_t>(cur_, 0);
+    cur_ = base_ + ((cur_ - base_ + 7) & ~std::ptrdiff_t{7});
+  }
+  void begin_slow(std::uint32_t opcode, std::uint64_t max_bytes);
+  // Drops the command being written (`bytes` long, or codec::kTooBig): the buffer goes back
+  // to `resume`.
+  void drop(std::uint32_t opcode, std::uint64_t bytes, std::byte* resume);
+  void end_slow();
+  // Makes the buffer hold at least `size` usable bytes; it must be empty.
+  void allocate(std::size_t size);
+
   Sink& sink_;
-  std::vector<std::byte> buf_;
-  std::size_t used_ = 0;
-  std::size_t cmd_start_ = 0;
+  std::unique_ptr<std::byte[]> buf_;
+  std::byte* base_ = nullptr;      // buf_.get()
+  std::byte* cur_ = nullptr;       // where the next operand goes
+  std::byte* end_ = nullptr;       // end of the usable buffer (kSlack bytes follow)
+  std::byte* flush_at_ = nullptr;  // base_ + capacity_: a full buffer leaves at end()
+  std::byte* cmd_ = nullptr;       // start of the command being written
   std::size_t capacity_;
   std::size_t direct_threshold_;
+  bool slow_ = false;  // end() must take end_slow: the command is dropped or has a direct array
   bool drop_ = false;
+  std::byte* drop_resume_ = nullptr;  // where cur_ goes back to after a dropped command
   std::uint32_t opcode_ = 0;
   std::uint32_t last_refused_ = 0;
   std::uint64_t commands_ = 0;
@@ -102,6 +140,7 @@ class Packer {
   const void* direct_ = nullptr;
   std::uint64_t direct_bytes_ = 0;
   std::size_t direct_split_ = 0;  // buffer offset where the direct array belongs
+  alignas(8) std::byte drop_area_[kDropArea + kSlack];
 };
 
 // Reads a REPLY payload (after its request id) for the command that asked for it.

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "tessera/dispatch/command_info.h"
@@ -18,20 +19,28 @@
 namespace tessera::unpacker {
 
 // Reads the operands of one command: [begin, end) is the command after its 8-byte header.
+// The decoder keeps one Reader for a whole payload and points it at each command in turn,
+// so that starting a command costs three stores.
 class Reader {
  public:
   Reader(const std::byte* base, const std::byte* begin, const std::byte* end, const char* name)
       : base_(base), p_(begin), end_(end), name_(name) {}
 
   template <class T>
-  bool get(T& v) {
+  [[gnu::always_inline]] bool get(T& v) {
     if constexpr (codec::cell_size<T>() == 8) {
       align8();
-      if (!need(8, "an 8-byte operand")) return false;
+      if (end_ - p_ < 8) [[unlikely]] {
+        short_of("an 8-byte operand");
+        return false;
+      }
       std::memcpy(&v, p_, 8);
       p_ += 8;
     } else {
-      if (!need(4, "an operand")) return false;
+      if (end_ - p_ < 4) [[unlikely]] {
+        short_of("an operand");
+        return false;
+      }
       if constexpr (std::is_floating_point_v<T>) {
         std::memcpy(&v, p_, 4);
       } else {
@@ -64,10 +73,26 @@ class Reader {
   const char* name() const { return name_; }
 
  private:
-  bool need(std::uint64_t n, const char* what);
-  void align8() {
-    while ((p_ - base_) & 7) ++p_;
+  friend class Unpacker;
+  // The next command of the same payload.
+  void start(const std::byte* begin, const std::byte* end, const char* name) {
+    p_ = begin;
+    end_ = end;
+    name_ = name;
   }
+  bool need(std::uint64_t n, const char* what) {
+    if (static_cast<std::uint64_t>(end_ - p_) < n) [[unlikely]] {
+      short_of(what);
+      return false;
+    }
+    return true;
+  }
+  // Commands start 8-aligned in the payload and operands are 4-byte cells, so an operand is
+  // at most 4 bytes off (and an aligned p_ never passes end_, which is 8-aligned too).
+  void align8() { p_ += (p_ - base_) & 4; }
+  // Out of line and void, so that the inline paths stay small and the compiler sees that a
+  // failed get() returns false without writing its operand.
+  [[gnu::cold]] void short_of(const char* what);
   bool raw_array(const void** out, std::uint64_t expected, const char* what);
   bool raw_string(const void** out, const char* what);
   const std::byte* base_;
@@ -142,14 +167,29 @@ class Unpacker {
  public:
   Unpacker();
   // Replaces the decoder of one slot (hand-written decoders register themselves here).
-  void set_decoder(std::size_t slot, DecodeFn fn) { decoders_[slot] = fn; }
+  void set_decoder(std::size_t slot, DecodeFn fn) { by_opcode_[kCommands[slot].opcode].fn = fn; }
   bool decode(std::span<const std::byte> payload, const DispatchTable& table, ReplySink& reply,
               std::string* error);
   std::uint64_t commands_decoded() const { return decoded_; }
 
  private:
-  std::vector<DecodeFn> decoders_;
-  std::vector<int> by_opcode_;  // slot by opcode, -1 for none
+  // What the loop needs of one opcode, in one place: its decoder (nullptr: none, or an
+  // opcode no command has) and its name.
+  struct Entry {
+    DecodeFn fn = nullptr;
+    const char* name = nullptr;
+  };
+  // A multiple of 8, at least 8 and within what is left (length - 8 wraps for a length
+  // under 8, so one comparison checks both bounds).
+  static bool length_ok(std::uint32_t length, std::size_t left) {
+    return (length & 7) == 0 && std::uint64_t{length} - 8 <= left - 8;
+  }
+  // Sets *error for the command at `at` (the index-th), which failed a check of decode() or
+  // whose decoder failed (then `r` holds why), and returns false.
+  [[gnu::cold]] bool refuse(std::span<const std::byte> payload, std::size_t at, std::uint64_t index,
+                            const Reader* r, std::string* error);
+  std::vector<Entry> by_opcode_;
+  std::vector<int> slot_by_opcode_;  // -1 for none
   std::uint64_t decoded_ = 0;
 };
 

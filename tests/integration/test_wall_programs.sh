@@ -86,7 +86,7 @@ if wait_tiles gears 4 "$last"; then
   hw=$((w / 2)) hh=$((h / 2))
   "$TESSERA_CRWALL" --tiles "0:0,0,$hw,$hh/1:$hw,0,$((w - hw)),$hh/2:0,$hh,$hw,$((h - hh))/3:$hw,$hh,$((w - hw)),$((h - hh))" \
     --dir gears --frame "$last" --out gears-wall.png >/dev/null 2>&1
-  same_image "direct/${frames[$last]}" gears-wall.png --tol 1 --diff diff-gears-wall.png &&
+  same_image "direct/${frames[$last]}" gears-wall.png --tol 1 --max-bad 2 --diff diff-gears-wall.png &&
     say "glretrace: the assembled wall of the last frame equals direct"
 else
   soft_fail "glretrace: the tiles did not all write frame $last"

@@ -93,17 +93,13 @@ expect_lines dry.out "crserver --config $conf/one-server.toml --name server0 --p
   "CR_SPU_OPTIONS=0.server=tcp://127.0.0.1:<port of server0>" "CR_FRAMES=3" "CR_RANK=0" \
   "CR_SIZE=1" "tessera-testdraw --scene basic"
 launch dry-wall "$conf/wall-2x2.toml" --dry-run -- glxgears
-if [ -e "$TESSERA_SPU_DIR/libtilesortspu.so" ]; then
-  check_exit $RC ok "crlaunch wall-2x2.toml --dry-run" || show_tail dry-wall.err
-  expect_lines dry-wall.out "CR_SPU_CHAIN=tilesort" "0.bucket=uniform_grid" "0.mural=1024x768" \
-    "0.tiles=0:0,0,512,384/1:512,0,512,384/2:0,384,512,384/3:512,384,512,384" \
-    "0.servers=tcp://127.0.0.1:<port of tile0>,tcp://127.0.0.1:<port of tile1>,tcp://127.0.0.1:<port of tile2>,tcp://127.0.0.1:<port of tile3>" \
-    "--name tile3 --port-file"
-else
-  # Until tilesort is built the message must say so and list the SPUs there are.
-  grep -q "unknown SPU 'tilesort'.*SPUs in" dry-wall.err ||
-    soft_fail "wall-2x2 without tilesort: $(cat dry-wall.err)"
-fi
+check_exit $RC ok "crlaunch wall-2x2.toml --dry-run" || show_tail dry-wall.err
+# perf first, then tilesort (chain position 1) with the wall crlaunch filled in.
+expect_lines dry-wall.out "CR_SPU_CHAIN=perf,tilesort" "1.bucket=uniform_grid" \
+  "1.follow_window=true" "1.mural=1024x768" \
+  "1.tiles=0:0,0,512,384/1:512,0,512,384/2:0,384,512,384/3:512,384,512,384" \
+  "1.servers=tcp://127.0.0.1:<port of tile0>,tcp://127.0.0.1:<port of tile1>,tcp://127.0.0.1:<port of tile2>,tcp://127.0.0.1:<port of tile3>" \
+  "--name tile3 --port-file"
 pgrep -af -- "--config $conf/one-server.toml" | grep -q crserver &&
   soft_fail "--dry-run started a server"
 for f in "$conf"/*.toml; do

@@ -86,9 +86,11 @@ grep -q "cannot run $PWD/no-such-program" notfound.err || soft_fail "no message 
 no_leftovers "crlaunch -- sh -c 'exit 7'"
 
 say "--dry-run"
-launch dry "$conf/one-server.toml" --dry-run --frames 3 -- "$TESSERA_TESTDRAW" --scene basic
+# A copy of its own, so that no other test's crserver (tests run in parallel) has this path.
+cp "$conf/one-server.toml" dry-one.toml
+launch dry "$PWD/dry-one.toml" --dry-run --frames 3 -- "$TESSERA_TESTDRAW" --scene basic
 check_exit $RC ok "crlaunch --dry-run" || show_tail dry.err
-expect_lines dry.out "crserver --config $conf/one-server.toml --name server0 --port-file" \
+expect_lines dry.out "crserver --config $PWD/dry-one.toml --name server0 --port-file" \
   "LD_PRELOAD=$TESSERA_FAKER" "CR_SPU_CHAIN=pack" \
   "CR_SPU_OPTIONS=0.server=tcp://127.0.0.1:<port of server0>" "CR_FRAMES=3" "CR_RANK=0" \
   "CR_SIZE=1" "tessera-testdraw --scene basic"
@@ -100,7 +102,7 @@ expect_lines dry-wall.out "CR_SPU_CHAIN=perf,tilesort" "1.bucket=uniform_grid" \
   "1.tiles=0:0,0,512,384/1:512,0,512,384/2:0,384,512,384/3:512,384,512,384" \
   "1.servers=tcp://127.0.0.1:<port of tile0>,tcp://127.0.0.1:<port of tile1>,tcp://127.0.0.1:<port of tile2>,tcp://127.0.0.1:<port of tile3>" \
   "--name tile3 --port-file"
-pgrep -af -- "--config $conf/one-server.toml" | grep -q crserver &&
+pgrep -af -- "--config $PWD/dry-one.toml" | grep -q crserver &&
   soft_fail "--dry-run started a server"
 for f in "$conf"/*.toml; do
   launch "dry-$(basename "$f" .toml)" "$f" --dry-run --out "$PWD/dry" -- true

@@ -219,9 +219,16 @@ bool may_make_current(GLXContext ctx, const char* how) {
   return false;
 }
 
+// Each thread draws through its own table when the head SPU keeps state per thread.
+const DispatchTable& chain_head_for_thread() {
+  ChainState& s = chain_state();
+  std::call_once(s.once, load_chain);
+  return s.frames ? s.frames->table : s.chain->head_for_thread();
+}
+
 void on_make_current(Bool ok, GLXContext ctx) {
   if (!ok) return;
-  tls_current = ctx ? &chain_head() : &g_no_context;
+  tls_current = ctx ? &chain_head_for_thread() : &g_no_context;
 }
 
 __GLXextFuncPtr glXGetProcAddressARB(const GLubyte* name) {

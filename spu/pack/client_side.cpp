@@ -63,17 +63,15 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
   // out itself.
   t.glGenLists = {[](void* s, GLsizei n) -> GLuint {
                     if (n <= 0) return 0;
-                    GLuint first = self(s)->next_list;
-                    self(s)->next_list += static_cast<GLuint>(n);
-                    return first;
+                    return self(s)->counters->list.fetch_add(static_cast<GLuint>(n));
                   },
                   names};
   t.glGenTextures = {[](void* s, GLsizei n, GLuint* out) {
-                       for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->next_texture++;
+                       for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->counters->texture++;
                      },
                      names};
   t.glGenBuffers = {[](void* s, GLsizei n, GLuint* out) {
-                      for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->next_buffer++;
+                      for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->counters->buffer++;
                     },
                     names};
   // The strings go as one block of NUL-terminated strings (crShaderSource).

@@ -4,6 +4,7 @@
 // names (the client owns them, so every server of a wall uses the same ones), shader sources
 // joined into one wire command, debug callbacks kept here.
 
+#include <atomic>
 #include <map>
 #include <vector>
 
@@ -11,9 +12,15 @@
 
 namespace tessera::pack {
 
+// The next free names; shared by the threads of a program, so atomic.
+struct NameCounters {
+  std::atomic<GLuint> list{1}, texture{1}, buffer{1};
+};
+
 struct ClientNames {
   PackTarget* target = nullptr;
-  GLuint next_list = 1, next_texture = 1, next_buffer = 1;
+  NameCounters own;
+  NameCounters* counters = &own;  // or the program's, shared by its threads
   // A mapped buffer is memory here: read from the server when mapped for reading, written
   // back when unmapped after a mapping for writing. `out` is the table those round trips and
   // writes go through (the SPU's own).

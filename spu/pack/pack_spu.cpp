@@ -2,10 +2,24 @@
 // COMMANDS messages; sync commands (they return values or write output) are round trips;
 // GLX is answered here: contexts and windows become Tessera's cr* commands, and the program's
 // X window is only measured (XGetGeometry), never drawn into.
+//
+// Threads. Every thread that makes a context current has its own worker: its own buffer,
+// pixel-store state, client arrays and dispatch table (the faker keeps the current table
+// per thread). The workers share the one connection: a buffer goes out whole under the
+// connection's lock, preceded by the sender's crMakeCurrent when another thread sent last,
+// so the server sees each thread's commands in its own context.
 
+#include <X11/Xlib.h>
+#include <X11/Xutil.h>
+
+#include <array>
+#include <atomic>
 #include <cstring>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "client_arrays.h"
@@ -14,6 +28,7 @@
 #include "pack_functions.h"
 #include "pixel_commands.h"
 #include "server_connect.h"
+#include "tessera/command_list.h"
 #include "tessera/log.h"
 #include "tessera/packer/generated.h"
 #include "tessera/spu/spu.h"
@@ -21,93 +36,92 @@
 namespace tessera::pack {
 namespace {
 
-class ConnectionSink : public packer::Sink {
- public:
-  explicit ConnectionSink(net::Connection* c) : c_(c) {}
-  void send_commands(std::span<const std::span<const std::byte>> parts) override {
-    if (!c_ || broken_) return;
-    if (net::Status s = c_->send(net::MessageType::kCommands, parts); !s.is_ok()) {
-      broken_ = true;
-      log_error("pack: the server connection failed: " + s.message() +
-                "; further GL calls are dropped");
-    }
-  }
-  bool broken_ = false;
-
- private:
-  net::Connection* c_;
-};
-
 struct ServerWindow {
   GLuint id = 0;
   int width = 0, height = 0;
 };
 
-class PackSpu : public Spu, public PackTarget, public GlxFrontend {
+class Worker;
+
+// What the threads of one program share: the connection and the names of server objects.
+struct Shared {
+  std::recursive_mutex mu;  // the connection, the maps below, and who sent last
+  std::unique_ptr<net::Connection> conn;
+  bool has_server = false;
+  bool broken = false;
+  net::ServerInfo info;
+  std::vector<std::string> extensions;
+  bool swap_sync = true;
+  const Worker* last_sender = nullptr;
+  std::atomic<std::uint64_t> request_id{0};
+  net::Message reply;
+  GLuint next_ctx = 0, next_window = 0;
+  NameCounters names;
+  std::map<GLXDrawable, ServerWindow> windows;
+  std::map<GLuint, GLuint> context_visual;  // context id -> visual bits of its config
+};
+
+// One thread's encoder: its buffer goes to the shared connection.
+class WorkerSink : public packer::Sink {
  public:
-  PackSpu(ServerStream stream, bool swap_sync)
-      : conn_(std::move(stream.conn)),
-        sink_(conn_.get()),
-        packer_(sink_),
-        has_server_(stream.has_server),
-        info_(std::move(stream.info)),
-        swap_sync_(swap_sync) {
+  WorkerSink(Shared& sh, const Worker& w) : sh_(sh), w_(w) {}
+  void send_commands(std::span<const std::span<const std::byte>> parts) override;
+
+ private:
+  Shared& sh_;
+  const Worker& w_;
+};
+
+class Worker : public PackTarget, public GlxFrontend {
+ public:
+  explicit Worker(Shared& sh) : sh_(sh), sink_(sh, *this), packer_(sink_) {
     PackTarget::packer_ = &packer_;
-    Refuser& r = refuser_;
-    r.fill(table);
+    refuser_.fill(table);
     install_generated(table, this);
     install_special();
     install_pixel_commands(table, this, &pixels_);
     arrays_.install(table, &table, &packer_);
     install_glx(table);
   }
-  ~PackSpu() override { shutdown(); }
 
-  void shutdown() override {
-    if (done_) return;
-    done_ = true;
-    packer_.flush();
-    if (conn_) {
-      (void)conn_->send(net::MessageType::kBye, std::span<const std::byte>());
-      conn_->close_gracefully();
-    }
-  }
+  DispatchTable table{};
+  // The binding this thread last made current on the wire: what the server must switch to
+  // before this thread's commands when another thread's came last.
+  GLuint bound_window = 0, bound_read = 0, bound_ctx = 0;
 
-  // For perf: what went to the server and came back.
-  void connections(std::vector<ConnectionCounters>* out) const override {
-    if (!conn_) return;
-    net::ConnectionStats s = conn_->stats();
-    out->push_back({conn_->peer(), s.messages_sent, s.messages_received, s.bytes_sent_raw,
-                    s.bytes_sent_wire, s.bytes_received_raw, s.bytes_received_wire});
-  }
+  void flush() { packer_.flush(); }
 
-  std::uint64_t next_request_id() override { return ++request_id_; }
+  std::uint64_t next_request_id() override { return ++sh_.request_id; }
 
   ReplyReader round_trip(std::uint64_t id, const char* command) override {
+    std::lock_guard lock(sh_.mu);
     packer_.flush();
-    if (!has_server_ || sink_.broken_) return ReplyReader::none(command);
+    if (!sh_.has_server || sh_.broken) return ReplyReader::none(command);
     std::span<const std::byte> payload;
     std::string error;
-    if (!wait_for_reply(*conn_, id, &reply_, &payload, &error)) {
+    if (!wait_for_reply(*sh_.conn, id, &sh_.reply, &payload, &error)) {
       log_error(std::string("pack: ") + command + ": no reply from the server: " + error);
-      sink_.broken_ = true;
+      sh_.broken = true;
       return ReplyReader::none(command);
     }
-    return ReplyReader(payload, command);
+    // Read before the lock goes: the reply buffer is shared.
+    reply_copy_.assign(payload.begin(), payload.end());
+    return ReplyReader(reply_copy_, command);
   }
 
  private:
-  static PackSpu* self(void* s) { return static_cast<PackSpu*>(s); }
+  static Worker* self(void* s) { return static_cast<Worker*>(s); }
 
   void install_special() {
     table.glGetString = {
         [](void* s, GLenum name) -> const GLubyte* { return self(s)->get_string(name); }, this};
     table.glGetStringi = {[](void* s, GLenum name, GLuint i) -> const GLubyte* {
-                            auto& ext = self(s)->extension_list();
+                            auto& ext = self(s)->sh_.extensions;
                             if (name != 0x1F03 || i >= ext.size()) return nullptr;
                             return reinterpret_cast<const GLubyte*>(ext[i].c_str());
                           },
                           this};
+    names_.counters = &sh_.names;
     install_client_side(table, this, &names_);
     table.glFlush = {[](void* s) {
                        packer::pack_glFlush(self(s)->packer_);
@@ -116,90 +130,79 @@ class PackSpu : public Spu, public PackTarget, public GlxFrontend {
                      this};
   }
 
-  const std::vector<std::string>& extension_list() {
-    if (extension_list_.empty()) {
-      size_t at = 0;
-      const std::string& e = info_.extensions;
-      while (at < e.size()) {
-        size_t end = e.find(' ', at);
-        if (end == std::string::npos) end = e.size();
-        if (end > at) extension_list_.push_back(e.substr(at, end - at));
-        at = end + 1;
-      }
-    }
-    return extension_list_;
-  }
-
   const GLubyte* get_string(GLenum name) {
-    const std::string* s = nullptr;
-    switch (name) {
-      case 0x1F00:
-        s = &info_.vendor;
-        break;
-      case 0x1F01:
-        s = &info_.renderer;
-        break;
-      case 0x1F02:
-        s = &info_.version;
-        break;
-      case 0x1F03:
-        s = &info_.extensions;
-        break;
-      case 0x8B8C:
-        s = &info_.shading_language_version;
-        break;
-      default:
-        return nullptr;
-    }
-    return reinterpret_cast<const GLubyte*>(s->c_str());
+    const net::ServerInfo& i = sh_.info;
+    const std::string* s = name == 0x1F00   ? &i.vendor
+                           : name == 0x1F01 ? &i.renderer
+                           : name == 0x1F02 ? &i.version
+                           : name == 0x1F03 ? &i.extensions
+                           : name == 0x8B8C ? &i.shading_language_version
+                                            : nullptr;
+    return s ? reinterpret_cast<const GLubyte*>(s->c_str()) : nullptr;
   }
 
   GLXContext create_context(const FbConfig& config, GLXContext share, int major, int minor,
                             int profile) override {
-    GLuint id = ++next_ctx_;
-    // The server's window takes the buffers of the first context made current in it.
-    context_visual_[id] = config.visual_bits();
+    GLuint id;
+    {
+      std::lock_guard lock(sh_.mu);
+      id = ++sh_.next_ctx;
+      // The server's window takes the buffers of the first context made current in it.
+      sh_.context_visual[id] = config.visual_bits();
+    }
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
+    // Another thread may make it current next: the server must know it before then.
+    packer_.flush();
     return reinterpret_cast<GLXContext>(static_cast<std::uintptr_t>(id));
   }
 
-  void destroy_context(GLXContext c) override { packer::pack_crDestroyContext(packer_, ctx_id(c)); }
+  void destroy_context(GLXContext c) override {
+    packer::pack_crDestroyContext(packer_, ctx_id(c));
+    packer_.flush();
+  }
 
-  ServerWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
-    ServerWindow& w = windows_[drawable];
+  GLuint window_for(Display* d, GLXDrawable drawable, GLuint visual) {
     int width = 0, height = 0;
     drawable_size(d, drawable, &width, &height);
+    std::lock_guard lock(sh_.mu);
+    ServerWindow& w = sh_.windows[drawable];
     if (!w.id) {
-      w.id = ++next_window_;
+      w.id = ++sh_.next_window;
       w.width = width;
       w.height = height;
       packer::pack_crWindowCreate(packer_, w.id, visual, w.width, w.height);
+      packer_.flush();  // windows are shared by every thread
     } else if (width != w.width || height != w.height) {
       // The server's window follows the program's.
       w.width = width;
       w.height = height;
       packer::pack_crWindowSize(packer_, w.id, w.width, w.height);
     }
-    return w;
+    return w.id;
   }
 
   void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c) override {
     if (!c) {
-      packer::pack_crMakeCurrent(packer_, 0, 0, 0);
+      bound_window = bound_read = bound_ctx = 0;
     } else {
-      GLuint visual = context_visual_[ctx_id(c)];
-      GLuint w = window_for(d, draw, visual).id;
-      GLuint r = read == draw ? w : window_for(d, read, visual).id;
-      packer::pack_crMakeCurrent(packer_, w, r, ctx_id(c));
+      GLuint visual;
+      {
+        std::lock_guard lock(sh_.mu);
+        visual = sh_.context_visual[ctx_id(c)];
+      }
+      bound_window = window_for(d, draw, visual);
+      bound_read = read == draw ? bound_window : window_for(d, read, visual);
+      bound_ctx = ctx_id(c);
     }
+    packer::pack_crMakeCurrent(packer_, bound_window, bound_read, bound_ctx);
   }
 
   void swap(Display* d, GLXDrawable drawable) override {
-    GLuint w = window_for(d, drawable, configs_.richest().visual_bits()).id;
+    GLuint w = window_for(d, drawable, configs_.richest().visual_bits());
     packer::pack_crSwapBuffers(packer_, w, 0);
     // Sync on swap: the program does not run ahead of what the server has drawn.
-    if (swap_sync_) {
+    if (sh_.swap_sync) {
       finish();
     } else {
       packer_.flush();
@@ -212,23 +215,133 @@ class PackSpu : public Spu, public PackTarget, public GlxFrontend {
     round_trip(id, "glFinish");
   }
 
-  std::unique_ptr<net::Connection> conn_;
-  ConnectionSink sink_;
+  Shared& sh_;
+  WorkerSink sink_;
   packer::Packer packer_;
-  bool has_server_;
-  net::ServerInfo info_;
-  bool swap_sync_;
-  bool done_ = false;
   Refuser refuser_{"cannot be sent through the stream yet (see docs/wire-format.md)"};
-  std::uint64_t request_id_ = 0;
-  net::Message reply_;
-  GLuint next_ctx_ = 0, next_window_ = 0;
   ClientNames names_;
-  std::vector<std::string> extension_list_;
   ClientArrays arrays_;
   PixelState pixels_;
-  std::map<GLXDrawable, ServerWindow> windows_;
-  std::map<GLuint, GLuint> context_visual_;  // context id -> visual bits of its config
+  std::vector<std::byte> reply_copy_;
+};
+
+// The switch to the sender's context, as encoded commands.
+class BytesSink : public packer::Sink {
+ public:
+  void send_commands(std::span<const std::span<const std::byte>> parts) override {
+    for (auto p : parts) bytes.insert(bytes.end(), p.begin(), p.end());
+  }
+  std::vector<std::byte> bytes;
+};
+
+void WorkerSink::send_commands(std::span<const std::span<const std::byte>> parts) {
+  std::lock_guard lock(sh_.mu);
+  if (!sh_.conn || sh_.broken) return;
+  std::vector<std::span<const std::byte>> all;
+  BytesSink prefix;
+  if (sh_.last_sender && sh_.last_sender != &w_) {
+    packer::Packer p(prefix, 256);
+    packer::pack_crMakeCurrent(p, w_.bound_window, w_.bound_read, w_.bound_ctx);
+    p.flush();
+    all.push_back(prefix.bytes);
+  }
+  sh_.last_sender = &w_;
+  all.insert(all.end(), parts.begin(), parts.end());
+  if (net::Status s = sh_.conn->send(net::MessageType::kCommands, all); !s.is_ok()) {
+    sh_.broken = true;
+    log_error("pack: the server connection failed: " + s.message() +
+              "; further GL calls are dropped");
+  }
+}
+
+// GLX calls come through the SPU's own table whatever the thread: each goes on to the
+// calling thread's worker.
+class PackSpu;
+struct GlxEntry {
+  PackSpu* spu;
+  std::size_t slot;
+};
+
+class PackSpu : public Spu {
+ public:
+  PackSpu(ServerStream stream, bool swap_sync) : owner_(std::this_thread::get_id()) {
+    sh_.conn = std::move(stream.conn);
+    sh_.has_server = stream.has_server;
+    sh_.info = std::move(stream.info);
+    sh_.swap_sync = swap_sync;
+    const std::string& e = sh_.info.extensions;
+    for (std::size_t at = 0; at < e.size();) {
+      std::size_t end = e.find(' ', at);
+      if (end == std::string::npos) end = e.size();
+      if (end > at) sh_.extensions.push_back(e.substr(at, end - at));
+      at = end + 1;
+    }
+    first_ = std::make_unique<Worker>(sh_);
+    table = first_->table;
+    route_glx_by_thread();
+  }
+  ~PackSpu() override { shutdown(); }
+
+  void shutdown() override {
+    if (done_) return;
+    done_ = true;
+    std::lock_guard lock(sh_.mu);
+    first_->flush();
+    for (auto& [id, w] : others_) w->flush();
+    if (sh_.conn) {
+      (void)sh_.conn->send(net::MessageType::kBye, std::span<const std::byte>());
+      sh_.conn->close_gracefully();
+    }
+  }
+
+  const DispatchTable* thread_table() override { return &worker()->table; }
+
+  // For perf: what went to the server and came back.
+  void connections(std::vector<ConnectionCounters>* out) const override {
+    if (!sh_.conn) return;
+    net::ConnectionStats s = sh_.conn->stats();
+    out->push_back({sh_.conn->peer(), s.messages_sent, s.messages_received, s.bytes_sent_raw,
+                    s.bytes_sent_wire, s.bytes_received_raw, s.bytes_received_wire});
+  }
+
+  Worker* worker() {
+    if (std::this_thread::get_id() == owner_) return first_.get();
+    std::lock_guard lock(sh_.mu);
+    std::unique_ptr<Worker>& w = others_[std::this_thread::get_id()];
+    if (!w) w = std::make_unique<Worker>(sh_);
+    return w.get();
+  }
+
+ private:
+  template <class S>
+  struct Thunk;
+  template <class R, class... A>
+  struct Thunk<Slot<R, A...>> {
+    static R call(void* self, A... a) {
+      auto* e = static_cast<GlxEntry*>(self);
+      const RawSlot& raw = raw_slots(e->spu->worker()->table)[e->slot];
+      Slot<R, A...> s{reinterpret_cast<typename Slot<R, A...>::Fn>(raw.fn), raw.self};
+      return s(a...);
+    }
+  };
+
+  void route_glx_by_thread() {
+#define TESSERA_PACK_GLX(i, name)                       \
+  if (kCommands[i].flags & CommandInfo::kGlx) {         \
+    glx_entries_[i] = GlxEntry{this, i};                \
+    table.name.fn = &Thunk<decltype(table.name)>::call; \
+    table.name.self = &glx_entries_[i];                 \
+  }
+    TESSERA_COMMANDS(TESSERA_PACK_GLX)
+#undef TESSERA_PACK_GLX
+  }
+
+  Shared sh_;
+  std::thread::id owner_;
+  std::unique_ptr<Worker> first_;
+  std::map<std::thread::id, std::unique_ptr<Worker>> others_;
+  std::array<GlxEntry, kCommandCount> glx_entries_{};
+  bool done_ = false;
 };
 
 const OptionSpec kOptions[] = {

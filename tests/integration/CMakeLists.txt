@@ -51,3 +51,4 @@ tessera_integration_test(piglit_wall)
 # Four runs of the piglit list each (direct and through, both modes).
 set_tests_properties(integration.piglit_stream integration.piglit_wall PROPERTIES TIMEOUT 600)
 set_tests_properties(integration.wall_programs PROPERTIES TIMEOUT 600)
+tessera_integration_test(threads)

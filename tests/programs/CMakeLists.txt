@@ -9,3 +9,6 @@ target_include_directories(tessera-testdraw PRIVATE ${CMAKE_SOURCE_DIR}/sdk/incl
 add_executable(tessera-wallscene wallscene.cpp)
 target_link_libraries(tessera-wallscene PRIVATE GL X11::X11 tessera_png)
 target_include_directories(tessera-wallscene PRIVATE ${CMAKE_SOURCE_DIR}/sdk/include)
+
+add_executable(tessera-threads threads.cpp)
+target_link_libraries(tessera-threads PRIVATE GL X11::X11 tessera_png Threads::Threads)

@@ -47,6 +47,8 @@ class Chain {
   Chain& operator=(const Chain&) = delete;
 
   const DispatchTable& head() const { return spus_.front()->table; }
+  // The head's table for the calling thread (Spu::thread_table).
+  const DispatchTable& head_for_thread() const { return *spus_.front()->thread_table(); }
   std::size_t size() const { return spus_.size(); }
   Spu& spu(std::size_t i) { return *spus_[i]; }
   const std::vector<std::string>& names() const { return names_; }

@@ -18,7 +18,7 @@
 namespace tessera {
 
 // Bumped when this header changes incompatibly.
-inline constexpr std::uint32_t kSpuAbi = 2;
+inline constexpr std::uint32_t kSpuAbi = 3;
 
 // Traffic of one network connection since it was made, for SPUs that report it (perf).
 // "raw" is before compression, "wire" what travelled; both include the 32-byte headers.
@@ -70,6 +70,9 @@ class Spu {
   virtual void shutdown() {}
   // Appends the connections this SPU sends over (pack: its server), for perf.
   virtual void connections(std::vector<ConnectionCounters>* out) const { (void)out; }
+  // The table the calling thread should use, for the head of a chain: an SPU that keeps
+  // state per thread (pack's buffers) gives each thread its own; the default is `table`.
+  virtual const DispatchTable* thread_table() { return &table; }
 };
 
 struct SpuDescriptor {

@@ -321,3 +321,14 @@ piglit_like_direct() {
     fi
   done
 }
+
+# no_leftovers WHAT: no process has this test's work directory in its command line.
+no_leftovers() {
+  local left
+  left=$(pgrep -af -- "$PWD/" | grep -v "^$$ ")
+  if [ -n "$left" ]; then
+    soft_fail "$1: processes left behind:"
+    echo "$left" >&2
+    pkill -KILL -f -- "$PWD/"
+  fi
+}

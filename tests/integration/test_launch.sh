@@ -20,17 +20,6 @@ require_file "$TESSERA_CRLAUNCH" "$TESSERA_CRSERVER" "$TESSERA_TESTDRAW" "$TESSE
 require_faker
 start_xvfb
 
-# no_leftovers WHAT: no process has this test's work directory in its command line.
-no_leftovers() {
-  local left
-  left=$(pgrep -af -- "$PWD/" | grep -v "^$$ ")
-  if [ -n "$left" ]; then
-    soft_fail "$1: processes left behind:"
-    echo "$left" >&2
-    pkill -KILL -f -- "$PWD/"
-  fi
-}
-
 # launch NAME ARGS...: crlaunch ARGS, output in NAME.out/NAME.err, status in RC.
 launch() {
   local name=$1

@@ -16,16 +16,6 @@ require_file "$TESSERA_CRLAUNCH" "$TESSERA_CRSERVER" "$TESSERA_TESTDRAW" "$TESSE
 require_faker
 start_xvfb
 
-no_leftovers() {
-  local left
-  left=$(pgrep -af -- "$PWD/" | grep -v "^$$ ")
-  if [ -n "$left" ]; then
-    soft_fail "$1: processes left behind:"
-    echo "$left" >&2
-    pkill -KILL -f -- "$PWD/"
-  fi
-}
-
 # launch NAME ARGS...: crlaunch ARGS, output in NAME.out/NAME.err; checks it succeeded.
 launch() {
   local name=$1

@@ -284,6 +284,15 @@ std::uint64_t command_bytes(int scalars, const Source& src, const Prepared& p) {
   return 8 + 8 * static_cast<std::uint64_t>(scalars) + operand_bytes(src, p.tight);
 }
 
+// Where a read's pixels go: client memory (the REPLY carries them) or a pack buffer.
+void put_destination(packer::Packer& pk, const Source& dst) {
+  pk.put<std::uint32_t>(dst.buffer ? kSourceBuffer : kSourceClient);
+  if (dst.buffer) {
+    pk.put<std::uint64_t>(dst.offset);
+    put_store(pk, dst.store ? *dst.store : PixelStore{});
+  }
+}
+
 }  // namespace
 
 std::uint64_t operand_bytes(const Source& src, std::optional<std::uint64_t> tight) {
@@ -406,22 +415,14 @@ void pack_glReadPixels(packer::Packer& pk, std::uint64_t request_id, const Sourc
   pk.put<std::uint64_t>(request_id);
   for (GLint v : {x, y, width, height, static_cast<GLint>(format), static_cast<GLint>(type)})
     pk.put<GLint>(v);
-  pk.put<std::uint32_t>(dst.buffer ? kSourceBuffer : kSourceClient);
-  if (dst.buffer) {
-    pk.put<std::uint64_t>(dst.offset);
-    put_store(pk, dst.store ? *dst.store : PixelStore{});
-  }
+  put_destination(pk, dst);
   pk.end();
 }
 
 void pack_glGetPolygonStipple(packer::Packer& pk, std::uint64_t request_id, const Source& dst) {
   pk.begin(kCommands[slot::glGetPolygonStipple].opcode, 8 + 8 + 8 + 8 + 8 * 8);
   pk.put<std::uint64_t>(request_id);
-  pk.put<std::uint32_t>(dst.buffer ? kSourceBuffer : kSourceClient);
-  if (dst.buffer) {
-    pk.put<std::uint64_t>(dst.offset);
-    put_store(pk, dst.store ? *dst.store : PixelStore{});
-  }
+  put_destination(pk, dst);
   pk.end();
 }
 
@@ -432,11 +433,7 @@ void pack_glGetTexImage(packer::Packer& pk, std::uint64_t request_id, const Sour
   for (GLint v :
        {static_cast<GLint>(target), level, static_cast<GLint>(format), static_cast<GLint>(type)})
     pk.put<GLint>(v);
-  pk.put<std::uint32_t>(dst.buffer ? kSourceBuffer : kSourceClient);
-  if (dst.buffer) {
-    pk.put<std::uint64_t>(dst.offset);
-    put_store(pk, dst.store ? *dst.store : PixelStore{});
-  }
+  put_destination(pk, dst);
   pk.end();
 }
 

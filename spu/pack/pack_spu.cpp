@@ -32,6 +32,7 @@
 #include "tessera/log.h"
 #include "tessera/packer/generated.h"
 #include "tessera/spu/spu.h"
+#include "tessera/text.h"
 
 namespace tessera::pack {
 namespace {
@@ -131,13 +132,7 @@ class Worker : public PackTarget, public GlxFrontend {
   }
 
   const GLubyte* get_string(GLenum name) {
-    const net::ServerInfo& i = sh_.info;
-    const std::string* s = name == 0x1F00   ? &i.vendor
-                           : name == 0x1F01 ? &i.renderer
-                           : name == 0x1F02 ? &i.version
-                           : name == 0x1F03 ? &i.extensions
-                           : name == 0x8B8C ? &i.shading_language_version
-                                            : nullptr;
+    const std::string* s = server_string(sh_.info, name);
     return s ? reinterpret_cast<const GLubyte*>(s->c_str()) : nullptr;
   }
 
@@ -269,13 +264,7 @@ class PackSpu : public Spu {
     sh_.has_server = stream.has_server;
     sh_.info = std::move(stream.info);
     sh_.swap_sync = swap_sync;
-    const std::string& e = sh_.info.extensions;
-    for (std::size_t at = 0; at < e.size();) {
-      std::size_t end = e.find(' ', at);
-      if (end == std::string::npos) end = e.size();
-      if (end > at) sh_.extensions.push_back(e.substr(at, end - at));
-      at = end + 1;
-    }
+    sh_.extensions = split(sh_.info.extensions, ' ');
     first_ = std::make_unique<Worker>(sh_);
     table = first_->table;
     route_glx_by_thread();

@@ -7,6 +7,22 @@
 
 namespace tessera::pack {
 
+const std::string* server_string(const net::ServerInfo& i, unsigned int name) {
+  switch (name) {
+    case 0x1F00:  // GL_VENDOR
+      return &i.vendor;
+    case 0x1F01:  // GL_RENDERER
+      return &i.renderer;
+    case 0x1F02:  // GL_VERSION
+      return &i.version;
+    case 0x1F03:  // GL_EXTENSIONS
+      return &i.extensions;
+    case 0x8B8C:  // GL_SHADING_LANGUAGE_VERSION
+      return &i.shading_language_version;
+  }
+  return nullptr;
+}
+
 bool open_server_stream(const std::string& where, const std::string& secret_file,
                         const std::string& compress, const std::string& client_name,
                         ServerStream* out, std::string* error) {

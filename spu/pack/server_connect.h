@@ -17,6 +17,10 @@ struct ServerStream {
   net::ServerInfo info;
 };
 
+// glGetString's answer from the server's handshake (vendor, renderer, version, extensions,
+// shading language version), or nullptr for another name.
+const std::string* server_string(const net::ServerInfo& info, unsigned int name);
+
 // `compress`: auto (only off this machine), on, off. On failure returns false and says why,
 // naming the address.
 bool open_server_stream(const std::string& where, const std::string& secret_file,

@@ -30,6 +30,7 @@
 #include "tessera/log.h"
 #include "tessera/packer/generated.h"
 #include "tessera/spu/spu.h"
+#include "tessera/text.h"
 #include "tiles.h"
 
 namespace tessera::tilesort {
@@ -291,40 +292,20 @@ class TilesortSpu : public Spu,
   // ---- strings and limits: the intersection over the servers ----
   void merge_info() {
     info_ = infos_.empty() ? net::ServerInfo{} : infos_[0];
-    std::vector<std::string> common = split(info_.extensions);
+    std::vector<std::string> common = split(info_.extensions, ' ');
     for (std::size_t s = 1; s < infos_.size(); ++s) {
-      std::vector<std::string> theirs = split(infos_[s].extensions);
+      std::vector<std::string> theirs = split(infos_[s].extensions, ' ');
       std::vector<std::string> keep;
       for (const std::string& e : common)
         if (std::find(theirs.begin(), theirs.end(), e) != theirs.end()) keep.push_back(e);
       common = std::move(keep);
     }
     extensions_ = common;
-    info_.extensions.clear();
-    for (const std::string& e : common)
-      info_.extensions += (info_.extensions.empty() ? "" : " ") + e;
+    info_.extensions = join(common, " ");
   }
-  static std::vector<std::string> split(const std::string& s) {
-    std::vector<std::string> out;
-    std::size_t at = 0;
-    while (at < s.size()) {
-      std::size_t end = s.find(' ', at);
-      if (end == std::string::npos) end = s.size();
-      if (end > at) out.push_back(s.substr(at, end - at));
-      at = end + 1;
-    }
-    return out;
-  }
-
   void install_strings() {
     table.glGetString = {[](void* s, GLenum name) -> const GLubyte* {
-                           const net::ServerInfo& i = self(s)->info_;
-                           const std::string* v = name == 0x1F00   ? &i.vendor
-                                                  : name == 0x1F01 ? &i.renderer
-                                                  : name == 0x1F02 ? &i.version
-                                                  : name == 0x1F03 ? &i.extensions
-                                                  : name == 0x8B8C ? &i.shading_language_version
-                                                                   : nullptr;
+                           const std::string* v = pack::server_string(self(s)->info_, name);
                            return v ? reinterpret_cast<const GLubyte*>(v->c_str()) : nullptr;
                          },
                          this};
@@ -2167,18 +2148,7 @@ const OptionSpec kOptions[] = {
 };
 
 std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
-  std::vector<std::string> servers;
-  {
-    const std::string& list = args.options.get_string("servers");
-    std::size_t at = 0;
-    while (at <= list.size() && !list.empty()) {
-      std::size_t end = list.find(',', at);
-      if (end == std::string::npos) end = list.size();
-      std::string one = list.substr(at, end - at);
-      if (!one.empty()) servers.push_back(one);
-      at = end + 1;
-    }
-  }
+  std::vector<std::string> servers = split(args.options.get_string("servers"), ',');
   if (servers.empty()) {
     *error =
         "option 'servers' is empty: give the wall's servers, e.g. "

@@ -4,17 +4,20 @@
 #include <memory>
 #include <string>
 
-#include "server_chain.h"
+#include "scheduler.h"
+#include "tessera/dispatch_table.h"
 #include "tessera/net/connection.h"
 
 namespace tessera::server {
 
-// One client: its connection, its own SPU chain (its contexts and windows are its own), and
-// the loop that decodes its stream. A malformed stream ends this session only.
+// One client: its connection, its decoder, and the stream the scheduler lets into the
+// server's shared chain. A thread of its own keeps receiving while the stream is parked, so
+// the program goes on sending (up to a bound) while other clients' streams run. A malformed
+// stream ends this session only.
 class ClientSession {
  public:
-  ClientSession(std::unique_ptr<net::Connection> connection, const ChainConfig& config,
-                std::string name);
+  ClientSession(std::unique_ptr<net::Connection> connection, Scheduler& scheduler,
+                const DispatchTable& head, std::string name);
   // Decodes until the client says BYE, goes away, or sends something malformed. Returns
   // false when it ended on an error (already logged).
   bool run();
@@ -23,7 +26,8 @@ class ClientSession {
 
  private:
   std::unique_ptr<net::Connection> connection_;
-  const ChainConfig& config_;
+  Scheduler& scheduler_;
+  const DispatchTable& head_;
   std::string name_;
   std::uint64_t commands_ = 0;
 };

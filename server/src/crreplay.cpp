@@ -133,6 +133,15 @@ int main(int argc, char** argv) {
     log_error("cannot replay '" + file + "': " + rec.status().message());
     return 1;
   }
-  server::ClientSession session(std::move(rec.value()), config, "replay " + file);
-  return session.run() ? 0 : 1;
+  std::unique_ptr<server::ServerCore> core =
+      server::ServerCore::start(config, server::SchedulerOptions{}, &error);
+  if (!core) {
+    log_error("cannot start the SPU chain: " + error);
+    return 1;
+  }
+  server::ClientSession session(std::move(rec.value()), core->scheduler(), core->head(),
+                                "replay " + file);
+  bool ok = session.run();
+  core->shutdown();
+  return ok ? 0 : 1;
 }

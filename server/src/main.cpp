@@ -1,5 +1,6 @@
-// crserver: accepts clients, authenticates them, and renders each one's stream through its
-// own server-side SPU chain (render, by default). Set with flags, or as one server of a
+// crserver: accepts clients, authenticates them, and renders their streams through the
+// server's one SPU chain (render, by default), in the order its scheduler lets them in
+// (scheduler.h: barriers, semaphores, combined swaps). Set with flags, or as one server of a
 // configuration file (--config FILE --name NAME, docs/config.md); see `crserver --help`.
 
 #include <signal.h>
@@ -31,6 +32,7 @@ namespace {
 const char* kUsage =
     "usage: crserver [--listen ADDR] [--chain SPUS] [--options OPTS] [--secret-file FILE]\n"
     "                [--spu-dir DIR] [--port-file FILE] [--clients N]\n"
+    "                [--deadlock-timeout SECONDS]\n"
     "       crserver --replay FILE [--chain SPUS] [--options OPTS]\n"
     "       crserver --config FILE --name NAME [--out DIR] [--port-file FILE] [--spu-dir DIR]\n"
     "  --listen ADDR       tcp://HOST:PORT or unix:///PATH (default tcp://127.0.0.1:7000;\n"
@@ -42,6 +44,10 @@ const char* kUsage =
     "  --port-file FILE    write the listening address here once accepting clients\n"
     "  --clients N         exit after N clients have come and gone (default: run until\n"
     "                      SIGINT/SIGTERM)\n"
+    "  --deadlock-timeout SECONDS\n"
+    "                      report streams that waited this long at a barrier, semaphore or\n"
+    "                      combined swap, naming every client and what it waits on\n"
+    "                      (default 30; 0: never; with --config the server's deadlock_timeout)\n"
     "  --replay FILE       decode a recorded stream (crreplay) instead of listening\n"
     "  --config FILE       run server NAME of a configuration file (docs/config.md): its\n"
     "                      address, chain, frames and the file's secret; a server whose\n"
@@ -62,6 +68,7 @@ struct Flags {
   std::string out;
   std::vector<std::string> given;  // flags given, to refuse those --config decides
   long clients = 0;
+  long deadlock_timeout = 30;
 };
 
 bool parse_flags(int argc, char** argv, Flags* f) {
@@ -100,6 +107,15 @@ bool parse_flags(int argc, char** argv, Flags* f) {
       if (!value(&f->name)) return false;
     } else if (a == "--out") {
       if (!value(&f->out)) return false;
+    } else if (a == "--deadlock-timeout") {
+      if (!value(&n)) return false;
+      char* end = nullptr;
+      f->deadlock_timeout = std::strtol(n.c_str(), &end, 10);
+      if (n.empty() || *end || f->deadlock_timeout < 0 || f->deadlock_timeout > 86400) {
+        std::fprintf(stderr, "crserver: --deadlock-timeout '%s' is not 0 to 86400 seconds\n",
+                     n.c_str());
+        return false;
+      }
     } else if (a == "--clients") {
       if (!value(&n)) return false;
       char* end = nullptr;
@@ -122,7 +138,8 @@ bool parse_flags(int argc, char** argv, Flags* f) {
 
 // --config FILE --name NAME: the flags and chain of that server of the file.
 bool apply_config(Flags* f, ChainConfig* chain) {
-  for (const char* own : {"--listen", "--chain", "--options", "--secret-file", "--replay"}) {
+  for (const char* own :
+       {"--listen", "--chain", "--options", "--secret-file", "--replay", "--deadlock-timeout"}) {
     if (std::find(f->given.begin(), f->given.end(), own) != f->given.end()) {
       std::fprintf(stderr, "crserver: %s cannot be combined with --config (the file says it)\n",
                    own);
@@ -163,9 +180,16 @@ bool apply_config(Flags* f, ChainConfig* chain) {
     f->listen = s.listen_address();
   }
   f->secret_file = c.global.secret_file;
+  f->deadlock_timeout = s.deadlock_timeout;
   chain->entries = s.chain;
   chain->spu_dir = c.global.spu_dir;
   return true;
+}
+
+SchedulerOptions scheduler_options(const Flags& f) {
+  SchedulerOptions o;
+  o.deadlock_timeout = std::chrono::seconds(f.deadlock_timeout);
+  return o;
 }
 
 int replay(const Flags& f, const ChainConfig& config) {
@@ -174,9 +198,17 @@ int replay(const Flags& f, const ChainConfig& config) {
     log_error("cannot replay '" + f.replay + "': " + t.status().message());
     return 1;
   }
-  ClientSession session(std::make_unique<net::Connection>(std::move(t.value())), config,
-                        "replay " + f.replay);
-  return session.run() ? 0 : 1;
+  std::string error;
+  std::unique_ptr<ServerCore> core = ServerCore::start(config, scheduler_options(f), &error);
+  if (!core) {
+    log_error("cannot start the SPU chain: " + error);
+    return 1;
+  }
+  ClientSession session(std::make_unique<net::Connection>(std::move(t.value())), core->scheduler(),
+                        core->head(), "replay " + f.replay);
+  bool ok = session.run();
+  core->shutdown();
+  return ok ? 0 : 1;
 }
 
 std::atomic<net::Listener*> g_listener{nullptr};
@@ -224,6 +256,11 @@ int serve(const Flags& f, const ChainConfig& config) {
     std::ofstream(tmp) << where << "\n";
     std::rename(tmp.c_str(), f.port_file.c_str());
   }
+  std::unique_ptr<ServerCore> core = ServerCore::start(config, scheduler_options(f), &error);
+  if (!core) {
+    log_error("cannot start the SPU chain: " + error);
+    return 1;
+  }
   log_info("crserver: " + info.renderer + ", listening on " + where);
 
   std::mutex mu;
@@ -252,7 +289,8 @@ int serve(const Flags& f, const ChainConfig& config) {
       if (!hello) {
         log_warn(name + ": handshake failed: " + hello.status().message());
       } else {
-        ClientSession session(std::move(conn), config, name + " '" + hello.value().name + "'");
+        ClientSession session(std::move(conn), core->scheduler(), core->head(),
+                              name + " '" + hello.value().name + "'");
         {
           std::lock_guard lock(mu);
           live.push_back(&session);
@@ -269,7 +307,9 @@ int serve(const Flags& f, const ChainConfig& config) {
     std::lock_guard lock(mu);
     for (ClientSession* s : live) s->stop();
   }
+  core->stop();  // streams parked at a barrier or semaphore give up
   for (std::thread& t : threads) t.join();
+  core->shutdown();
   g_listener = nullptr;
   return 0;
 }

@@ -6,6 +6,24 @@ std::unique_ptr<Chain> load_chain(const ChainConfig& config, ServerHost& host, s
   return Chain::load(config.entries, config.spu_dir, host, error);
 }
 
+std::unique_ptr<ServerCore> ServerCore::start(const ChainConfig& config, SchedulerOptions options,
+                                              std::string* error) {
+  std::unique_ptr<ServerCore> core(new ServerCore());
+  core->chain_ = load_chain(config, core->host_, error);
+  if (!core->chain_) return nullptr;
+  Chain& c = *core->chain_;
+  core->scheduler_ = std::make_unique<Scheduler>(c.head(), c.spu(c.size() - 1).table, options);
+  core->host_.set_scheduler(core->scheduler_.get());
+  return core;
+}
+
+void ServerCore::shutdown() {
+  if (shut_down_) return;
+  shut_down_ = true;
+  scheduler_->stop();
+  chain_->shutdown();
+}
+
 bool probe_server_info(const ChainConfig& config, net::ServerInfo* info, std::string* error) {
   ServerHost host = ServerHost::probe_host();
   std::unique_ptr<Chain> chain = load_chain(config, host, error);

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "scheduler.h"
 #include "tessera/net/connection.h"
 #include "tessera/net/handshake.h"
 #include "tessera/spu/chain.h"
@@ -19,8 +20,10 @@ struct ChainConfig {
 class ServerHost : public SpuHost {
  public:
   ServerHost() = default;
-  // A client's chain: SPUs may ask for its connection's counters (perf).
-  ServerHost(const net::Connection* client, int number) : client_(client), number_(number) {}
+  // The server's chain, shared by every client: SPUs may ask for the clients' connection
+  // counters (perf), summed over them, once the scheduler is known.
+  explicit ServerHost(int number) : number_(number) {}
+  void set_scheduler(const Scheduler* s) { scheduler_ = s; }
   // The start-up probe's chain.
   static ServerHost probe_host() {
     ServerHost h;
@@ -32,22 +35,40 @@ class ServerHost : public SpuHost {
   void leave() override {}
   std::string process_name() const override { return "crserver"; }
   bool client_connection(ConnectionCounters* out) const override {
-    if (!client_) return false;
-    net::ConnectionStats s = client_->stats();
-    *out = {client_->peer(),   s.messages_sent,      s.messages_received,  s.bytes_sent_raw,
-            s.bytes_sent_wire, s.bytes_received_raw, s.bytes_received_wire};
+    if (probe_) return false;
+    *out = scheduler_ ? scheduler_->connection_totals() : ConnectionCounters{"clients"};
     return true;
   }
   int chain_number() const override { return number_; }
   bool probe() const override { return probe_; }
 
  private:
-  const net::Connection* client_ = nullptr;
+  const Scheduler* scheduler_ = nullptr;
   int number_ = 0;
   bool probe_ = false;
 };
 
-// Loads one chain for one client.
+// The server's one chain and the scheduler that lets the clients' streams into it.
+class ServerCore {
+ public:
+  static std::unique_ptr<ServerCore> start(const ChainConfig& config, SchedulerOptions options,
+                                           std::string* error);
+  ~ServerCore() { shutdown(); }
+  Scheduler& scheduler() { return *scheduler_; }
+  const DispatchTable& head() const { return chain_->head(); }
+  // Wakes every parked stream; then, once the sessions have ended, shuts the chain down.
+  void stop() { scheduler_->stop(); }
+  void shutdown();
+
+ private:
+  ServerCore() : host_(1) {}
+  ServerHost host_;
+  std::unique_ptr<Chain> chain_;
+  std::unique_ptr<Scheduler> scheduler_;
+  bool shut_down_ = false;
+};
+
+// Loads a chain.
 std::unique_ptr<Chain> load_chain(const ChainConfig& config, ServerHost& host, std::string* error);
 
 // Asks the chain's renderer for its strings and limits, through a throwaway context, for the

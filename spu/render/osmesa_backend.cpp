@@ -51,6 +51,8 @@ std::shared_ptr<Pixels> new_pixels(int width, int height, std::string* error) {
 class OsmesaWindow : public BackendWindow {
  public:
   std::shared_ptr<Pixels> pixels;
+  std::uint64_t bound_by = 0;  // the serial of the first context bound to it
+  bool warned_shared = false;
 };
 
 // Front buffers. OSMesa's one colour buffer, with the context's depth, stencil and
@@ -87,6 +89,7 @@ class OsmesaContext : public BackendContext {
   OSMesaContext ctx;
   std::shared_ptr<Pixels> bound;
   bool warned_read = false;
+  std::uint64_t serial = 0;      // tells contexts apart for OsmesaWindow::bound_by
   bool double_buffered = false;  // the window bound for drawing is
   std::unique_ptr<Front> front;  // made when the program first names GL_FRONT
   // Only the thread that has the context current touches what follows.
@@ -206,6 +209,7 @@ class OsmesaBackend : public Backend {
       return nullptr;
     }
     auto ctx = std::make_unique<OsmesaContext>(*this, c);
+    ctx->serial = ++contexts_made_;
     std::lock_guard lock(map_mu_);
     by_osmesa_[c] = ctx.get();
     return ctx;
@@ -241,6 +245,15 @@ class OsmesaBackend : public Backend {
       log_warn(
           "render: the osmesa backend cannot read from another window than it draws to; "
           "reading from the draw window");
+    }
+    if (!w.bound_by) w.bound_by = c.serial;
+    if (w.bound_by != c.serial && !w.warned_shared) {
+      // crserver's clients share the windows of a tile; here their pictures do not add up.
+      w.warned_shared = true;
+      log_warn(
+          "render: a second context draws into a window of the osmesa backend, which keeps "
+          "each context's pixels apart: the window shows one context's drawing at a time. "
+          "Use render.backend=egl for windows several contexts or clients draw into");
     }
     Pixels& p = *w.pixels;
     if (!OSMesaMakeCurrent(c.ctx, p.rgba.data(), GL_UNSIGNED_BYTE, p.width, p.height)) {
@@ -519,6 +532,7 @@ class OsmesaBackend : public Backend {
   std::string description_ = "the osmesa backend (Mesa OSMesa)";
   MesaNames names_;
   OwnGL gl_;
+  std::uint64_t contexts_made_ = 0;
   DispatchTable next_{};  // the slots before install() replaced any
   GLuint next_private_ = kPrivateTop;
   std::mutex map_mu_;  // by_osmesa_ is read by the translations, outside the SPU's lock

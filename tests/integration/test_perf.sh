@@ -22,7 +22,8 @@ mkdir -p frames
 "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file server.port --chain perf,render \
   --options "perf.file=$PWD/server-{instance}.jsonl;render.frame_dir=$PWD/frames" \
   >server.log 2>&1 </dev/null &
-it_pids+=("$!")
+server_pid=$!
+it_pids+=("$server_pid")
 for _ in $(seq 100); do
   [ -s server.port ] && break
   sleep 0.1
@@ -39,9 +40,10 @@ check_exit $? ok "tessera-testdraw --scene perf through perf,pack" || show_tail 
 grep -v 'glChromiumParametervCR: cannot be sent through the stream' app.err >app.err.checked
 check_faker_stderr app.err.checked
 
-# The server writes its exit row when the client has gone.
+# The server's chain serves every client; its perf writes the exit row when the server stops.
+kill -TERM "$server_pid"
 for _ in $(seq 100); do
-  grep -q '"trigger":"exit"' server-1.jsonl 2>/dev/null && break
+  kill -0 "$server_pid" 2>/dev/null || break
   sleep 0.1
 done
 require_log app.jsonl && require_log server-1.jsonl && {

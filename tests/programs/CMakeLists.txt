@@ -12,3 +12,7 @@ target_include_directories(tessera-wallscene PRIVATE ${CMAKE_SOURCE_DIR}/sdk/inc
 
 add_executable(tessera-threads threads.cpp)
 target_link_libraries(tessera-threads PRIVATE GL X11::X11 tessera_png Threads::Threads)
+
+add_executable(tessera-ranks ranks.cpp)
+target_link_libraries(tessera-ranks PRIVATE GL X11::X11)
+target_include_directories(tessera-ranks PRIVATE ${CMAKE_SOURCE_DIR}/sdk/include)

@@ -34,7 +34,8 @@ struct Server {
   std::vector<ChainEntry> chain;  // head first, terminal last; frame options already applied
   std::string frame_dir;          // where its render SPU writes frames (empty: none)
   std::string frame_prefix = "frame";
-  int line = 0;  // of its table in the file, for messages
+  int deadlock_timeout = 30;  // seconds a parked stream waits before it is reported; 0 never
+  int line = 0;               // of its table in the file, for messages
 
   // The address crserver listens on ("tcp://HOST:PORT", "unix:///PATH").
   std::string listen_address() const;

@@ -13,6 +13,8 @@ set(TESSERA_IT_ENV
     TESSERA_CRSERVER=$<TARGET_FILE:crserver>
     TESSERA_CRREPLAY=$<TARGET_FILE:crreplay>
     TESSERA_CRWALL=$<TARGET_FILE:crwall>
+    TESSERA_VOLREN=$<TARGET_FILE:tessera-volren>
+    TESSERA_RANKS=$<TARGET_FILE:tessera-ranks>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
 
 function(tessera_integration_test name)
@@ -41,6 +43,7 @@ tessera_integration_test(stream_glmark2)
 tessera_integration_test(render_glx)
 tessera_integration_test(wall)
 tessera_integration_test(perf)
+tessera_integration_test(sync)
 tessera_integration_test(crwall)
 tessera_integration_test(launch)
 tessera_integration_test(launch_cleanup)
@@ -52,3 +55,4 @@ tessera_integration_test(piglit_wall)
 set_tests_properties(integration.piglit_stream integration.piglit_wall PROPERTIES TIMEOUT 600)
 set_tests_properties(integration.wall_programs PROPERTIES TIMEOUT 600)
 tessera_integration_test(threads)
+tessera_integration_test(volren_direct)

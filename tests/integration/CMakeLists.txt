@@ -56,3 +56,5 @@ set_tests_properties(integration.piglit_stream integration.piglit_wall PROPERTIE
 set_tests_properties(integration.wall_programs PROPERTIES TIMEOUT 600)
 tessera_integration_test(threads)
 tessera_integration_test(volren_direct)
+tessera_integration_test(volren_wall)
+tessera_integration_test(wall_queries)

@@ -33,7 +33,15 @@ Scheduler::~Scheduler() {
 void Scheduler::stop() {
   std::lock_guard lock(mu_);
   stopping_ = true;
-  cv_.notify_all();
+  for (Stream* s : streams_) s->cv_.notify_all();
+  final_cv_.notify_all();
+  watchdog_cv_.notify_all();
+}
+
+void Scheduler::wake_next() {
+  if (running_) return;
+  if (!ready_.empty()) ready_.front()->cv_.notify_all();
+  final_cv_.notify_all();
 }
 
 void Scheduler::join(Stream& s) {
@@ -51,7 +59,7 @@ void Scheduler::leave(Stream& s) {
   add_stats(s, &departed_);
   // One client fewer may be all a barrier of "every connected client" waited for.
   release_count_zero_barriers();
-  cv_.notify_all();
+  wake_next();
 }
 
 void Scheduler::client_gone(Stream& s) {
@@ -63,10 +71,10 @@ bool Scheduler::take_turn(Stream& s) {
   std::unique_lock lock(mu_);
   if (stopping_) return false;
   ready_.push_back(&s);
-  cv_.wait(lock, [&] { return stopping_ || (!running_ && ready_.front() == &s); });
+  s.cv_.wait(lock, [&] { return stopping_ || (!running_ && ready_.front() == &s); });
   erase_value(ready_, &s);
   if (stopping_) {
-    cv_.notify_all();
+    wake_next();
     return false;
   }
   running_ = &s;
@@ -75,7 +83,7 @@ bool Scheduler::take_turn(Stream& s) {
 
 void Scheduler::take_final_turn(Stream& s) {
   std::unique_lock lock(mu_);
-  cv_.wait(lock, [&] { return !running_; });
+  final_cv_.wait(lock, [&] { return !running_; });
   running_ = &s;
 }
 
@@ -83,7 +91,7 @@ void Scheduler::give_turn(Stream& s) {
   finish_drawing(s);
   std::lock_guard lock(mu_);
   if (running_ == &s) running_ = nullptr;
-  cv_.notify_all();
+  wake_next();
 }
 
 void Scheduler::finish_drawing(Stream& s) {
@@ -110,19 +118,19 @@ bool Scheduler::park(std::unique_lock<std::mutex>& lock, Stream& s, Stream::Wait
   s.reported_ = false;
   s.parked_at_ = std::chrono::steady_clock::now();
   running_ = nullptr;
-  cv_.notify_all();
-  cv_.wait(lock, [&] { return s.granted_ || s.cancelled_ || stopping_; });
+  wake_next();
+  s.cv_.wait(lock, [&] { return s.granted_ || s.cancelled_ || stopping_; });
   s.wait_ = Stream::Wait::kNone;
   if (s.cancelled_ || stopping_) {
     erase_value(ready_, &s);
-    cv_.notify_all();
+    wake_next();
     return false;
   }
   // grant() queued it; the turn comes in the order streams were released.
-  cv_.wait(lock, [&] { return stopping_ || (!running_ && ready_.front() == &s); });
+  s.cv_.wait(lock, [&] { return stopping_ || (!running_ && ready_.front() == &s); });
   erase_value(ready_, &s);
   if (stopping_) {
-    cv_.notify_all();
+    wake_next();
     return false;
   }
   running_ = &s;
@@ -132,7 +140,7 @@ bool Scheduler::park(std::unique_lock<std::mutex>& lock, Stream& s, Stream::Wait
 void Scheduler::grant(Stream& s) {
   s.granted_ = true;
   ready_.push_back(&s);
-  cv_.notify_all();
+  s.cv_.notify_all();
 }
 
 void Scheduler::barrier_create(Stream& s, GLuint name, GLuint count) {
@@ -411,7 +419,7 @@ void Scheduler::watchdog() {
                                                     std::chrono::milliseconds(1000));
   period = std::max<std::chrono::milliseconds>(period, std::chrono::milliseconds(10));
   while (!stopping_) {
-    cv_.wait_for(lock, period);
+    watchdog_cv_.wait_for(lock, period);
     if (stopping_) break;
     auto now = std::chrono::steady_clock::now();
     bool fresh = false;
@@ -437,8 +445,10 @@ void Scheduler::watchdog() {
       // Nobody is left to release them: their programs have ended.
       log_error("crserver: dropping the waiting streams of the " + num(gone) +
                 " client(s) that have gone away");
-      for (Stream* s : streams_) s->cancelled_ = true;
-      cv_.notify_all();
+      for (Stream* s : streams_) {
+        s->cancelled_ = true;
+        s->cv_.notify_all();
+      }
     }
   }
 }

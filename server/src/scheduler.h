@@ -52,6 +52,9 @@ class Stream {
   bool has_current_ = false;     // has a context bound on its thread
   std::chrono::steady_clock::time_point parked_at_{};
   net::ConnectionStats at_join_{};  // the handshake's share, nobody's frame
+  // Woken for this stream only: with many clients, waking every waiter at every hand-over
+  // of the turn costs more than the drawing between two barriers.
+  std::condition_variable cv_;
 };
 
 struct SchedulerOptions {
@@ -134,6 +137,8 @@ class Scheduler {
   void release_count_zero_barriers();
   static void add_stats(const Stream& s, ConnectionCounters* to);
   void finish_drawing(Stream& s);
+  // mu_ held: the turn is free; the first stream in line may take it.
+  void wake_next();
   std::string describe(const Stream& s) const;
   void watchdog();
 
@@ -142,7 +147,8 @@ class Scheduler {
   SchedulerOptions options_;
 
   mutable std::mutex mu_;
-  std::condition_variable cv_;
+  std::condition_variable final_cv_;     // take_final_turn's waiters
+  std::condition_variable watchdog_cv_;  // wakes the watchdog to stop
   std::vector<Stream*> streams_;
   Stream* running_ = nullptr;
   std::deque<Stream*> ready_;

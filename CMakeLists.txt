@@ -49,3 +49,11 @@ add_subdirectory(launch)
 add_subdirectory(scenegraph)
 add_subdirectory(tests)
 add_subdirectory(bench)
+
+# `cmake --install build --prefix DIR`: the programs, the faker with its libGL directory and
+# the SPU modules (found beside the programs, as DIR/lib/spu), and GL/tessera_cr.h, the
+# header applications include for the GL_CR_* calls and tokens.
+install(FILES sdk/include/GL/tessera_cr.h DESTINATION include/GL)
+install(TARGETS crserver crreplay crlaunch crwall tessera-volren RUNTIME DESTINATION bin)
+install(DIRECTORY ${CMAKE_BINARY_DIR}/lib/ DESTINATION lib USE_SOURCE_PERMISSIONS
+        PATTERN static EXCLUDE PATTERN bench EXCLUDE)

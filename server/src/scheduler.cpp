@@ -413,6 +413,13 @@ std::string Scheduler::describe(const Stream& s) const {
   return d + "waiting for its client's next message";
 }
 
+std::string Scheduler::report() const {
+  std::lock_guard lock(mu_);
+  std::string r;
+  for (const Stream* s : streams_) r += describe(*s) + "\n";
+  return r;
+}
+
 void Scheduler::watchdog() {
   std::unique_lock lock(mu_);
   auto period = std::min<std::chrono::milliseconds>(options_.deadlock_timeout / 4,

@@ -106,6 +106,8 @@ class Scheduler {
   void set_current(Stream& s, bool has_current);
 
   GLuint new_context_id();
+  // Every stream and what it does or waits on, one per line (the deadlock report's lines).
+  std::string report() const;
   // What every client connection carried (those gone included), as one: perf's view of a
   // server whose chain serves them all.
   ConnectionCounters connection_totals() const;

@@ -121,6 +121,11 @@ bool Scheduler::park(std::unique_lock<std::mutex>& lock, Stream& s, Stream::Wait
   wake_next();
   s.cv_.wait(lock, [&] { return s.granted_ || s.cancelled_ || stopping_; });
   s.wait_ = Stream::Wait::kNone;
+  int kind = what == Stream::Wait::kBarrier ? 0 : what == Stream::Wait::kSemaphore ? 1 : 2;
+  s.parked_ns_[kind] += static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
+                                                           s.parked_at_)
+          .count());
   if (s.cancelled_ || stopping_) {
     erase_value(ready_, &s);
     wake_next();
@@ -377,6 +382,9 @@ void Scheduler::add_stats(const Stream& s, ConnectionCounters* to) {
   to->bytes_sent_wire += st.bytes_sent_wire - j.bytes_sent_wire;
   to->bytes_received_raw += st.bytes_received_raw - j.bytes_received_raw;
   to->bytes_received_wire += st.bytes_received_wire - j.bytes_received_wire;
+  to->parked_barrier_ns += s.parked_ns_[0];
+  to->parked_semaphore_ns += s.parked_ns_[1];
+  to->parked_swap_ns += s.parked_ns_[2];
 }
 
 std::string Scheduler::describe(const Stream& s) const {

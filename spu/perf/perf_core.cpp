@@ -225,6 +225,9 @@ std::vector<ConnectionCounters> difference(const std::vector<ConnectionCounters>
     d[i].bytes_sent_wire -= b.bytes_sent_wire;
     d[i].bytes_received_raw -= b.bytes_received_raw;
     d[i].bytes_received_wire -= b.bytes_received_wire;
+    d[i].parked_barrier_ns -= b.parked_barrier_ns;
+    d[i].parked_semaphore_ns -= b.parked_semaphore_ns;
+    d[i].parked_swap_ns -= b.parked_swap_ns;
   }
   return d;
 }
@@ -283,6 +286,9 @@ void flatten(const Counters& c, const std::vector<Category>& categories,
     sum.bytes_sent_wire += n.bytes_sent_wire;
     sum.bytes_received_raw += n.bytes_received_raw;
     sum.bytes_received_wire += n.bytes_received_wire;
+    sum.parked_barrier_ns += n.parked_barrier_ns;
+    sum.parked_semaphore_ns += n.parked_semaphore_ns;
+    sum.parked_swap_ns += n.parked_swap_ns;
   }
   auto put_net = [&](const std::string& prefix, const ConnectionCounters& n) {
     put(prefix + "bytes.in.raw", n.bytes_received_raw);
@@ -298,7 +304,14 @@ void flatten(const Counters& c, const std::vector<Category>& categories,
   // The answer of a round trip comes in on the app side and goes out on the server side.
   put("round_trips", server_side ? sum.messages_sent : sum.messages_received);
 
-  for (int t = 0; t < kTimerCount; ++t) put(std::string("time_ns.") + timer_name(t), c.time_ns[t]);
+  // On the server a barrier, semaphore or combined swap blocks no call: the scheduler parks
+  // the client's stream before the chain sees it, and says for how long.
+  std::uint64_t time_ns[kTimerCount];
+  for (int t = 0; t < kTimerCount; ++t) time_ns[t] = c.time_ns[t];
+  time_ns[kTimeBarrier] += sum.parked_barrier_ns;
+  time_ns[kTimeSemaphore] += sum.parked_semaphore_ns;
+  time_ns[kTimeSwap] += sum.parked_swap_ns;
+  for (int t = 0; t < kTimerCount; ++t) put(std::string("time_ns.") + timer_name(t), time_ns[t]);
   for (std::size_t i = 0; i < c.calls.size(); ++i)
     put(std::string("calls.command.") + kCommands[i].name, c.calls[i]);
 }

@@ -3,7 +3,8 @@
 # rank through pack): the order in which the server executed the ranks' marker calls, as its
 # print SPU logged them, shows that
 #  - barrier: no rank's marker after round k's barrier comes before any rank's marker before
-#    it (3 ranks, 3 rounds; the last rank starts late);
+#    it (3 ranks, 3 rounds; the last rank starts late), and the server's perf counts the time
+#    streams waited (time_ns.barrier);
 #  - semaphore: the two ranks parked on a semaphore go on only after the V's, in the order
 #    they started waiting;
 #  - compose: blended quads drawn by 2 and 3 ranks in barrier order, into the one window all
@@ -17,15 +18,16 @@ require_file "$RANKS" "$TESSERA_IMGCMP" "$TESSERA_CRSERVER"
 require_faker
 start_xvfb
 
-# serve NAME [crserver flags]: a crserver whose print SPU logs the markers to NAME.calls and
+# serve NAME [crserver flags]: a crserver whose perf SPU writes NAME.perf.jsonl, whose print
+# SPU logs the markers to NAME.calls and
 # whose render SPU (egl: its windows' pixels are shared by every client's context) writes
 # frames to NAME/; sets ADDR and SERVER_PID.
 serve() {
   local name=$1
   shift
   mkdir -p "$name"
-  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$name.port" --chain print,render \
-    --options "print.file=$PWD/$name.calls;print.filter=glClearStencil;render.backend=egl;render.frame_dir=$PWD/$name" \
+  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$name.port" --chain perf,print,render \
+    --options "perf.file=$PWD/$name.perf.jsonl;print.file=$PWD/$name.calls;print.filter=glClearStencil;render.backend=egl;render.frame_dir=$PWD/$name" \
     "$@" >"$name.log" 2>&1 </dev/null &
   SERVER_PID=$!
   it_pids+=("$SERVER_PID")
@@ -85,6 +87,9 @@ for k in range(3):
         sys.exit("round %d: %s" % (k, order))
 print("barrier order ok: %s" % order)
 PY
+# In every round two of the three streams wait for the last: the server's perf says how long.
+grep -q '"trigger":"exit".*"time_ns.barrier":[1-9]' barrier.perf.jsonl ||
+  soft_fail "barrier: the server's perf has no time_ns.barrier in its exit row"
 
 # Semaphores.
 serve semaphore

@@ -18,7 +18,7 @@
 namespace tessera {
 
 // Bumped when this header changes incompatibly.
-inline constexpr std::uint32_t kSpuAbi = 3;
+inline constexpr std::uint32_t kSpuAbi = 4;
 
 // Traffic of one network connection since it was made, for SPUs that report it (perf).
 // "raw" is before compression, "wire" what travelled; both include the 32-byte headers.
@@ -30,6 +30,11 @@ struct ConnectionCounters {
   std::uint64_t bytes_sent_wire = 0;
   std::uint64_t bytes_received_raw = 0;
   std::uint64_t bytes_received_wire = 0;
+  // crserver: how long the connection's stream was parked by the scheduler, waiting at
+  // barriers, on semaphores and for the other clients' swaps (the program went on meanwhile).
+  std::uint64_t parked_barrier_ns = 0;
+  std::uint64_t parked_semaphore_ns = 0;
+  std::uint64_t parked_swap_ns = 0;
 };
 
 // Services of the process an SPU runs in (the faker, crserver, or a test).

@@ -18,8 +18,10 @@ The experiments (as in the paper):
            busiest server (9), the first frame's duplication (15)
   lod      the same with --lod (12, 13, 14)
 
-  bench/paper/paper.py [--quick] [--out DIR] [--build DIR] [--ranks 1,2,..] [--servers 4,6,..]
-                       [--dims X,Y,Z] [--block N] [--frames N] [--size WxH] [--render egl|null]
+  bench/paper/paper.py [--quick] [--matrix] [--out DIR] [--build DIR] [--ranks 1,2,..]
+                       [--servers 4,6,..] [--dims X,Y,Z] [--block N] [--frames N] [--size WxH]
+                       [--render egl|null]
+--matrix adds every other servers x ranks pair (24 runs in all, about 15 minutes here).
 --quick is the small run the tests make (64x32x32 field, 4 servers, 1 and 2 ranks, 4 frames).
 Numbers are bytes counted by perf, never timings, so they do not depend on the machine's load.
 """
@@ -282,11 +284,14 @@ def write_outputs(a, runs, source, blocks):
     for r in by_servers:
         t.append("| first-frame duplication, %d servers | %s | %.2f |"
                  % (r["servers"], PAPER["dup"].get(r["servers"], "-"), r["dup"]))
-    if len(by_ranks) > 1:
-        spread = {f: max(r["total"][f] for r in by_ranks) - min(r["total"][f] for r in by_ranks)
-                  for f in by_ranks[0]["total"]}
+    for n in sorted({r["servers"] for r in full}):
+        series = sorted((r for r in full if r["servers"] == n), key=lambda r: r["ranks"])
+        if len(series) < 2:
+            continue
+        spread = {f: max(r["total"][f] for r in series) - min(r["total"][f] for r in series)
+                  for f in series[0]["total"]}
         t.append("| traffic per frame against ranks (%s ranks, %d servers) | %s | %s |"
-                 % (",".join(str(r["ranks"]) for r in by_ranks), a.main_servers, PAPER["ranks"],
+                 % (",".join(str(r["ranks"]) for r in series), n, PAPER["ranks"],
                     "identical in every frame" if not any(spread.values())
                     else "differs by up to %s in a frame" % mib(max(spread.values()))))
     for r in lod:
@@ -328,6 +333,8 @@ def main(argv):
     p.add_argument("--size", help="mural and window WxH (default 768x576)")
     p.add_argument("--render", choices=("egl", "null"), default="egl",
                    help="the servers' terminal SPU: egl renders, null only counts")
+    p.add_argument("--matrix", action="store_true",
+                   help="every number of servers with every number of ranks, not only the paper's two series")
     p.add_argument("--timeout", type=int, default=900, help="seconds one run may take")
     a = p.parse_args(argv)
     quick = {"ranks": "1,2", "servers": "4", "dims": "64,32,32", "block": 16, "frames": 4, "size": "256x192"}
@@ -358,6 +365,8 @@ def main(argv):
                 raise BenchError("%s not found: build first (bash tools/setup/build.sh)" % os.path.join(a.build, exe))
         plan = [(a.main_servers, r, False) for r in ranks]
         plan += [(s, a.main_ranks, False) for s in servers if (s, a.main_ranks, False) not in plan]
+        if a.matrix:
+            plan += [(s, r, False) for s in servers for r in ranks if (s, r, False) not in plan]
         plan += [(s, a.main_ranks, True) for s in lod_servers]
         work = os.path.join(a.out, "runs")
         os.makedirs(work, exist_ok=True)

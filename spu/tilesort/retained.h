@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "bounds.h"
+#include "known_state.h"
 
 namespace tessera::tilesort {
 
@@ -35,12 +36,13 @@ struct Retained {
 
 // What a display list does, as far as tilesort must know: where its geometry is (boxes
 // between matrix operations, so the bounds follow the matrices of the call), which lists it
-// calls and which textures it binds.
+// calls, which textures it binds, and the changes of the state answered locally (in order
+// with the matrix operations: glPopAttrib may restore the matrix mode).
 struct ListItem {
-  enum Kind { kBox, kUnknown, kLoad, kMult, kPush, kPop, kMode, kCall } kind;
+  enum Kind { kBox, kUnknown, kLoad, kMult, kPush, kPop, kMode, kCall, kState } kind;
   Box box;
   Mat4 matrix{};
-  unsigned int value = 0;  // kMode: the GL matrix mode; kCall: the list
+  unsigned int value = 0;  // kMode: the GL matrix mode; kCall: the list; kState: index in ops
 };
 
 struct ListRecord {
@@ -48,6 +50,7 @@ struct ListRecord {
   std::vector<std::byte> body;      // the encoded commands between NewList and EndList
   std::vector<std::byte> stripped;  // the same without geometry, for servers it misses
   std::vector<ListItem> items;
+  std::vector<StateOp> ops;
   std::set<unsigned int> textures;
   std::set<unsigned int> lists;
   bool calls_many = false;  // it uses glCallLists: which lists is not known here

@@ -1,6 +1,7 @@
 #include "tiles.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <sstream>
 
@@ -197,6 +198,14 @@ std::vector<bool> Layout::touched(const Rect& r, bool grid) const {
     for (std::size_t cx = x0; cx < x1; ++cx)
       for (int t : cells_[cy * nx + cx]) hit[std::size_t(t)] = true;
   return hit;
+}
+
+unsigned int Layout::barrier_count(std::size_t tile, unsigned int count) const {
+  if (count == 0 || tile >= tiles_.size()) return count;
+  std::uint64_t same = 0;
+  for (const Tile& t : tiles_)
+    if (t.server == tiles_[tile].server) ++same;
+  return unsigned(std::min<std::uint64_t>(std::uint64_t(count) * same, 0xffffffffu));
 }
 
 }  // namespace tessera::tilesort

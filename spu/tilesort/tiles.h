@@ -45,6 +45,11 @@ class Layout {
   // uniform-grid lookup instead of testing every tile; both give the same answer.
   std::vector<bool> touched(const Rect& r, bool grid) const;
 
+  // The count glBarrierCreateCR(name, count) must carry on tile `tile`'s connection: each
+  // of the `count` ranks reaches the barrier once per connection, and a server has one
+  // connection per tile of this program it shows. 0 (every client) stays 0.
+  unsigned int barrier_count(std::size_t tile, unsigned int count) const;
+
  private:
   void build_grid();
   void finish();

@@ -20,6 +20,7 @@
 #include "client_arrays.h"
 #include "client_side.h"
 #include "glx_frontend.h"
+#include "known_state.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
 #include "retained.h"
@@ -43,7 +44,8 @@ constexpr GLenum kGL_COMPILE_AND_EXECUTE = 0x1301, kGL_COMPILE = 0x1300;
 constexpr GLenum kGL_VIEWPORT = 0x0BA2, kGL_SCISSOR_BOX = 0x0C10;
 constexpr GLenum kGL_TEXTURE0 = 0x84C0;
 constexpr GLenum kGL_ARRAY_BUFFER = 0x8892, kGL_ELEMENT_ARRAY_BUFFER = 0x8893;
-constexpr GLenum kGL_VERTEX_ARRAY = 0x8074;
+constexpr GLenum kGL_VERTEX_ARRAY = 0x8074, kGL_TEXTURE_COORD_ARRAY = 0x8078;
+constexpr GLenum kGL_MAX_TEXTURE_UNITS = 0x84E2, kGL_MAX_TEXTURE_COORDS = 0x8871;
 constexpr GLenum kGL_FRAMEBUFFER = 0x8D40, kGL_READ_FRAMEBUFFER = 0x8CA8,
                  kGL_DRAW_FRAMEBUFFER = 0x8CA9;
 constexpr GLenum kGL_TEXTURE_CUBE_MAP = 0x8513, kGL_CUBE_FACE_FIRST = 0x8515,
@@ -80,7 +82,7 @@ struct ContextState {
   GLenum active_texture = kGL_TEXTURE0;
   std::map<std::pair<GLenum, GLenum>, GLuint> textures;  // (unit, target) -> name
   GLuint array_buffer = 0, element_buffer = 0, vertex_array_object = 0;
-  struct {
+  struct VertexArray {
     bool enabled = false;
     GLuint buffer = 0;
     GLint size = 4;
@@ -92,14 +94,35 @@ struct ContextState {
   float point_size = 1, line_width = 1;
   bool bbox_set = false;
   Box bbox;
+  // Enables and current values answered here; only in a context that has the fixed-function
+  // state (not a core profile).
+  KnownState known;
+  bool compat = true;
+  GLuint list_base = 0;
+  bool list_base_known = true;
+  // An error already taken from server 0 (around a gathered copy), for the next glGetError.
+  GLenum pending_error = 0;
   // What glPushAttrib saved of the state above, for glPopAttrib to restore here too.
   struct Saved {
     GLbitfield mask;
     GLint viewport[4], scissor[4];
     GLenum matrix_mode, active_texture;
     std::map<std::pair<GLenum, GLenum>, GLuint> textures;
+    KnownState known;
+    GLuint list_base;
+    bool list_base_known;
   };
   std::vector<Saved> attrib_stack;
+  // A push beyond the depth every GL has may have overflowed on the servers (and then their
+  // stack no longer matches this one) until the stack is empty again.
+  bool attrib_uncertain = false;
+  struct SavedClient {
+    GLbitfield mask;
+    KnownState known;
+    VertexArray vertex;
+  };
+  std::vector<SavedClient> client_stack;
+  bool client_uncertain = false;
 };
 
 class OneServerSink : public packer::Sink {
@@ -123,7 +146,8 @@ struct Options {
 class TilesortSpu : public Spu,
                     public pack::PackTarget,
                     public pack::GlxFrontend,
-                    public SyncRouting {
+                    public SyncRouting,
+                    public ForgetWrapper::Target {
  public:
   TilesortSpu(Layout layout, std::vector<ServerLink> links, std::vector<net::ServerInfo> infos,
               Options options)
@@ -160,6 +184,9 @@ class TilesortSpu : public Spu,
     install_objects();
     install_pixels();
     install_frames();
+    // Last: what the slots above do stays, and the state is forgotten after them.
+    forgets_.wrap(table, this);
+    install_known();
   }
   ~TilesortSpu() override { shutdown(); }
 
@@ -385,9 +412,14 @@ class TilesortSpu : public Spu,
     }
   }
 
+  // GL's minimum depth of both attribute stacks, and Mesa's.
+  static constexpr std::size_t kAttribDepth = 16;
+
   void push_attrib(GLbitfield mask) {
     ContextState& c = cs();
-    ContextState::Saved sv{mask, {}, {}, c.matrices.gl_mode(), c.active_texture, c.textures};
+    if (c.attrib_stack.size() >= kAttribDepth) c.attrib_uncertain = true;
+    ContextState::Saved sv{mask,       {},      {},          c.matrices.gl_mode(), c.active_texture,
+                           c.textures, c.known, c.list_base, c.list_base_known};
     std::memcpy(sv.viewport, c.viewport, sizeof sv.viewport);
     std::memcpy(sv.scissor, c.scissor, sizeof sv.scissor);
     c.attrib_stack.push_back(std::move(sv));
@@ -398,7 +430,7 @@ class TilesortSpu : public Spu,
     ContextState::Saved sv = std::move(c.attrib_stack.back());
     c.attrib_stack.pop_back();
     constexpr GLbitfield kViewport = 0x800, kTransform = 0x1000, kTexture = 0x40000,
-                         kScissor = 0x80000;
+                         kScissor = 0x80000, kList = 0x20000;
     // The servers restore their own (offset) viewport and scissor; these are the program's.
     if (sv.mask & kViewport) std::memcpy(c.viewport, sv.viewport, sizeof sv.viewport);
     if (sv.mask & kScissor) std::memcpy(c.scissor, sv.scissor, sizeof sv.scissor);
@@ -407,6 +439,39 @@ class TilesortSpu : public Spu,
       c.active_texture = sv.active_texture;
       c.textures = std::move(sv.textures);
     }
+    if (c.attrib_uncertain) {
+      // Which entry the servers popped is not known: nothing they restore is.
+      c.known.forget_enables();
+      c.known.forget_current();
+      c.list_base_known = false;
+    } else {
+      c.known.restore(sv.known, sv.mask);
+      if (sv.mask & kList) {
+        c.list_base = sv.list_base;
+        c.list_base_known = sv.list_base_known;
+      }
+    }
+    if (c.attrib_stack.empty()) c.attrib_uncertain = false;
+  }
+
+  void push_client_attrib(GLbitfield mask) {
+    ContextState& c = cs();
+    if (c.client_stack.size() >= kAttribDepth) c.client_uncertain = true;
+    c.client_stack.push_back({mask, c.known, c.vertex});
+  }
+  void pop_client_attrib() {
+    ContextState& c = cs();
+    if (c.client_stack.empty()) return;
+    ContextState::SavedClient sv = std::move(c.client_stack.back());
+    c.client_stack.pop_back();
+    constexpr GLbitfield kClientVertexArray = 0x2;
+    if (c.client_uncertain) {
+      c.known.forget_client();
+    } else if (sv.mask & kClientVertexArray) {
+      c.known.restore_client(sv.known, sv.mask);
+      c.vertex = sv.vertex;
+    }
+    if (c.client_stack.empty()) c.client_uncertain = false;
   }
 
   // State the program set that this SPU follows: answered without a round trip.
@@ -467,15 +532,378 @@ class TilesortSpu : public Spu,
     return pname == kGL_VIEWPORT || pname == kGL_SCISSOR_BOX ? 4 : 1;
   }
 
+  // ---- enables, current values and the list base, answered here when known ----
+  struct Answer {
+    int n = 1;
+    // Current values are GL floats: glGetFloatv and glGetDoublev are answered here, while
+    // glGetIntegerv and glGetBooleanv are asked (GL's conversions of them are not repeated).
+    bool floats = false;
+    GLint i[4] = {};
+    GLfloat f[4] = {};
+  };
+
+  static unsigned unit_of(GLenum texture) { return texture - kGL_TEXTURE0; }
+
+  // A limit of server 0, asked once (a round trip the first time).
+  GLint limit(GLenum pname) {
+    auto it = limits_.find(pname);
+    if (it != limits_.end()) return it->second;
+    GLint v[4] = {0, 0, 0, 0};
+    next_.glGetIntegerv(pname, v);
+    limits_[pname] = v[0];
+    return v[0];
+  }
+  // Units 0 and 1 exist everywhere (GL 1.3); a higher unit only below the server's limit,
+  // else GL reports an error for it, which only the server can.
+  bool unit_answerable(unsigned unit, GLenum max_pname) {
+    if (unit < 2) return true;
+    return unit < unsigned(KnownState::kUnits) && GLint(unit) < limit(max_pname);
+  }
+  bool answerable() const { return cur_->started && cur_->compat && !in_begin_; }
+
+  bool local_cap(GLenum cap, GLint* out) {
+    if (!answerable()) return false;
+    const ContextState& c = *cur_;
+    std::optional<bool> v;
+    if (KnownState::followed(cap)) {
+      unsigned unit = unit_of(c.active_texture);
+      if (KnownState::per_unit(cap) && !unit_answerable(unit, kGL_MAX_TEXTURE_UNITS)) return false;
+      v = c.known.enabled(cap, unit);
+    } else if (KnownState::client_cap(cap)) {
+      if (c.vertex_array_object) return false;
+      if (cap == kGL_TEXTURE_COORD_ARRAY &&
+          !unit_answerable(c.known.client_active(), kGL_MAX_TEXTURE_COORDS))
+        return false;
+      v = c.known.client_enabled(cap);
+    }
+    if (!v) return false;
+    *out = *v ? 1 : 0;
+    return true;
+  }
+
+  bool local_answer(GLenum pname, Answer* a) {
+    if (local_query(pname, a->i)) {
+      a->n = local_count(pname);
+      return true;
+    }
+    if (local_cap(pname, a->i)) return true;
+    if (!answerable()) return false;
+    const ContextState& c = *cur_;
+    switch (pname) {
+      case 0x84E1:  // GL_CLIENT_ACTIVE_TEXTURE
+        a->i[0] = GLint(kGL_TEXTURE0 + c.known.client_active());
+        return true;
+      case 0x0B32:  // GL_LIST_BASE
+        if (!c.list_base_known) return false;
+        a->i[0] = GLint(c.list_base);
+        return true;
+      case 0x0B03:  // GL_CURRENT_TEXTURE_COORDS
+        if (!unit_answerable(unit_of(c.active_texture), kGL_MAX_TEXTURE_COORDS)) return false;
+        break;
+    }
+    if (!c.known.current(pname, unit_of(c.active_texture), a->f, &a->n)) return false;
+    a->floats = true;
+    return true;
+  }
+
+  // ForgetWrapper::Target: a command whose effect on the followed state is not decoded.
+  void forget(StateOp::Kind what) override {
+    // Client state changes at once, even while a list is compiled.
+    if (what == StateOp::kForgetEnables) cs().known.forget_client();
+    state_op(StateOp{what});
+  }
+
+  // A change of the state followed here: into the list being compiled, else applied now.
+  void state_op(const StateOp& op) {
+    if (recording_) {
+      cur_list_->items.push_back(
+          ListItem{ListItem::kState, Box{}, {}, unsigned(cur_list_->ops.size())});
+      cur_list_->ops.push_back(op);
+      return;
+    }
+    apply_state(op);
+  }
+
+  void apply_state(const StateOp& op) {
+    ContextState& c = cs();
+    switch (op.kind) {
+      case StateOp::kEnable:
+        c.known.enable(op.a, op.b != 0, unit_of(c.active_texture));
+        break;
+      case StateOp::kForgetCap:
+        c.known.forget_cap(op.a);
+        break;
+      case StateOp::kForgetEnables:
+        c.known.forget_enables();
+        break;
+      case StateOp::kForgetCurrent:
+        c.known.forget_current();
+        break;
+      case StateOp::kForgetTexCoord:
+        c.known.forget_texcoords();
+        break;
+      case StateOp::kActiveTexture:
+        c.active_texture = op.a;
+        break;
+      case StateOp::kBindTexture:
+        c.textures[{c.active_texture, op.a}] = op.b;
+        break;
+      case StateOp::kPushAttrib:
+        push_attrib(op.a);
+        break;
+      case StateOp::kPopAttrib:
+        pop_attrib();
+        break;
+      case StateOp::kColor:
+        c.known.set_color(op.v);
+        break;
+      case StateOp::kNormal:
+        c.known.set_normal(op.v);
+        break;
+      case StateOp::kTexCoord:
+        c.known.set_texcoord(op.a, op.v);
+        break;
+      case StateOp::kListBase:
+        c.list_base = op.a;
+        c.list_base_known = true;
+        break;
+      case StateOp::kForgetAll:
+        c.known.forget_enables();
+        c.known.forget_current();
+        c.list_base_known = false;
+        break;
+    }
+  }
+
+  void set_cap(GLenum cap, bool on) {
+    // Inside glBegin/glEnd it is an error, and changes nothing.
+    if (in_begin_ || !KnownState::followed(cap)) return;
+    state_op({StateOp::kEnable, cap, on ? 1u : 0u});
+  }
+
+  template <class T>
+  static GLfloat color_float(T v) {
+    // As Mesa converts (UBYTE_TO_FLOAT): the other integer types are not decoded here.
+    if constexpr (std::is_same_v<T, GLubyte>)
+      return GLfloat(v) / 255.0f;
+    else
+      return GLfloat(v);
+  }
+  template <class T>
+  void color(int n, const T* p) {
+    StateOp op{StateOp::kColor};
+    for (int k = 0; k < n; ++k) op.v[k] = color_float(p[k]);
+    if (n == 3) op.v[3] = 1;
+    state_op(op);
+  }
+  template <class T>
+  void normal(const T* p) {
+    StateOp op{StateOp::kNormal};
+    for (int k = 0; k < 3; ++k) op.v[k] = GLfloat(p[k]);
+    state_op(op);
+  }
+  // glTexCoord (unit GL_TEXTURE0) and glMultiTexCoord: missing components are 0, 0, 1.
+  template <class T>
+  void texcoord(GLenum unit, int n, const T* p) {
+    StateOp op{StateOp::kTexCoord, unit_of(unit)};
+    op.v[0] = op.v[1] = op.v[2] = 0;
+    op.v[3] = 1;
+    for (int k = 0; k < n; ++k) op.v[k] = GLfloat(p[k]);
+    // Mesa takes a unit beyond its eight modulo eight: which one changes is not decided here.
+    if (op.a >= unsigned(KnownState::kUnits)) op = StateOp{StateOp::kForgetTexCoord};
+    state_op(op);
+  }
+
+  void client_active_texture(GLenum unit) {
+    unsigned u = unit_of(unit);
+    // A unit beyond the server's limit is an error there and changes nothing.
+    if (u < 2 || GLint(u) < limit(kGL_MAX_TEXTURE_COORDS)) cs().known.set_client_active(u);
+    next_.glClientActiveTexture(unit);
+  }
+
+  // The lists glCallLists runs, decoded as GL does; false when they cannot be known here.
+  bool decode_lists(GLsizei n, GLenum type, const void* lists, std::vector<GLuint>* out) const {
+    if (!cur_->list_base_known || n < 0 || (n > 0 && !lists)) return false;
+    const auto* b = static_cast<const unsigned char*>(lists);
+    for (GLsizei i = 0; i < n; ++i) {
+      std::size_t k = std::size_t(i);
+      GLuint v = 0;
+      switch (type) {
+        case 0x1400:  // GL_BYTE
+          v = GLuint(GLint(static_cast<signed char>(b[k])));
+          break;
+        case 0x1401:  // GL_UNSIGNED_BYTE
+          v = b[k];
+          break;
+        case 0x1402: {  // GL_SHORT
+          GLshort x;
+          std::memcpy(&x, b + 2 * k, 2);
+          v = GLuint(GLint(x));
+          break;
+        }
+        case 0x1403: {  // GL_UNSIGNED_SHORT
+          GLushort x;
+          std::memcpy(&x, b + 2 * k, 2);
+          v = x;
+          break;
+        }
+        case 0x1404:  // GL_INT
+        case 0x1405:  // GL_UNSIGNED_INT
+          std::memcpy(&v, b + 4 * k, 4);
+          break;
+        case 0x1407:  // GL_2_BYTES
+          v = GLuint(b[2 * k]) << 8 | b[2 * k + 1];
+          break;
+        case 0x1408:  // GL_3_BYTES
+          v = GLuint(b[3 * k]) << 16 | GLuint(b[3 * k + 1]) << 8 | b[3 * k + 2];
+          break;
+        case 0x1409:  // GL_4_BYTES
+          v = GLuint(b[4 * k]) << 24 | GLuint(b[4 * k + 1]) << 16 | GLuint(b[4 * k + 2]) << 8 |
+              b[4 * k + 3];
+          break;
+        default:  // GL_FLOAT (rounding is the implementation's) and errors
+          return false;
+      }
+      out->push_back(cur_->list_base + v);
+    }
+    return true;
+  }
+
+  void install_known() {
+    DispatchTable& t = table;
+    t.glGetError = {[](void* s) -> GLenum {
+                      ContextState& c = self(s)->cs();
+                      GLenum e = c.pending_error;
+                      c.pending_error = 0;
+                      return e ? e : self(s)->next_.glGetError();
+                    },
+                    this};
+    t.glEnable = {[](void* s, GLenum cap) {
+                    self(s)->set_cap(cap, true);
+                    self(s)->next_.glEnable(cap);
+                  },
+                  this};
+    t.glDisable = {[](void* s, GLenum cap) {
+                     self(s)->set_cap(cap, false);
+                     self(s)->next_.glDisable(cap);
+                   },
+                   this};
+    // The cap of one draw buffer or viewport: glIsEnabled answers the first one's.
+    t.glEnablei = {[](void* s, GLenum cap, GLuint i) {
+                     self(s)->state_op({StateOp::kForgetCap, cap});
+                     self(s)->next_.glEnablei(cap, i);
+                   },
+                   this};
+    t.glDisablei = {[](void* s, GLenum cap, GLuint i) {
+                      self(s)->state_op({StateOp::kForgetCap, cap});
+                      self(s)->next_.glDisablei(cap, i);
+                    },
+                    this};
+    t.glListBase = {[](void* s, GLuint base) {
+                      self(s)->state_op({StateOp::kListBase, base});
+                      self(s)->next_.glListBase(base);
+                    },
+                    this};
+    t.glPushClientAttrib = {[](void* s, GLbitfield mask) {
+                              self(s)->push_client_attrib(mask);
+                              self(s)->next_.glPushClientAttrib(mask);
+                            },
+                            this};
+    t.glPopClientAttrib = {[](void* s) {
+                             self(s)->pop_client_attrib();
+                             self(s)->next_.glPopClientAttrib();
+                           },
+                           this};
+    t.glClientActiveTexture = {[](void* s, GLenum unit) { self(s)->client_active_texture(unit); },
+                               this};
+    alias(t.glClientActiveTextureARB, t.glClientActiveTexture);
+    // It enables and disables arrays by its format.
+    t.glInterleavedArrays = {[](void* s, GLenum format, GLsizei stride, const void* p) {
+                               if (!self(s)->cs().vertex_array_object)
+                                 self(s)->cs().known.forget_client();
+                               self(s)->next_.glInterleavedArrays(format, stride, p);
+                             },
+                             this};
+#define TS_COLOR(n, sfx, T)                                       \
+  t.glColor##n##sfx = {[](void* s, auto... a) {                   \
+                         T v[] = {a...};                          \
+                         self(s)->color(n, v);                    \
+                         self(s)->next_.glColor##n##sfx(a...);    \
+                       },                                         \
+                       this};                                     \
+  t.glColor##n##sfx##v = {[](void* s, const T* p) {               \
+                            self(s)->color(n, p);                 \
+                            self(s)->next_.glColor##n##sfx##v(p); \
+                          },                                      \
+                          this};
+    TS_COLOR(3, f, GLfloat)
+    TS_COLOR(4, f, GLfloat)
+    TS_COLOR(3, d, GLdouble)
+    TS_COLOR(4, d, GLdouble)
+    TS_COLOR(3, ub, GLubyte)
+    TS_COLOR(4, ub, GLubyte)
+#undef TS_COLOR
+#define TS_NORMAL(sfx, T)                                       \
+  t.glNormal3##sfx = {[](void* s, T x, T y, T z) {              \
+                        T v[] = {x, y, z};                      \
+                        self(s)->normal(v);                     \
+                        self(s)->next_.glNormal3##sfx(x, y, z); \
+                      },                                        \
+                      this};                                    \
+  t.glNormal3##sfx##v = {[](void* s, const T* p) {              \
+                           self(s)->normal(p);                  \
+                           self(s)->next_.glNormal3##sfx##v(p); \
+                         },                                     \
+                         this};
+    TS_NORMAL(f, GLfloat)
+    TS_NORMAL(d, GLdouble)
+#undef TS_NORMAL
+#define TS_TEXCOORD(n, sfx, T)                                                          \
+  t.glTexCoord##n##sfx = {[](void* s, auto... a) {                                      \
+                            T v[] = {a...};                                             \
+                            self(s)->texcoord(kGL_TEXTURE0, n, v);                      \
+                            self(s)->next_.glTexCoord##n##sfx(a...);                    \
+                          },                                                            \
+                          this};                                                        \
+  t.glTexCoord##n##sfx##v = {[](void* s, const T* p) {                                  \
+                               self(s)->texcoord(kGL_TEXTURE0, n, p);                   \
+                               self(s)->next_.glTexCoord##n##sfx##v(p);                 \
+                             },                                                         \
+                             this};                                                     \
+  t.glMultiTexCoord##n##sfx = {[](void* s, GLenum unit, auto... a) {                    \
+                                 T v[] = {a...};                                        \
+                                 self(s)->texcoord(unit, n, v);                         \
+                                 self(s)->next_.glMultiTexCoord##n##sfx(unit, a...);    \
+                               },                                                       \
+                               this};                                                   \
+  t.glMultiTexCoord##n##sfx##v = {[](void* s, GLenum unit, const T* p) {                \
+                                    self(s)->texcoord(unit, n, p);                      \
+                                    self(s)->next_.glMultiTexCoord##n##sfx##v(unit, p); \
+                                  },                                                    \
+                                  this};                                                \
+  alias(t.glMultiTexCoord##n##sfx##ARB, t.glMultiTexCoord##n##sfx);                     \
+  alias(t.glMultiTexCoord##n##sfx##v##ARB, t.glMultiTexCoord##n##sfx##v);
+#define TS_TEXCOORD_N(n)     \
+  TS_TEXCOORD(n, f, GLfloat) \
+  TS_TEXCOORD(n, d, GLdouble) TS_TEXCOORD(n, s, GLshort) TS_TEXCOORD(n, i, GLint)
+    TS_TEXCOORD_N(1)
+    TS_TEXCOORD_N(2)
+    TS_TEXCOORD_N(3)
+    TS_TEXCOORD_N(4)
+#undef TS_TEXCOORD_N
+#undef TS_TEXCOORD
+  }
+
   void install_state() {
     DispatchTable& t = table;
+    // Errors inside glBegin/glEnd: nothing is pushed or popped.
     t.glPushAttrib = {[](void* s, GLbitfield mask) {
-                        if (!self(s)->recording_) self(s)->push_attrib(mask);
+                        if (!self(s)->in_begin_) self(s)->state_op({StateOp::kPushAttrib, mask});
                         self(s)->next_.glPushAttrib(mask);
                       },
                       this};
     t.glPopAttrib = {[](void* s) {
-                       if (!self(s)->recording_) self(s)->pop_attrib();
+                       if (!self(s)->in_begin_) self(s)->state_op({StateOp::kPopAttrib});
                        self(s)->next_.glPopAttrib();
                      },
                      this};
@@ -494,32 +922,40 @@ class TilesortSpu : public Spu,
                    },
                    this};
     t.glGetIntegerv = {[](void* s, GLenum pname, GLint* v) {
-                         if (!self(s)->local_query(pname, v))
-                           self(s)->next_.glGetIntegerv(pname, v);
+                         Answer a;
+                         if (!self(s)->local_answer(pname, &a) || a.floats)
+                           return self(s)->next_.glGetIntegerv(pname, v);
+                         for (int k = 0; k < a.n; ++k) v[k] = a.i[k];
                        },
                        this};
     t.glGetFloatv = {[](void* s, GLenum pname, GLfloat* v) {
-                       GLint i[4];
-                       if (!self(s)->local_query(pname, i))
+                       Answer a;
+                       if (!self(s)->local_answer(pname, &a))
                          return self(s)->next_.glGetFloatv(pname, v);
-                       for (int k = 0; k < 4; ++k) v[k] = GLfloat(i[k]);
+                       for (int k = 0; k < a.n; ++k) v[k] = a.floats ? a.f[k] : GLfloat(a.i[k]);
                      },
                      this};
     t.glGetDoublev = {[](void* s, GLenum pname, GLdouble* v) {
-                        GLint i[4];
+                        Answer a;
                         if (self(s)->local_matrix(pname, v)) return;
-                        if (!self(s)->local_query(pname, i))
+                        if (!self(s)->local_answer(pname, &a))
                           return self(s)->next_.glGetDoublev(pname, v);
-                        for (int k = 0; k < local_count(pname); ++k) v[k] = i[k];
+                        for (int k = 0; k < a.n; ++k) v[k] = a.floats ? a.f[k] : GLdouble(a.i[k]);
                       },
                       this};
     t.glGetBooleanv = {[](void* s, GLenum pname, GLboolean* v) {
-                         GLint i[4];
-                         if (!self(s)->local_query(pname, i))
+                         Answer a;
+                         if (!self(s)->local_answer(pname, &a) || a.floats)
                            return self(s)->next_.glGetBooleanv(pname, v);
-                         for (int k = 0; k < local_count(pname); ++k) v[k] = i[k] != 0;
+                         for (int k = 0; k < a.n; ++k) v[k] = a.i[k] != 0;
                        },
                        this};
+    t.glIsEnabled = {[](void* s, GLenum cap) -> GLboolean {
+                       GLint v = 0;
+                       if (!self(s)->local_cap(cap, &v)) return self(s)->next_.glIsEnabled(cap);
+                       return v ? 1 : 0;
+                     },
+                     this};
 #define TS_WINDOW_POS2(name, T) \
   t.name = {[](void* s, T x, T y) { self(s)->window_pos(double(x), double(y), 0); }, this};
 #define TS_WINDOW_POS2V(name, T) \
@@ -813,12 +1249,14 @@ class TilesortSpu : public Spu,
 
   void begin(GLenum mode) {
     if (!recording_) flush_state();
+    in_begin_ = true;
     prim_box_ = Box{};
     prim_unknown_ = false;
     next_.glBegin(mode);
   }
 
   void end() {
+    in_begin_ = false;
     next_.glEnd();
     bool unknown = prim_unknown_ || bounds_unknowable();
     if (recording_) {
@@ -1039,13 +1477,19 @@ class TilesortSpu : public Spu,
                            self(s)->next_.glVertexPointer(size, type, stride, p);
                          },
                          this};
+    // Client state is not compiled into lists: it changes at once. A vertex array object's
+    // enables are its own, not those followed here (the default object's).
     t.glEnableClientState = {[](void* s, GLenum cap) {
-                               if (cap == kGL_VERTEX_ARRAY) self(s)->cs().vertex.enabled = true;
+                               ContextState& c = self(s)->cs();
+                               if (cap == kGL_VERTEX_ARRAY) c.vertex.enabled = true;
+                               if (!c.vertex_array_object) c.known.client_enable(cap, true);
                                self(s)->next_.glEnableClientState(cap);
                              },
                              this};
     t.glDisableClientState = {[](void* s, GLenum cap) {
-                                if (cap == kGL_VERTEX_ARRAY) self(s)->cs().vertex.enabled = false;
+                                ContextState& c = self(s)->cs();
+                                if (cap == kGL_VERTEX_ARRAY) c.vertex.enabled = false;
+                                if (!c.vertex_array_object) c.known.client_enable(cap, false);
                                 self(s)->next_.glDisableClientState(cap);
                               },
                               this};
@@ -1172,22 +1616,20 @@ class TilesortSpu : public Spu,
   void install_objects() {
     DispatchTable& t = table;
     t.glActiveTexture = {[](void* s, GLenum unit) {
-                           if (!self(s)->recording_) self(s)->cs().active_texture = unit;
+                           self(s)->state_op({StateOp::kActiveTexture, unit});
                            self(s)->next_.glActiveTexture(unit);
                          },
                          this};
     t.glActiveTextureARB = {[](void* s, GLenum unit) {
-                              if (!self(s)->recording_) self(s)->cs().active_texture = unit;
+                              self(s)->state_op({StateOp::kActiveTexture, unit});
                               self(s)->next_.glActiveTextureARB(unit);
                             },
                             this};
     t.glBindTexture = {[](void* s, GLenum target, GLuint name) {
                          TilesortSpu* ts = self(s);
                          if (name) ts->textures_[name].target = target;
-                         if (ts->recording_)
-                           ts->cur_list_->textures.insert(name);
-                         else
-                           ts->cs().textures[{ts->cs().active_texture, target}] = name;
+                         if (ts->recording_) ts->cur_list_->textures.insert(name);
+                         ts->state_op({StateOp::kBindTexture, target, name});
                          ts->next_.glBindTexture(target, name);
                        },
                        this};
@@ -1542,6 +1984,9 @@ class TilesortSpu : public Spu,
         case ListItem::kCall:
           list_bounds(item.value, depth + 1, wb);
           break;
+        case ListItem::kState:
+          if (item.value < r.ops.size()) apply_state(r.ops[item.value]);
+          break;
         default:
           apply_matrix_op(cur_->matrices, item.kind, item.matrix, item.value);
       }
@@ -1598,8 +2043,17 @@ class TilesortSpu : public Spu,
     if (recording_) {
       cur_list_->calls_many = true;
       cur_list_->items.push_back(ListItem{ListItem::kUnknown, {}, {}, 0});
+      state_op({StateOp::kForgetAll});
       next_.glCallLists(n, type, lists);
       return;
+    }
+    // What the lists change (matrices, the state answered here) as they run, in order.
+    std::vector<GLuint> names;
+    if (decode_lists(n, type, lists, &names)) {
+      WindowBox ignored;
+      for (GLuint l : names) list_bounds(l, 0, &ignored);
+    } else {
+      apply_state({StateOp::kForgetAll});
     }
     // Which lists run depends on glListBase and the type's decoding: every server gets all
     // lists there are, and the call.
@@ -1722,27 +2176,55 @@ class TilesortSpu : public Spu,
 
   static bool depth_format(GLenum ifmt) {
     return ifmt == 0x1902 || ifmt == 0x81A5 || ifmt == 0x81A6 || ifmt == 0x81A7 || ifmt == 0x8CAC ||
-           ifmt == 0x84F9 || ifmt == 0x88F0;
+           depth_stencil_format(ifmt);
+  }
+  // GL_DEPTH_STENCIL, GL_DEPTH24_STENCIL8, GL_DEPTH32F_STENCIL8: a sub-image of them must be
+  // given as depth and stencil together.
+  static bool depth_stencil_format(GLenum ifmt) {
+    return ifmt == 0x84F9 || ifmt == 0x88F0 || ifmt == 0x8CAD;
   }
 
   // The copy itself goes to every server first, for the level's allocation in its internal
   // format and for GL's checks (the program may expect its errors); the gathered pixels then
-  // replace what each server copied from its own tile.
+  // replace what each server copied from its own tile. A copy GL refused must not be
+  // followed by them: they would fail too, later, and the program would see that error
+  // instead (or after) the copy's. So server 0's error is asked before and after the copy,
+  // and kept here for the program's next glGetError.
   template <class Copy>
   void copy_tex_level(GLenum tg, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h, Copy&& copy,
                       bool one_d, GLint l, GLint b) {
     flush_state();
     if (GLuint name = is_proxy(tg) ? 0 : bound_texture(base_target(tg)))
       ensure_texture_everywhere(name);
+    ContextState& c = cs();
+    GLenum before = next_.glGetError();
+    if (!c.pending_error) c.pending_error = before;
     copy();
     flush_state();
-    GLenum format = depth_format(ifmt) ? 0x1902 : kGL_RGBA;
-    std::vector<float> data = gather_tight(x, y, w, h, format);
+    GLenum refused = next_.glGetError();
+    if (refused) {
+      if (!c.pending_error) c.pending_error = refused;
+      return;
+    }
+    GLenum format = depth_format(ifmt) ? 0x1902 : kGL_RGBA, type = kGL_FLOAT;
+    std::vector<float> data;
+    if (depth_stencil_format(ifmt)) {
+      format = 0x84F9;  // GL_DEPTH_STENCIL
+      type = 0x84FA;    // GL_UNSIGNED_INT_24_8: one 32-bit word a pixel, as a float is
+      data.resize(std::size_t(w) * std::size_t(h));
+      pixels::PixelStore saved = pixels_.pack;
+      pixels_.pack = pixels::kTight;
+      pixels_.pack.alignment = 4;
+      gather_read(x, y, w, h, format, type, data.data());
+      pixels_.pack = saved;
+    } else {
+      data = gather_tight(x, y, w, h, format);
+    }
     with_tight_unpack([&] {
       if (one_d)
-        table.glTexSubImage1D(tg, l, -b, w, format, kGL_FLOAT, data.data());
+        table.glTexSubImage1D(tg, l, -b, w, format, type, data.data());
       else
-        table.glTexSubImage2D(tg, l, -b, -b, w, h, format, kGL_FLOAT, data.data());
+        table.glTexSubImage2D(tg, l, -b, -b, w, h, format, type, data.data());
     });
   }
 
@@ -1853,6 +2335,8 @@ class TilesortSpu : public Spu,
                             int profile) override {
     GLuint id = ++next_ctx_;
     contexts_[id].visual = config.visual_bits();
+    // A core profile has no fixed-function caps: those queries are the server's to refuse.
+    contexts_[id].state.compat = major < 3 || (profile & 0x2) != 0;
     flush_state();
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -2009,7 +2493,8 @@ class TilesortSpu : public Spu,
                   self(s)->router_.flush_all();   \
                 },                                \
                 this};
-    TS_CR_SYNC2(glBarrierCreateCR)
+    table.glBarrierCreateCR = {
+        [](void* s, GLuint name, GLuint count) { self(s)->barrier_create(name, count); }, this};
     TS_CR_SYNC1(glBarrierDestroyCR)
     TS_CR_SYNC1(glBarrierExecCR)
     TS_CR_SYNC2(glSemaphoreCreateCR)
@@ -2018,6 +2503,22 @@ class TilesortSpu : public Spu,
     TS_CR_SYNC1(glSemaphoreVCR)
 #undef TS_CR_SYNC1
 #undef TS_CR_SYNC2
+  }
+
+  // Each rank reaches a barrier once per tile connection, so a server showing k of this
+  // program's tiles needs count * k arrivals (0 stays 0: every client connected there).
+  void barrier_create(GLuint name, GLuint count) {
+    flush_state();
+    if (recording_) {
+      next_.glBarrierCreateCR(name, count);  // one list body for all servers: as it is
+      return;
+    }
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      GLuint n = layout_.barrier_count(s, count);
+      emit_to(int(s), Traffic::kState,
+              [&](packer::Packer& p) { packer::pack_glBarrierCreateCR(p, name, n); });
+    }
+    router_.flush_all();
   }
 
   void write_stats() {
@@ -2068,6 +2569,8 @@ class TilesortSpu : public Spu,
   DispatchTable next_{};
   decltype(DispatchTable::glReadPixels) inner_read_pixels_{};
   Stripper stripper_;
+  ForgetWrapper forgets_;
+  std::map<GLenum, GLint> limits_;
 
   std::uint64_t request_id_ = 0;
   int sync_server_ = 0;
@@ -2080,6 +2583,7 @@ class TilesortSpu : public Spu,
   std::vector<SyncScope> sync_stack_;
 
   // Immediate mode.
+  bool in_begin_ = false;
   Box prim_box_;
   bool prim_unknown_ = false;
   std::vector<std::byte> block_;

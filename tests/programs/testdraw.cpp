@@ -14,6 +14,13 @@
 // mode and kind of draw, texture and buffer bytes, display lists), for the perf SPU's test;
 // the numbers are in perf_scene() and tests/integration/test_perf.sh.
 //
+// --scene queries sets state (enables, per-unit texture enables, current values, client
+// arrays, pixel store, through glPushAttrib/glPopAttrib and display lists) and prints what
+// glIsEnabled and glGet* answer, one line each, for a comparison with a direct run; with
+// --perf-dump (only under the faker) it asks the perf SPU for a row before and after the
+// queries a wall answers itself, and after queries a server must answer
+// (tests/integration/test_wall_queries.sh).
+//
 // Exit status 0 on success; 1 on a GL error, an X/GLX failure or a bad argument.
 // GL 1.5 buffer objects are called directly: libGL exports them, as every program expects.
 #define GL_GLEXT_PROTOTYPES 1
@@ -46,6 +53,8 @@ struct Options {
   // drawn through a stream that does not carry images yet.
   bool basic = false;
   bool perf = false;
+  bool queries = false;
+  bool perf_dump = false;
 };
 
 [[noreturn]] void fail(const std::string& message) {
@@ -57,7 +66,7 @@ struct Options {
   if (!message.empty()) std::fprintf(stderr, "tessera-testdraw: %s\n", message.c_str());
   std::fprintf(stderr,
                "usage: tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] "
-               "[--fbconfig] [--scene full|basic|perf]\n");
+               "[--fbconfig] [--scene full|basic|perf|queries] [--perf-dump]\n");
   std::exit(message.empty() ? 0 : 1);
 }
 
@@ -89,10 +98,13 @@ Options parse_options(int argc, char** argv) {
       o.height = static_cast<int>(h);
     } else if (arg == "--scene") {
       std::string v = value();
-      if (v != "full" && v != "basic" && v != "perf")
-        usage("--scene wants full, basic or perf, got '" + v + "'");
+      if (v != "full" && v != "basic" && v != "perf" && v != "queries")
+        usage("--scene wants full, basic, perf or queries, got '" + v + "'");
       o.basic = v == "basic";
       o.perf = v == "perf";
+      o.queries = v == "queries";
+    } else if (arg == "--perf-dump") {
+      o.perf_dump = true;
     } else if (arg == "--fbconfig") {
       o.fbconfig = true;
     } else if (arg == "-h" || arg == "--help") {
@@ -714,6 +726,300 @@ void perf_scene(const GlWindow& w, const Options& o) {
   std::fflush(stdout);
 }
 
+// --- The queries scene -----------------------------------------------------------------------
+
+// Every answer is kept as text and printed after the queries, so that printing costs nothing
+// between the perf rows. Floats are printed exactly (%a).
+struct Answers {
+  std::vector<std::string> lines;
+  void add(const char* what, GLenum e, const std::string& value) {
+    char head[96];
+    std::snprintf(head, sizeof head, "%s 0x%04x:", what, e);
+    lines.push_back(head + value);
+  }
+};
+
+std::string floats(const GLfloat* v, int n) {
+  std::string out;
+  for (int k = 0; k < n; ++k) {
+    char b[48];
+    std::snprintf(b, sizeof b, " %a", double(v[k]));
+    out += b;
+  }
+  return out;
+}
+
+std::string doubles(const GLdouble* v, int n) {
+  std::string out;
+  for (int k = 0; k < n; ++k) {
+    char b[48];
+    std::snprintf(b, sizeof b, " %a", v[k]);
+    out += b;
+  }
+  return out;
+}
+
+// A cap by every query that answers it.
+void ask_cap(Answers& a, const char* what, GLenum cap) {
+  GLboolean b = 7;
+  GLint i = 7;
+  GLfloat f = 7;
+  GLdouble d = 7;
+  GLboolean is = glIsEnabled(cap);
+  glGetBooleanv(cap, &b);
+  glGetIntegerv(cap, &i);
+  glGetFloatv(cap, &f);
+  glGetDoublev(cap, &d);
+  a.add(what, cap,
+        " is=" + std::to_string(is) + " b=" + std::to_string(b) + " i=" + std::to_string(i) +
+            " f=" + floats(&f, 1) + " d=" + doubles(&d, 1));
+}
+
+void ask_current(Answers& a, const char* what, GLenum pname, int n) {
+  GLfloat f[4] = {7, 7, 7, 7};
+  GLdouble d[4] = {7, 7, 7, 7};
+  glGetFloatv(pname, f);
+  glGetDoublev(pname, d);
+  a.add(what, pname, floats(f, n) + " /" + doubles(d, n));
+}
+
+void ask_int(Answers& a, const char* what, GLenum pname, int n = 1) {
+  GLint v[16];
+  for (GLint& x : v) x = 7;
+  glGetIntegerv(pname, v);
+  std::string out;
+  for (int k = 0; k < n; ++k) out += " " + std::to_string(v[k]);
+  a.add(what, pname, out);
+}
+
+const GLenum kQueryCaps[] = {
+    GL_ALPHA_TEST,
+    GL_AUTO_NORMAL,
+    GL_BLEND,
+    GL_CLIP_PLANE0,
+    GL_CLIP_PLANE2,
+    GL_CLIP_PLANE5,
+    GL_COLOR_LOGIC_OP,
+    GL_COLOR_MATERIAL,
+    GL_COLOR_SUM,
+    GL_CULL_FACE,
+    GL_DEPTH_TEST,
+    GL_DITHER,
+    GL_FOG,
+    GL_INDEX_LOGIC_OP,
+    GL_LIGHT0,
+    GL_LIGHT1,
+    GL_LIGHT3,
+    GL_LIGHT7,
+    GL_LIGHTING,
+    GL_LINE_SMOOTH,
+    GL_LINE_STIPPLE,
+    GL_MAP1_COLOR_4,
+    GL_MAP2_VERTEX_4,
+    GL_MULTISAMPLE,
+    GL_NORMALIZE,
+    GL_POINT_SMOOTH,
+    GL_POLYGON_OFFSET_FILL,
+    GL_POLYGON_OFFSET_LINE,
+    GL_POLYGON_OFFSET_POINT,
+    GL_POLYGON_SMOOTH,
+    GL_POLYGON_STIPPLE,
+    GL_RESCALE_NORMAL,
+    GL_SAMPLE_ALPHA_TO_COVERAGE,
+    GL_SAMPLE_ALPHA_TO_ONE,
+    GL_SAMPLE_COVERAGE,
+    GL_SCISSOR_TEST,
+    GL_STENCIL_TEST,
+};
+const GLenum kQueryUnitCaps[] = {GL_TEXTURE_1D,       GL_TEXTURE_2D,    GL_TEXTURE_3D,
+                                 GL_TEXTURE_CUBE_MAP, GL_TEXTURE_GEN_S, GL_TEXTURE_GEN_T,
+                                 GL_TEXTURE_GEN_R,    GL_TEXTURE_GEN_Q};
+const GLenum kQueryClientCaps[] = {
+    GL_VERTEX_ARRAY,    GL_NORMAL_ARRAY,    GL_COLOR_ARRAY,           GL_INDEX_ARRAY,
+    GL_EDGE_FLAG_ARRAY, GL_FOG_COORD_ARRAY, GL_SECONDARY_COLOR_ARRAY, GL_TEXTURE_COORD_ARRAY};
+
+void ask_all(Answers& a, const char* stage) {
+  std::string s(stage);
+  for (GLenum cap : kQueryCaps) ask_cap(a, (s + " cap").c_str(), cap);
+  for (GLenum unit : {GL_TEXTURE0, GL_TEXTURE1}) {
+    glActiveTexture(unit);
+    std::string u = s + " unit" + std::to_string(unit - GL_TEXTURE0);
+    for (GLenum cap : kQueryUnitCaps) ask_cap(a, (u + " cap").c_str(), cap);
+    ask_current(a, (u + " texcoord").c_str(), GL_CURRENT_TEXTURE_COORDS, 4);
+  }
+  glActiveTexture(GL_TEXTURE0);
+  ask_current(a, (s + " color").c_str(), GL_CURRENT_COLOR, 4);
+  ask_current(a, (s + " normal").c_str(), GL_CURRENT_NORMAL, 3);
+  ask_int(a, (s + " active texture").c_str(), GL_ACTIVE_TEXTURE);
+  ask_int(a, (s + " list base").c_str(), GL_LIST_BASE);
+}
+
+void queries_scene(const GlWindow& w, const Options& o) {
+  PFNGLCHROMIUMPARAMETERICRPROC dump = nullptr;
+  if (o.perf_dump) dump = cr_function<PFNGLCHROMIUMPARAMETERICRPROC>("glChromiumParameteriCR");
+  glViewport(0, 0, o.width, o.height);
+  glClear(GL_COLOR_BUFFER_BIT);
+  GLuint lists = glGenLists(6);
+  GLuint texture = 0;
+  glGenTextures(1, &texture);
+  check_gl("creating the queries scene's lists");
+  Answers a;
+  if (dump) dump(GL_PERF_DUMP_COUNTERS_CR, 0);
+
+  // Server-side enables, per-unit ones on two units.
+  ask_all(a, "initial");
+  for (GLenum cap :
+       {GL_DEPTH_TEST, GL_LIGHTING, GL_LIGHT1, GL_CULL_FACE, GL_CLIP_PLANE2, GL_POLYGON_OFFSET_LINE,
+        GL_NORMALIZE, GL_COLOR_MATERIAL, GL_FOG, GL_COLOR_SUM, GL_MAP1_COLOR_4})
+    glEnable(cap);
+  glDisable(GL_DITHER);
+  glDisable(GL_MULTISAMPLE);
+  glEnable(GL_TEXTURE_1D);
+  glEnable(GL_TEXTURE_GEN_S);
+  glActiveTexture(GL_TEXTURE1);
+  glEnable(GL_TEXTURE_2D);
+  glEnable(GL_TEXTURE_GEN_T);
+  glBindTexture(GL_TEXTURE_2D, texture);
+  glActiveTexture(GL_TEXTURE0);
+  // Current values, of every decoded kind.
+  glColor4f(0.25f, 0.5f, 0.75f, 0.125f);
+  glNormal3f(0.1f, 0.2f, 0.3f);
+  glTexCoord2f(0.5f, 0.25f);
+  glMultiTexCoord3d(GL_TEXTURE1, 1.5, 2.5, 3.5);
+  ask_all(a, "set");
+
+  // The attribute stack: nested, and groups other than GL_ENABLE_BIT.
+  glPushAttrib(GL_ENABLE_BIT);
+  glDisable(GL_DEPTH_TEST);
+  glEnable(GL_BLEND);
+  glPushAttrib(GL_COLOR_BUFFER_BIT);
+  glEnable(GL_ALPHA_TEST);
+  glDisable(GL_BLEND);
+  glPopAttrib();
+  ask_cap(a, "after inner pop cap", GL_BLEND);
+  ask_cap(a, "after inner pop cap", GL_ALPHA_TEST);
+  glPopAttrib();
+  glPushAttrib(GL_LIGHTING_BIT | GL_CURRENT_BIT);
+  glDisable(GL_LIGHT1);
+  glEnable(GL_LIGHT3);
+  glColor3ub(51, 102, 204);
+  glTexCoord4i(1, 2, 3, 4);
+  ask_current(a, "pushed color", GL_CURRENT_COLOR, 4);
+  glPopAttrib();
+  glPushAttrib(GL_TEXTURE_BIT);
+  glActiveTexture(GL_TEXTURE1);
+  glDisable(GL_TEXTURE_2D);
+  glPopAttrib();
+  ask_all(a, "popped");
+
+  // Display lists: compiled (nothing changes until called), nested, with their own
+  // attribute pushes and texture units; compile-and-execute; glCallLists through glListBase.
+  glNewList(lists, GL_COMPILE);
+  glEnable(GL_STENCIL_TEST);
+  glColor3ub(51, 102, 204);
+  glNormal3d(0.0, 1.0, 0.0);
+  glBegin(GL_TRIANGLES);
+  glVertex2f(-0.5f, -0.5f);
+  glVertex2f(0.5f, -0.5f);
+  glVertex2f(0.0f, 0.5f);
+  glEnd();
+  glEndList();
+  glNewList(lists + 1, GL_COMPILE);
+  glCallList(lists);
+  glDisable(GL_CULL_FACE);
+  glPushAttrib(GL_ENABLE_BIT);
+  glEnable(GL_SCISSOR_TEST);
+  glPopAttrib();
+  glActiveTexture(GL_TEXTURE1);
+  glMultiTexCoord2f(GL_TEXTURE1, 0.125f, 0.375f);
+  glEnable(GL_TEXTURE_3D);
+  glActiveTexture(GL_TEXTURE0);
+  glEndList();
+  ask_all(a, "compiled");
+  glCallList(lists + 1);
+  ask_all(a, "called");
+  glNewList(lists + 2, GL_COMPILE_AND_EXECUTE);
+  glEnable(GL_LINE_STIPPLE);
+  glTexCoord1s(7);
+  glEndList();
+  glNewList(lists + 3, GL_COMPILE);
+  glDisable(GL_STENCIL_TEST);
+  glEndList();
+  glNewList(lists + 4, GL_COMPILE);
+  glColor4d(0.125, 0.25, 0.375, 0.5);
+  glListBase(lists + 5);
+  glEndList();
+  static const GLubyte kOffsets[2] = {0, 1};
+  glListBase(lists + 3);
+  glCallLists(2, GL_UNSIGNED_BYTE, kOffsets);
+  ask_all(a, "call lists");
+  glListBase(0);
+
+  // Client state (answered from the program's side in every case) and pixel store.
+  glEnableClientState(GL_VERTEX_ARRAY);
+  glEnableClientState(GL_COLOR_ARRAY);
+  glClientActiveTexture(GL_TEXTURE1);
+  glEnableClientState(GL_TEXTURE_COORD_ARRAY);
+  glClientActiveTexture(GL_TEXTURE0);
+  glPushClientAttrib(GL_CLIENT_VERTEX_ARRAY_BIT);
+  glDisableClientState(GL_VERTEX_ARRAY);
+  glEnableClientState(GL_NORMAL_ARRAY);
+  glPopClientAttrib();
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 2);
+  glPixelStorei(GL_PACK_ROW_LENGTH, 17);
+  for (GLenum unit : {GL_TEXTURE0, GL_TEXTURE1}) {
+    glClientActiveTexture(unit);
+    std::string u = "client unit" + std::to_string(unit - GL_TEXTURE0) + " cap";
+    for (GLenum cap : kQueryClientCaps) ask_cap(a, u.c_str(), cap);
+    ask_int(a, "client active texture", GL_CLIENT_ACTIVE_TEXTURE);
+  }
+  glClientActiveTexture(GL_TEXTURE0);
+  ask_int(a, "pixel store", GL_UNPACK_ALIGNMENT);
+  ask_int(a, "pixel store", GL_PACK_ROW_LENGTH);
+  glDisableClientState(GL_VERTEX_ARRAY);
+  glDisableClientState(GL_COLOR_ARRAY);
+  glClientActiveTexture(GL_TEXTURE1);
+  glDisableClientState(GL_TEXTURE_COORD_ARRAY);
+  glClientActiveTexture(GL_TEXTURE0);
+  // What was already answered on the program's side.
+  glScissor(3, 4, 50, 60);
+  ask_int(a, "viewport", GL_VIEWPORT, 4);
+  ask_int(a, "scissor", GL_SCISSOR_BOX, 4);
+  glMatrixMode(GL_PROJECTION);
+  ask_int(a, "matrix mode", GL_MATRIX_MODE);
+  glMatrixMode(GL_MODELVIEW);
+  glActiveTexture(GL_TEXTURE1);
+  ask_int(a, "binding", GL_TEXTURE_BINDING_2D);
+  glActiveTexture(GL_TEXTURE0);
+  ask_int(a, "binding", GL_TEXTURE_BINDING_2D);
+  if (dump) dump(GL_PERF_DUMP_COUNTERS_CR, 0);
+
+  // What is not known on the program's side: a colour of a type not decoded there, integer
+  // forms of current values, state that is not followed, lists through GL_FLOAT names.
+  glColor4s(100, 200, 300, 32767);
+  ask_current(a, "asked color", GL_CURRENT_COLOR, 4);
+  ask_int(a, "asked color", GL_CURRENT_COLOR, 4);
+  ask_int(a, "asked depth func", GL_DEPTH_FUNC);
+  static const GLfloat kFloatNames[1] = {0.0f};
+  glListBase(lists);
+  glCallLists(1, GL_FLOAT, kFloatNames);
+  glListBase(0);
+  ask_cap(a, "asked cap", GL_STENCIL_TEST);
+  ask_int(a, "asked list base", GL_LIST_BASE);
+  if (dump) dump(GL_PERF_DUMP_COUNTERS_CR, 0);
+  check_gl("the queries");
+
+  for (const std::string& l : a.lines) std::printf("%s\n", l.c_str());
+  std::printf("tessera-testdraw: queries scene, %zu answers\n", a.lines.size());
+  std::fflush(stdout);
+  glDisable(GL_SCISSOR_TEST);
+  glClear(GL_COLOR_BUFFER_BIT);
+  glXSwapBuffers(w.dpy, w.drawable);
+  glDeleteLists(lists, 6);
+  glDeleteTextures(1, &texture);
+  check_gl("the end of the queries scene");
+}
+
 uint32_t fnv1a(const std::vector<uint8_t>& data) {
   uint32_t h = 2166136261u;
   for (uint8_t b : data) h = (h ^ b) * 16777619u;
@@ -727,6 +1033,11 @@ int main(int argc, char** argv) {
   GlWindow w = open_window(o);
   if (o.perf) {
     perf_scene(w, o);
+    close_window(w);
+    return 0;
+  }
+  if (o.queries) {
+    queries_scene(w, o);
     close_window(w);
     return 0;
   }

@@ -1,0 +1,168 @@
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "known_state.h"
+#include "tiles.h"
+
+namespace tessera::tilesort {
+namespace {
+
+Layout parse(const std::string& tiles, int servers) {
+  Layout l;
+  std::string error;
+  EXPECT_TRUE(l.parse(tiles, "", servers, &error)) << error;
+  return l;
+}
+
+TEST(BarrierCount, ScalesByTheTilesOfTheSameServer) {
+  // Server 0 shows the top-left and the bottom-right tile: two connections there.
+  Layout l = parse("0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/0:128,128,128,128", 3);
+  EXPECT_EQ(l.barrier_count(0, 3), 6u);
+  EXPECT_EQ(l.barrier_count(1, 3), 3u);
+  EXPECT_EQ(l.barrier_count(2, 3), 3u);
+  EXPECT_EQ(l.barrier_count(3, 3), 6u);
+  // 0 means every client connected: it stays so.
+  EXPECT_EQ(l.barrier_count(0, 0), 0u);
+  EXPECT_EQ(l.barrier_count(3, 0), 0u);
+}
+
+TEST(BarrierCount, GridOnFewerServers) {
+  // grid:3x2 on two servers: tiles go to servers 0, 1, 0, 1, 0, 1.
+  Layout l = parse("grid:3x2", 2);
+  l.fit(300, 200);
+  ASSERT_EQ(l.tile_count(), 6u);
+  for (std::size_t t = 0; t < 6; ++t) EXPECT_EQ(l.barrier_count(t, 2), 6u) << t;
+  Layout one = parse("0:0,0,64,64", 1);
+  EXPECT_EQ(one.barrier_count(0, 5), 5u);
+}
+
+TEST(BarrierCount, SaturatesInsteadOfWrapping) {
+  Layout l = parse("0:0,0,10,10/0:10,0,10,10", 1);
+  EXPECT_EQ(l.barrier_count(0, 0xffffffffu), 0xffffffffu);
+}
+
+constexpr GLenum kDepthTest = 0x0B71, kBlend = 0x0BE2, kDither = 0x0BD0, kLighting = 0x0B50,
+                 kLight1 = 0x4001, kTexture2D = 0x0DE1, kTexGenS = 0x0C60, kScissor = 0x0C11;
+constexpr GLbitfield kEnableBit = 0x2000, kColorBit = 0x4000, kLightingBit = 0x40,
+                     kTextureBit = 0x40000, kCurrentBit = 0x1, kClientVertexArrayBit = 0x2;
+
+TEST(KnownState, StartsAtGLsDefaults) {
+  KnownState k;
+  EXPECT_EQ(k.enabled(kDepthTest, 0), false);
+  EXPECT_EQ(k.enabled(kDither, 0), true);
+  EXPECT_EQ(k.enabled(0x809D, 0), true);  // GL_MULTISAMPLE
+  EXPECT_EQ(k.enabled(kTexture2D, 3), false);
+  EXPECT_EQ(k.client_enabled(0x8074), false);  // GL_VERTEX_ARRAY
+  float v[4];
+  int n = 0;
+  ASSERT_TRUE(k.current(0x0B00, 0, v, &n));
+  EXPECT_EQ(n, 4);
+  EXPECT_EQ(v[0], 1.0f);
+  ASSERT_TRUE(k.current(0x0B02, 0, v, &n));
+  EXPECT_EQ(n, 3);
+  EXPECT_EQ(v[2], 1.0f);
+  ASSERT_TRUE(k.current(0x0B03, 5, v, &n));
+  EXPECT_EQ(v[3], 1.0f);
+  // Caps that are not followed are never answered.
+  EXPECT_FALSE(KnownState::followed(0x8DB9));  // GL_FRAMEBUFFER_SRGB
+  EXPECT_EQ(k.enabled(0x8DB9, 0), std::nullopt);
+}
+
+TEST(KnownState, PerUnitCapsFollowTheUnit) {
+  KnownState k;
+  k.enable(kTexture2D, true, 1);
+  EXPECT_EQ(k.enabled(kTexture2D, 0), false);
+  EXPECT_EQ(k.enabled(kTexture2D, 1), true);
+  // A unit beyond those followed: no unit's value is kept.
+  k.enable(kTexture2D, true, 9);
+  EXPECT_EQ(k.enabled(kTexture2D, 1), std::nullopt);
+  EXPECT_EQ(k.enabled(kTexture2D, 0), std::nullopt);
+  EXPECT_EQ(k.enabled(kTexGenS, 0), false);
+}
+
+TEST(KnownState, RestoreTakesOnlyTheSavedGroups) {
+  KnownState k;
+  k.enable(kBlend, true, 0);
+  k.enable(kLight1, true, 0);
+  KnownState saved = k;
+  k.enable(kBlend, false, 0);
+  k.enable(kLight1, false, 0);
+  k.enable(kDepthTest, true, 0);
+  // GL_COLOR_BUFFER_BIT saves GL_BLEND, not GL_LIGHT1 or GL_DEPTH_TEST.
+  KnownState c = k;
+  c.restore(saved, kColorBit);
+  EXPECT_EQ(c.enabled(kBlend, 0), true);
+  EXPECT_EQ(c.enabled(kLight1, 0), false);
+  EXPECT_EQ(c.enabled(kDepthTest, 0), true);
+  KnownState l = k;
+  l.restore(saved, kLightingBit);
+  EXPECT_EQ(l.enabled(kLight1, 0), true);
+  EXPECT_EQ(l.enabled(kBlend, 0), false);
+  KnownState e = k;
+  e.restore(saved, kEnableBit);
+  EXPECT_EQ(e.enabled(kBlend, 0), true);
+  EXPECT_EQ(e.enabled(kLight1, 0), true);
+  EXPECT_EQ(e.enabled(kDepthTest, 0), false);
+}
+
+TEST(KnownState, TextureBitRestoresEveryUnit) {
+  KnownState k;
+  k.enable(kTexture2D, true, 1);
+  KnownState saved = k;
+  k.enable(kTexture2D, false, 1);
+  k.enable(kTexGenS, true, 0);
+  k.restore(saved, kTextureBit);
+  EXPECT_EQ(k.enabled(kTexture2D, 1), true);
+  EXPECT_EQ(k.enabled(kTexGenS, 0), false);
+}
+
+TEST(KnownState, CurrentValuesAndTheirStack) {
+  KnownState k;
+  const float red[4] = {1, 0, 0, 0.5f};
+  k.set_color(red);
+  const float tc[4] = {0.5f, 0.25f, 0, 1};
+  k.set_texcoord(1, tc);
+  KnownState saved = k;
+  k.forget_current();
+  float v[4];
+  int n = 0;
+  EXPECT_FALSE(k.current(0x0B00, 0, v, &n));
+  EXPECT_FALSE(k.current(0x0B03, 1, v, &n));
+  KnownState not_current = k;
+  not_current.restore(saved, kEnableBit);
+  EXPECT_FALSE(not_current.current(0x0B00, 0, v, &n));
+  k.restore(saved, kCurrentBit);
+  ASSERT_TRUE(k.current(0x0B00, 0, v, &n));
+  EXPECT_EQ(v[3], 0.5f);
+  ASSERT_TRUE(k.current(0x0B03, 1, v, &n));
+  EXPECT_EQ(v[1], 0.25f);
+  // A unit not followed forgets every unit's coordinates.
+  k.set_texcoord(12, tc);
+  EXPECT_FALSE(k.current(0x0B03, 0, v, &n));
+}
+
+TEST(KnownState, ClientArraysPerClientUnit) {
+  constexpr GLenum kTexCoordArray = 0x8078, kColorArray = 0x8076;
+  KnownState k;
+  k.set_client_active(1);
+  k.client_enable(kTexCoordArray, true);
+  k.client_enable(kColorArray, true);
+  EXPECT_EQ(k.client_enabled(kTexCoordArray), true);
+  KnownState saved = k;
+  k.set_client_active(0);
+  EXPECT_EQ(k.client_enabled(kTexCoordArray), false);
+  k.client_enable(kColorArray, false);
+  k.restore_client(saved, kClientVertexArrayBit);
+  EXPECT_EQ(k.client_active(), 1u);
+  EXPECT_EQ(k.client_enabled(kColorArray), true);
+  k.forget_client();
+  EXPECT_EQ(k.client_enabled(kColorArray), std::nullopt);
+  EXPECT_EQ(k.enabled(kScissor, 0), false);  // server-side caps are apart
+  k.forget_enables();
+  EXPECT_EQ(k.enabled(kScissor, 0), std::nullopt);
+  EXPECT_EQ(k.enabled(kLighting, 0), std::nullopt);
+}
+
+}  // namespace
+}  // namespace tessera::tilesort

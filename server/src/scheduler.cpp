@@ -282,7 +282,7 @@ GLuint Scheduler::attach_window(Stream& s, const std::string& key, GLuint id_if_
     } else {
       id = k->second;
       Window& w = windows_[id];
-      // It joins from the next frame on.
+      // It takes part from the frame in progress: the next swap waits for its swap too.
       w.swaps.try_emplace(&s, w.done);
     }
   }

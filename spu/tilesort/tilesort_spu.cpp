@@ -19,6 +19,7 @@
 #include "bounds.h"
 #include "client_arrays.h"
 #include "client_side.h"
+#include "frag_coord.h"
 #include "glx_frontend.h"
 #include "known_state.h"
 #include "pack_functions.h"
@@ -182,6 +183,7 @@ class TilesortSpu : public Spu,
     install_state();
     install_geometry();
     install_objects();
+    install_shaders();
     install_pixels();
     install_frames();
     // Last: what the slots above do stays, and the state is forgotten after them.
@@ -394,6 +396,7 @@ class TilesortSpu : public Spu,
         packer::pack_glScissor(p, sc[0], sc[1], sc[2], sc[3]);
       });
     }
+    emit_frag_coord_offsets();
   }
 
   void window_pos(double x, double y, double z) {
@@ -1000,6 +1003,7 @@ class TilesortSpu : public Spu,
     t.glUseProgram = {[](void* s, GLuint p) {
                         if (!self(s)->recording_) self(s)->cs().program = p;
                         self(s)->next_.glUseProgram(p);
+                        self(s)->emit_frag_coord_offsets();
                       },
                       this};
     t.glUseProgramObjectARB = {[](void* s, GLhandleARB p) {
@@ -1934,6 +1938,133 @@ class TilesortSpu : public Spu,
     return 1;
   }
 
+  // ---- shaders that read gl_FragCoord ----
+  // A fragment shader's gl_FragCoord is in the server window's coordinates; rewritten
+  // (frag_coord.h), it reads the program's. After a program with such a shader is linked,
+  // server 0 is asked once where the offset uniform is; whenever that program is made
+  // current, or the framebuffer or the tiles change under it, each server gets its value.
+  // Not followed: the ARB_shader_objects entry points, glUseProgram compiled into a list,
+  // and glProgramUniform-style separate programs.
+  void install_shaders() {
+    DispatchTable& t = table;
+    t.glCreateShader = {[](void* s, GLenum type) -> GLuint {
+                          GLuint n = self(s)->next_.glCreateShader(type);
+                          if (n) self(s)->shader_types_[n] = type;
+                          return n;
+                        },
+                        this};
+    t.glShaderSource = {
+        [](void* s, GLuint shader, GLsizei count, const GLchar* const* strings,
+           const GLint* lengths) { self(s)->shader_source(shader, count, strings, lengths); },
+        this};
+    t.glAttachShader = {[](void* s, GLuint program, GLuint shader) {
+                          self(s)->program_shaders_[program].insert(shader);
+                          self(s)->next_.glAttachShader(program, shader);
+                        },
+                        this};
+    t.glDetachShader = {[](void* s, GLuint program, GLuint shader) {
+                          self(s)->program_shaders_[program].erase(shader);
+                          self(s)->next_.glDetachShader(program, shader);
+                        },
+                        this};
+    t.glLinkProgram = {[](void* s, GLuint program) { self(s)->link_program(program); }, this};
+    t.glDeleteProgram = {[](void* s, GLuint program) {
+                           self(s)->program_shaders_.erase(program);
+                           self(s)->frag_coord_programs_.erase(program);
+                           self(s)->next_.glDeleteProgram(program);
+                         },
+                         this};
+    t.glDeleteShader = {[](void* s, GLuint shader) {
+                          self(s)->shader_types_.erase(shader);
+                          self(s)->frag_coord_shaders_.erase(shader);
+                          self(s)->next_.glDeleteShader(shader);
+                        },
+                        this};
+    // The program sees its own source (glmark2 checks its length).
+    t.glGetShaderiv = {[](void* s, GLuint shader, GLenum pname, GLint* v) {
+                         auto it = self(s)->frag_coord_shaders_.find(shader);
+                         if (it != self(s)->frag_coord_shaders_.end() && v &&
+                             pname == 0x8B88 /* GL_SHADER_SOURCE_LENGTH */) {
+                           *v = GLint(it->second.size() + 1);
+                           return;
+                         }
+                         self(s)->next_.glGetShaderiv(shader, pname, v);
+                       },
+                       this};
+    t.glGetShaderSource = {[](void* s, GLuint shader, GLsizei size, GLsizei* length, GLchar* out) {
+                             auto it = self(s)->frag_coord_shaders_.find(shader);
+                             if (it == self(s)->frag_coord_shaders_.end() || size < 0) {
+                               self(s)->next_.glGetShaderSource(shader, size, length, out);
+                               return;
+                             }
+                             const std::string& src = it->second;
+                             GLsizei n =
+                                 size > 0 ? std::min<GLsizei>(GLsizei(src.size()), size - 1) : 0;
+                             if (out && size > 0) {
+                               std::memcpy(out, src.data(), std::size_t(n));
+                               out[n] = 0;
+                             }
+                             if (length) *length = n;
+                           },
+                           this};
+  }
+
+  void shader_source(GLuint shader, GLsizei count, const GLchar* const* strings,
+                     const GLint* lengths) {
+    auto type = shader_types_.find(shader);
+    std::string joined, rewritten;
+    if (type != shader_types_.end() && type->second == 0x8B30 /* GL_FRAGMENT_SHADER */ && strings &&
+        count > 0) {
+      for (GLsizei i = 0; i < count; ++i) {
+        if (!strings[i]) continue;
+        if (lengths && lengths[i] >= 0)
+          joined.append(strings[i], static_cast<std::size_t>(lengths[i]));
+        else
+          joined.append(strings[i]);
+      }
+    }
+    if (!joined.empty() && rewrite_frag_coord(joined, &rewritten)) {
+      frag_coord_shaders_[shader] = joined;
+      const GLchar* one = rewritten.c_str();
+      next_.glShaderSource(shader, 1, &one, nullptr);
+      return;
+    }
+    frag_coord_shaders_.erase(shader);
+    next_.glShaderSource(shader, count, strings, lengths);
+  }
+
+  void link_program(GLuint program) {
+    next_.glLinkProgram(program);
+    frag_coord_programs_.erase(program);
+    auto it = program_shaders_.find(program);
+    bool rewritten = false;
+    if (it != program_shaders_.end())
+      for (GLuint sh : it->second) rewritten = rewritten || frag_coord_shaders_.count(sh);
+    if (!rewritten) return;
+    // One round trip a link; every server runs the same Mesa on the same source, so the
+    // location is the same everywhere.
+    GLint loc = table.glGetUniformLocation(program, kFragCoordUniform);
+    if (loc >= 0) frag_coord_programs_[program] = loc;
+    // Linking resets the program's uniforms.
+    if (cur_ && cur_->program == program) emit_frag_coord_offsets();
+  }
+
+  void emit_frag_coord_offsets() {
+    if (recording_ || !cur_) return;
+    auto it = frag_coord_programs_.find(cur_->program);
+    if (it == frag_coord_programs_.end()) return;
+    GLint loc = it->second;
+    flush_state();
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      const Tile& t = layout_.tiles()[s];
+      bool fbo = cur_->draw_fbo != 0;
+      GLfloat ox = fbo ? 0 : GLfloat(t.gl.x), oy = fbo ? 0 : GLfloat(t.gl.y);
+      GLfloat kx = fbo ? 1 : GLfloat(1 / scale_x()), ky = fbo ? 1 : GLfloat(1 / scale_y());
+      emit_to(int(s), Traffic::kState,
+              [&](packer::Packer& p) { packer::pack_glUniform4f(p, loc, ox, oy, kx, ky); });
+    }
+  }
+
   // ---- display lists ----
   void new_list(GLuint list, GLenum mode) {
     if (recording_) {
@@ -2571,6 +2702,13 @@ class TilesortSpu : public Spu,
   Stripper stripper_;
   ForgetWrapper forgets_;
   std::map<GLenum, GLint> limits_;
+
+  // Fragment shaders rewritten for gl_FragCoord (frag_coord.h), and the programs linked with
+  // them: where their offset uniform is.
+  std::map<GLuint, GLenum> shader_types_;
+  std::map<GLuint, std::string> frag_coord_shaders_;  // what the program gave, to give back
+  std::map<GLuint, std::set<GLuint>> program_shaders_;
+  std::map<GLuint, GLint> frag_coord_programs_;
 
   std::uint64_t request_id_ = 0;
   int sync_server_ = 0;

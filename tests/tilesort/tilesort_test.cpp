@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "frag_coord.h"
 #include "known_state.h"
 #include "tiles.h"
 
@@ -162,6 +163,40 @@ TEST(KnownState, ClientArraysPerClientUnit) {
   k.forget_enables();
   EXPECT_EQ(k.enabled(kScissor, 0), std::nullopt);
   EXPECT_EQ(k.enabled(kLighting, 0), std::nullopt);
+}
+
+TEST(FragCoord, UsesBecomeTheProgramsWindowCoordinatesAfterTheDirectives) {
+  std::string out;
+  const std::string src =
+      "#version 120\n#extension GL_ARB_foo : enable\n"
+      "void main() { gl_FragColor = vec4(gl_FragCoord.x / 8.0, gl_FragCoord.y, 0, 1); }\n";
+  ASSERT_TRUE(rewrite_frag_coord(src, &out));
+  const std::string use =
+      "vec4((gl_FragCoord.xy + tessera_FragCoordOffset.xy) * tessera_FragCoordOffset.zw, "
+      "gl_FragCoord.zw)";
+  EXPECT_EQ(out,
+            "#version 120\n#extension GL_ARB_foo : enable\n"
+            "uniform vec4 tessera_FragCoordOffset;\n"
+            "void main() { gl_FragColor = vec4(" +
+                use + ".x / 8.0, " + use + ".y, 0, 1); }\n");
+}
+
+TEST(FragCoord, ShadersWithoutItOrThatRedeclareItAreLeftAlone) {
+  std::string out = "unchanged";
+  EXPECT_FALSE(rewrite_frag_coord("void main() { gl_FragColor = vec4(1); }", &out));
+  EXPECT_FALSE(rewrite_frag_coord("// gl_FragCoord in a comment\nvoid main() {}", &out));
+  EXPECT_FALSE(rewrite_frag_coord("void main() { float my_gl_FragCoordX = 1.0; }", &out));
+  EXPECT_FALSE(
+      rewrite_frag_coord("#version 150\nlayout(origin_upper_left) in vec4 gl_FragCoord;\n"
+                         "out vec4 c; void main() { c = gl_FragCoord; }",
+                         &out));
+  EXPECT_EQ(out, "unchanged");
+  ASSERT_TRUE(
+      rewrite_frag_coord("#version 300 es\nout vec4 c; void main() { c = gl_FragCoord; }", &out));
+  EXPECT_NE(out.find("\nuniform highp vec4 tessera_FragCoordOffset;\n"), std::string::npos);
+  // No #version: the declaration goes first.
+  ASSERT_TRUE(rewrite_frag_coord("void main() { gl_FragColor = gl_FragCoord; }", &out));
+  EXPECT_EQ(out.rfind("uniform vec4 tessera_FragCoordOffset;\n", 0), 0u);
 }
 
 }  // namespace

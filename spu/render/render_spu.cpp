@@ -15,6 +15,7 @@
 #include <unordered_map>
 
 #include "backend.h"
+#include "color_index_clip.h"
 #include "tessera/log.h"
 
 namespace tessera::render {
@@ -99,6 +100,10 @@ class RenderSpuImpl final : public RenderSpu {
     t.glGetIntegerv = {&get<GLint, &DispatchTable::glGetIntegerv>, this};
     t.glGetFloatv = {&get<GLfloat, &DispatchTable::glGetFloatv>, this};
     t.glGetDoublev = {&get<GLdouble, &DispatchTable::glGetDoublev>, this};
+    t.glDrawPixels = {[](void* s, GLsizei w, GLsizei h, GLenum format, GLenum type, const void* p) {
+                        self(s)->draw_pixels_here(w, h, format, type, p);
+                      },
+                      this};
   }
 
   ~RenderSpuImpl() override {
@@ -153,6 +158,19 @@ class RenderSpuImpl final : public RenderSpu {
   };
 
   static RenderSpuImpl* self(void* s) { return static_cast<RenderSpuImpl*>(s); }
+
+  void draw_pixels_here(GLsizei w, GLsizei h, GLenum format, GLenum type, const void* p) {
+    int ww = 0, wh = 0;
+    {
+      std::lock_guard lock(mu_);
+      auto cur = current_.find(std::this_thread::get_id());
+      if (cur != current_.end() && cur->second.draw) {
+        ww = cur->second.draw->impl->width;
+        wh = cur->second.draw->impl->height;
+      }
+    }
+    draw_pixels(inner_, ww, wh, w, h, format, type, p);
+  }
 
   template <class T, auto Member>
   static void get(void* s, GLenum pname, T* out) {

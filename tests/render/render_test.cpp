@@ -202,6 +202,52 @@ TEST_P(Render, SmoothShadedTriangle) {
   EXPECT_EQ(t.glGetError(), 0u);
 }
 
+// A colour-index image the window clips on either side, as on a wall's tiles: Mesa's own
+// clipping of such images shifts or garbles them; the render SPU clips them itself.
+TEST_P(Render, ClippedColourIndexImagesLandWhereTheyBelong) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 40, 20);
+  t.glViewport(0, 0, 40, 20);
+  clear(t, 0, 0, 0);
+  const float red[2] = {1, 0}, zero[2] = {0, 0}, blue[2] = {0, 1}, one[2] = {1, 1};
+  t.glPixelMapfv(0x0C72 /* I_TO_R */, 2, red);
+  t.glPixelMapfv(0x0C73 /* I_TO_G */, 2, zero);
+  t.glPixelMapfv(0x0C74 /* I_TO_B */, 2, blue);
+  t.glPixelMapfv(0x0C75 /* I_TO_A */, 2, one);
+  t.glPixelTransferi(0x0D10 /* MAP_COLOR */, 1);
+  t.glPixelStorei(0x0CF5 /* UNPACK_ALIGNMENT */, 1);
+  // 32x4, columns 0..15 index 0 (red), 16..31 index 1 (blue); as bits and as bytes.
+  std::vector<unsigned char> bits(4 * 4), bytes(32 * 4);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) bits[std::size_t(r * 4 + c)] = c >= 2 ? 0xFF : 0;
+    for (int c = 0; c < 32; ++c) bytes[std::size_t(r * 32 + c)] = c >= 16;
+  }
+  // Left of the window: its columns 10..31 land at 0..21.
+  t.glWindowPos2i(-10, 2);
+  t.glDrawPixels(32, 4, 0x1900 /* COLOR_INDEX */, 0x1A00 /* BITMAP */, bits.data());
+  // Off the right edge: columns 0..9 land at 30..39.
+  t.glWindowPos2i(30, 10);
+  t.glDrawPixels(32, 4, 0x1900, 0x1401 /* UNSIGNED_BYTE */, bytes.data());
+  t.glPixelTransferi(0x0D10, 0);
+  const Rgba kRed{255, 0, 0, 255}, kBlue{0, 0, 255, 255}, kBlack{0, 0, 0, 255};
+  EXPECT_TRUE(near(pixel(t, 0, 3), kRed, 0));
+  EXPECT_TRUE(near(pixel(t, 5, 3), kRed, 0));
+  EXPECT_TRUE(near(pixel(t, 6, 3), kBlue, 0));
+  EXPECT_TRUE(near(pixel(t, 21, 3), kBlue, 0));
+  EXPECT_TRUE(near(pixel(t, 22, 3), kBlack, 0));
+  EXPECT_TRUE(near(pixel(t, 29, 11), kBlack, 0));
+  EXPECT_TRUE(near(pixel(t, 30, 11), kRed, 0));
+  EXPECT_TRUE(near(pixel(t, 39, 11), kRed, 0));
+  // The raster position is where the program put it.
+  float pos[4] = {};
+  t.glGetFloatv(0x0B07 /* CURRENT_RASTER_POSITION */, pos);
+  EXPECT_EQ(pos[0], 30);
+  EXPECT_EQ(pos[1], 10);
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
 TEST_P(Render, SwapWritesThePngOfWhatWasDrawn) {
   std::string dir = temp_dir("swap");
   auto chain = load({{"frame_dir", dir}});

@@ -39,10 +39,23 @@ struct Retained {
 // calls, which textures it binds, and the changes of the state answered locally (in order
 // with the matrix operations: glPopAttrib may restore the matrix mode).
 struct ListItem {
-  enum Kind { kBox, kUnknown, kLoad, kMult, kPush, kPop, kMode, kCall, kState } kind;
+  enum Kind {
+    kBox,
+    kUnknown,
+    kLoad,
+    kMult,
+    kPush,
+    kPop,
+    kMode,
+    kCall,
+    kState,
+    kViewport,
+    kScissor
+  } kind;
   Box box;
   Mat4 matrix{};
-  unsigned int value = 0;  // kMode: the GL matrix mode; kCall: the list; kState: index in ops
+  unsigned int value = 0;      // kMode: the GL matrix mode; kCall: the list; kState: index in ops
+  int rect[4] = {0, 0, 0, 0};  // kViewport, kScissor: in the program's window coordinates
 };
 
 struct ListRecord {
@@ -54,6 +67,9 @@ struct ListRecord {
   std::set<unsigned int> textures;
   std::set<unsigned int> lists;
   bool calls_many = false;  // it uses glCallLists: which lists is not known here
+  // It sets the viewport or scissor box: its glViewport/glScissor are in the program's
+  // window coordinates and are rewritten for each server as the list is sent.
+  bool window_rects = false;
 };
 
 }  // namespace tessera::tilesort

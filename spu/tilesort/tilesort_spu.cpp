@@ -165,6 +165,8 @@ class TilesortSpu : public Spu,
         buf_have_(links_.size()),
         list_have_(links_.size()),
         stripped_have_(links_.size()),
+        list_rects_key_(links_.size()),
+        stripped_rects_key_(links_.size()),
         pending_finish_(links_.size()) {
     PackTarget::packer_ = &packer_;
     grid_ = options_.bucket == "uniform_grid";
@@ -397,6 +399,55 @@ class TilesortSpu : public Spu,
       });
     }
     emit_frag_coord_offsets();
+  }
+
+  void window_rect(bool scissor, GLint x, GLint y, GLsizei w, GLsizei h) {
+    if (recording_) {
+      // Into the list as the program gave it; ensure_list offsets it for each server. The
+      // state changes when the list runs (list_bounds), not now.
+      ListItem item{scissor ? ListItem::kScissor : ListItem::kViewport, {}, {}, 0};
+      GLint r[4] = {x, y, w, h};
+      std::memcpy(item.rect, r, sizeof r);
+      cur_list_->items.push_back(item);
+      cur_list_->window_rects = true;
+      if (scissor)
+        packer::pack_glScissor(packer_, x, y, w, h);
+      else
+        packer::pack_glViewport(packer_, x, y, w, h);
+      return;
+    }
+    GLint v[4] = {x, y, w, h};
+    std::memcpy(scissor ? cs().scissor : cs().viewport, v, sizeof v);
+    emit_viewports();
+  }
+
+  // What a list's rewritten glViewport/glScissor depend on: a list sent with another key is
+  // sent again.
+  std::uint64_t window_rects_key() const {
+    return (cur_->draw_fbo ? 1u : 0u) | std::uint64_t(std::uint32_t(app_w_) & 0xFFFFFFu) << 1 |
+           std::uint64_t(std::uint32_t(app_h_) & 0xFFFFFFu) << 25;
+  }
+
+  // `body` with every glViewport and glScissor put in server `s`'s window coordinates.
+  std::vector<std::byte> rects_for_server(int s, const std::vector<std::byte>& body) const {
+    static const std::uint32_t viewport = kCommands[find_command("glViewport")].opcode,
+                               scissor = kCommands[find_command("glScissor")].opcode;
+    std::vector<std::byte> out = body;
+    std::size_t at = 0;
+    while (at + 8 <= out.size()) {
+      std::uint32_t opcode, len;
+      std::memcpy(&opcode, out.data() + at, 4);
+      std::memcpy(&len, out.data() + at + 4, 4);
+      if (len < 8 || at + len > out.size()) break;  // our own encoding: cannot happen
+      if ((opcode == viewport || opcode == scissor) && len >= 8 + 16) {
+        GLint in[4], tiled[4];
+        std::memcpy(in, out.data() + at + 8, sizeof in);
+        to_tile(s, in, tiled);
+        std::memcpy(out.data() + at + 8, tiled, sizeof tiled);
+      }
+      at += len;
+    }
+    return out;
   }
 
   void window_pos(double x, double y, double z) {
@@ -911,17 +962,11 @@ class TilesortSpu : public Spu,
                      },
                      this};
     t.glViewport = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h) {
-                      ContextState& c = self(s)->cs();
-                      GLint v[4] = {x, y, w, h};
-                      std::memcpy(c.viewport, v, sizeof v);
-                      self(s)->emit_viewports();
+                      self(s)->window_rect(false, x, y, w, h);
                     },
                     this};
     t.glScissor = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h) {
-                     ContextState& c = self(s)->cs();
-                     GLint v[4] = {x, y, w, h};
-                     std::memcpy(c.scissor, v, sizeof v);
-                     self(s)->emit_viewports();
+                     self(s)->window_rect(true, x, y, w, h);
                    },
                    this};
     t.glGetIntegerv = {[](void* s, GLenum pname, GLint* v) {
@@ -2118,6 +2163,12 @@ class TilesortSpu : public Spu,
         case ListItem::kState:
           if (item.value < r.ops.size()) apply_state(r.ops[item.value]);
           break;
+        case ListItem::kViewport:
+          std::memcpy(cur_->viewport, item.rect, sizeof item.rect);
+          break;
+        case ListItem::kScissor:
+          std::memcpy(cur_->scissor, item.rect, sizeof item.rect);
+          break;
         default:
           apply_matrix_op(cur_->matrices, item.kind, item.matrix, item.value);
       }
@@ -2130,16 +2181,22 @@ class TilesortSpu : public Spu,
     if (it == lists_.end() || depth > 64) return;
     ListRecord& r = it->second;
     auto& have = full ? list_have_[std::size_t(s)] : stripped_have_[std::size_t(s)];
-    if (have[list] == r.version) return;
-    have[list] = r.version;
+    auto& keys = full ? list_rects_key_[std::size_t(s)] : stripped_rects_key_[std::size_t(s)];
     for (GLuint child : r.lists) ensure_list(s, child, full, depth + 1);
+    std::uint64_t key = r.window_rects ? window_rects_key() : 0;
+    if (have[list] == r.version && (!r.window_rects || keys[list] == key)) return;
+    have[list] = r.version;
+    keys[list] = key;
     if (full)
       for (GLuint tex : r.textures) ensure_texture(s, tex);
     GLuint name = full ? list : stripped_name(list);
     const std::vector<std::byte>& body = full ? r.body : r.stripped;
     Traffic t = full ? Traffic::kList : Traffic::kState;
     emit_to(s, t, [&](packer::Packer& p) { packer::pack_glNewList(p, name, kGL_COMPILE); });
-    router_.append(s, body, t);
+    if (r.window_rects)
+      router_.append(s, rects_for_server(s, body), t);
+    else
+      router_.append(s, body, t);
     emit_to(s, t, [&](packer::Packer& p) { packer::pack_glEndList(p); });
   }
 
@@ -2739,6 +2796,8 @@ class TilesortSpu : public Spu,
   std::vector<std::map<GLuint, std::uint64_t>> tex_have_, buf_have_;
   std::map<GLuint, ListRecord> lists_;
   std::vector<std::map<GLuint, std::uint64_t>> list_have_, stripped_have_;
+  // For lists with window rectangles: the window_rects_key() they were sent with.
+  std::vector<std::map<GLuint, std::uint64_t>> list_rects_key_, stripped_rects_key_;
   ListRecord* cur_list_ = nullptr;
   GLuint cur_list_name_ = 0;
   GLenum list_mode_ = kGL_COMPILE;

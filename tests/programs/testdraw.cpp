@@ -278,12 +278,13 @@ void close_window(GlWindow& w) {
 
 struct Resources {
   GLuint texture = 0;
-  GLuint lists = 0;  // lists, lists+1: quad, pair-of-quads; lists+2..+4: glCallLists glyphs
+  GLuint lists = 0;  // lists, lists+1: quad, pair-of-quads; lists+2..+4: glCallLists glyphs;
+                     // lists+5: an inset with its own viewport and scissor box
 };
 
 constexpr int kTexSize = 64;
 
-Resources create_resources(bool basic) {
+Resources create_resources(bool basic, int width, int height) {
   Resources r;
   // Checkerboard with 8-texel squares; NEAREST filtering keeps the result exact.
   std::vector<uint8_t> checker(kTexSize * kTexSize * 4);
@@ -310,7 +311,7 @@ Resources create_resources(bool basic) {
     glBindTexture(GL_TEXTURE_2D, 0);
   }
 
-  r.lists = glGenLists(5);
+  r.lists = glGenLists(6);
   glNewList(r.lists, GL_COMPILE);
   glBegin(GL_QUADS);
   glColor3f(0.9f, 0.3f, 0.3f);
@@ -342,6 +343,25 @@ Resources create_resources(bool basic) {
     glVertex2f(0.03f, 0.04f + 0.02f * i);
     glEnd();
     glTranslatef(0.08f, 0.0f, 0.0f);
+    glEndList();
+  }
+  if (!basic) {
+    // A list that sets the viewport and scissor box itself (window coordinates the wall must
+    // offset per tile as the list reaches each server): an inset across the window's centre.
+    GLint x = width / 2 - 40, y = height / 2 - 30;
+    glNewList(r.lists + 5, GL_COMPILE);
+    glViewport(x, y, 80, 60);
+    glScissor(x + 4, y + 4, 72, 52);
+    glEnable(GL_SCISSOR_TEST);
+    glClearColor(0.3f, 0.2f, 0.1f, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glMatrixMode(GL_MODELVIEW);
+    glPushMatrix();
+    glLoadIdentity();
+    glScalef(6.0f, 6.0f, 1.0f);
+    glCallList(r.lists);
+    glPopMatrix();
+    glDisable(GL_SCISSOR_TEST);
     glEndList();
   }
   check_gl("creating the texture and display lists");
@@ -608,6 +628,11 @@ void draw_frame(const Resources& r, int frame, int width, int height, bool basic
   draw_immediate(frame);
   draw_arrays(frame);
   draw_lists(r);
+  if (!basic) {
+    glCallList(r.lists + 5);
+    glViewport(0, 0, width, height);
+    glScissor(0, 0, width, height);
+  }
   if (!basic) draw_texture(r, frame);
   draw_depth();
   draw_blend();
@@ -1041,7 +1066,7 @@ int main(int argc, char** argv) {
     close_window(w);
     return 0;
   }
-  Resources r = create_resources(o.basic);
+  Resources r = create_resources(o.basic, o.width, o.height);
 
   tessera::png::Image picture(o.width, o.height);
   for (int frame = 0; frame < o.frames; ++frame) {

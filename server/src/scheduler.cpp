@@ -122,10 +122,10 @@ bool Scheduler::park(std::unique_lock<std::mutex>& lock, Stream& s, Stream::Wait
   s.cv_.wait(lock, [&] { return s.granted_ || s.cancelled_ || stopping_; });
   s.wait_ = Stream::Wait::kNone;
   int kind = what == Stream::Wait::kBarrier ? 0 : what == Stream::Wait::kSemaphore ? 1 : 2;
-  s.parked_ns_[kind] += static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
-                                                           s.parked_at_)
-          .count());
+  s.parked_ns_[kind] +=
+      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::steady_clock::now() - s.parked_at_)
+                                     .count());
   if (s.cancelled_ || stopping_) {
     erase_value(ready_, &s);
     wake_next();

@@ -51,7 +51,7 @@ class Stream {
   bool reported_ = false;        // this wait is in a deadlock report already
   bool has_current_ = false;     // has a context bound on its thread
   std::chrono::steady_clock::time_point parked_at_{};
-  net::ConnectionStats at_join_{};  // the handshake's share, nobody's frame
+  net::ConnectionStats at_join_{};   // the handshake's share, nobody's frame
   std::uint64_t parked_ns_[3] = {};  // barrier, semaphore, swap
   // Woken for this stream only: with many clients, waking every waiter at every hand-over
   // of the turn costs more than the drawing between two barriers.

@@ -148,6 +148,24 @@ void Scheduler::grant(Stream& s) {
   s.cv_.notify_all();
 }
 
+template <class Waiters>
+void Scheduler::release(Waiters& waiting) {
+  for (Stream* w : waiting) grant(*w);
+  waiting.clear();
+}
+
+template <class Objects>
+void Scheduler::destroy(Objects& objects, Stream& s, GLuint name, const char* call) {
+  std::lock_guard lock(mu_);
+  auto it = objects.find(name);
+  if (it == objects.end()) return;  // every rank may destroy what every rank created
+  if (!it->second.waiting.empty())
+    log_warn(s.name() + ": " + call + "(" + num(name) + ") while " +
+             num(it->second.waiting.size()) + " client(s) wait on it; they go on");
+  release(it->second.waiting);
+  objects.erase(it);
+}
+
 void Scheduler::barrier_create(Stream& s, GLuint name, GLuint count) {
   std::lock_guard lock(mu_);
   auto [it, created] = barriers_.try_emplace(name);
@@ -161,15 +179,7 @@ void Scheduler::barrier_create(Stream& s, GLuint name, GLuint count) {
 }
 
 void Scheduler::barrier_destroy(Stream& s, GLuint name) {
-  std::lock_guard lock(mu_);
-  auto it = barriers_.find(name);
-  if (it == barriers_.end()) return;  // every rank may destroy what every rank created
-  if (!it->second.waiting.empty()) {
-    log_warn(s.name() + ": glBarrierDestroyCR(" + num(name) + ") while " +
-             num(it->second.waiting.size()) + " client(s) wait at it; they go on");
-    for (Stream* w : it->second.waiting) grant(*w);
-  }
-  barriers_.erase(it);
+  destroy(barriers_, s, name, "glBarrierDestroyCR");
 }
 
 bool Scheduler::barrier_exec(Stream& s, GLuint name) {
@@ -184,8 +194,7 @@ bool Scheduler::barrier_exec(Stream& s, GLuint name) {
   Barrier& b = it->second;
   std::size_t need = b.count ? b.count : streams_.size();
   if (b.waiting.size() + 1 >= need) {
-    for (Stream* w : b.waiting) grant(*w);
-    b.waiting.clear();
+    release(b.waiting);
     return true;
   }
   b.waiting.push_back(&s);
@@ -194,10 +203,8 @@ bool Scheduler::barrier_exec(Stream& s, GLuint name) {
 
 void Scheduler::release_count_zero_barriers() {
   for (auto& [name, b] : barriers_) {
-    if (b.count == 0 && !b.waiting.empty() && b.waiting.size() >= streams_.size()) {
-      for (Stream* w : b.waiting) grant(*w);
-      b.waiting.clear();
-    }
+    if (b.count == 0 && !b.waiting.empty() && b.waiting.size() >= streams_.size())
+      release(b.waiting);
   }
 }
 
@@ -213,15 +220,7 @@ void Scheduler::semaphore_create(Stream& s, GLuint name, GLuint value) {
 }
 
 void Scheduler::semaphore_destroy(Stream& s, GLuint name) {
-  std::lock_guard lock(mu_);
-  auto it = semaphores_.find(name);
-  if (it == semaphores_.end()) return;
-  if (!it->second.waiting.empty()) {
-    log_warn(s.name() + ": glSemaphoreDestroyCR(" + num(name) + ") while " +
-             num(it->second.waiting.size()) + " client(s) wait on it; they go on");
-    for (Stream* w : it->second.waiting) grant(*w);
-  }
-  semaphores_.erase(it);
+  destroy(semaphores_, s, name, "glSemaphoreDestroyCR");
 }
 
 bool Scheduler::semaphore_p(Stream& s, GLuint name) {
@@ -325,8 +324,7 @@ void Scheduler::complete_swaps(std::vector<GLuint>* to_swap) {
   for (auto& [id, w] : windows_) {
     if (w.swaps.empty() || !swap_complete(w)) continue;
     ++w.done;
-    for (Stream* p : w.parked) grant(*p);
-    w.parked.clear();
+    release(w.parked);
     to_swap->push_back(id);
   }
 }
@@ -343,8 +341,7 @@ bool Scheduler::swap(Stream& s, GLuint id, GLuint flags) {
   std::uint64_t mine = ++w.swaps[&s];
   if (swap_complete(w)) {
     ++w.done;
-    for (Stream* p : w.parked) grant(*p);
-    w.parked.clear();
+    release(w.parked);
     lock.unlock();
     // The parked ones need the turn, which this stream holds until after the swap.
     head_.crSwapBuffers(id, flags);

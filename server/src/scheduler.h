@@ -133,6 +133,12 @@ class Scheduler {
   // With mu_ held (lock) and the turn: gives up the turn until the stream is granted.
   bool park(std::unique_lock<std::mutex>& lock, Stream& s, Stream::Wait what, GLuint name);
   void grant(Stream& s);
+  // mu_ held: grants every waiter, in order, and empties the list.
+  template <class Waiters>
+  void release(Waiters& waiting);
+  // glBarrierDestroyCR, glSemaphoreDestroyCR: waiters go on, with a warning.
+  template <class Objects>
+  void destroy(Objects& objects, Stream& s, GLuint name, const char* call);
   bool swap_complete(const Window& w) const;
   // Swaps the windows whose every client has swapped (after a client left); mu_ held; the
   // swaps to forward are appended.

@@ -159,7 +159,11 @@ GLuint make_program() {
       "#version 110\n"
       "uniform vec3 tint;\n"
       "varying vec2 pos;\n"
-      "void main() { gl_FragColor = vec4(tint * (0.5 + 0.5 * fract(pos.x * 4.0)), 1.0); }\n";
+      // Stripes in window coordinates too: on a wall gl_FragCoord must still be the program's.
+      "void main() {\n"
+      "  float stripe = 0.75 + 0.25 * step(0.5, fract((gl_FragCoord.x + gl_FragCoord.y) / 20.0));\n"
+      "  gl_FragColor = vec4(tint * (0.5 + 0.5 * fract(pos.x * 4.0)) * stripe, 1.0);\n"
+      "}\n";
   GLuint p = glCreateProgram();
   glAttachShader(p, compile(GL_VERTEX_SHADER, vs));
   glAttachShader(p, compile(GL_FRAGMENT_SHADER, fs));

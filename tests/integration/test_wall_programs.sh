@@ -1,7 +1,8 @@
 #!/bin/bash
 # Real programs on a 2x2 wall of crservers, through tilesort:
-#  - tessera-wallscene (3D texture, GLSL program reading gl_FragCoord with a bounds hint, buffer object, nested
-#    lists) spread over the window: the assembled wall equals direct exactly (flat colours).
+#  - tessera-wallscene (3D texture, a GLSL program that reads gl_FragCoord, with a bounds
+#    hint, buffer object, nested lists) spread over the window: the assembled wall equals
+#    direct exactly (flat colours).
 #  - the same scene placed inside one tile: the other three servers receive no geometry,
 #    texture, list or buffer bytes (tilesort's per-tile counters, stats_file).
 #  - glretrace of a recorded glxgears trace: every frame the program reads back equals the

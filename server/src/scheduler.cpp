@@ -95,14 +95,14 @@ void Scheduler::give_turn(Stream& s) {
 }
 
 void Scheduler::finish_drawing(Stream& s) {
+  std::lock_guard lock(mu_);
+  finish_drawing_locked(s);
+}
+
+void Scheduler::finish_drawing_locked(Stream& s) {
   // Another client's context may draw into the same window next: GL orders the commands of
   // two contexts only once the first has finished. One client alone pays nothing.
-  bool others;
-  {
-    std::lock_guard lock(mu_);
-    others = streams_.size() > 1;
-  }
-  if (others && s.has_current_) terminal_.glFinish();
+  if (streams_.size() > 1 && s.has_current_) terminal_.glFinish();
 }
 
 void Scheduler::set_current(Stream& s, bool has_current) {
@@ -112,6 +112,7 @@ void Scheduler::set_current(Stream& s, bool has_current) {
 
 bool Scheduler::park(std::unique_lock<std::mutex>& lock, Stream& s, Stream::Wait what,
                      GLuint name) {
+  finish_drawing_locked(s);  // the turn goes to another stream now
   s.wait_ = what;
   s.wait_name_ = name;
   s.granted_ = false;
@@ -183,7 +184,6 @@ void Scheduler::barrier_destroy(Stream& s, GLuint name) {
 }
 
 bool Scheduler::barrier_exec(Stream& s, GLuint name) {
-  finish_drawing(s);
   std::unique_lock lock(mu_);
   auto it = barriers_.find(name);
   if (it == barriers_.end()) {
@@ -224,7 +224,6 @@ void Scheduler::semaphore_destroy(Stream& s, GLuint name) {
 }
 
 bool Scheduler::semaphore_p(Stream& s, GLuint name) {
-  finish_drawing(s);
   std::unique_lock lock(mu_);
   auto it = semaphores_.find(name);
   if (it == semaphores_.end()) {
@@ -347,12 +346,7 @@ bool Scheduler::swap(Stream& s, GLuint id, GLuint flags) {
     head_.crSwapBuffers(id, flags);
     return true;
   }
-  lock.unlock();
-  finish_drawing(s);
-  lock.lock();
-  it = windows_.find(id);
-  if (it == windows_.end() || it->second.done >= mine) return true;
-  it->second.parked.push_back(&s);
+  w.parked.push_back(&s);
   s.wait_swap_ = mine;
   return park(lock, s, Stream::Wait::kSwap, id);
 }

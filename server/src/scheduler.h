@@ -146,6 +146,7 @@ class Scheduler {
   void release_count_zero_barriers();
   static void add_stats(const Stream& s, ConnectionCounters* to);
   void finish_drawing(Stream& s);
+  void finish_drawing_locked(Stream& s);  // mu_ held
   // mu_ held: the turn is free; the first stream in line may take it.
   void wake_next();
   std::string describe(const Stream& s) const;

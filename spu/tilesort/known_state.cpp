@@ -323,6 +323,8 @@ void ForgetWrapper::wrap(DispatchTable& table, Target* target) {
       {std::regex("gl(Enable|Disable)(i|Indexed)[A-Z]*|"
                   "gl(Enable|Disable)[A-Za-z]*(EXT|NV|OES|APPLE|QCOM)"),
        StateOp::kForgetEnables},
+      // Placed through the viewport, so at the tile offsets in force when it runs.
+      {std::regex("glRasterPos[234][a-z]+"), StateOp::kRasterPlaced},
   };
   for (std::size_t slot = 0; slot < kCommandCount; ++slot) {
     const CommandInfo& c = kCommands[slot];

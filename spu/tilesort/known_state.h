@@ -36,6 +36,7 @@ struct StateOp {
     kForgetTexCoord,  // a texture coordinate of a unit not followed: all of them
     kListBase,        // a = glListBase's base
     kForgetAll,       // what glCallLists of unknown lists may change: all of the above
+    kRasterPlaced,    // glRasterPos*: the servers' raster positions are at the tiles' offsets
   } kind;
   unsigned int a = 0, b = 0;
   float v[4] = {0, 0, 0, 1};

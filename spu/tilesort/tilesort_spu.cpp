@@ -6,6 +6,7 @@
 // docs/architecture.md ("The wall") for what is broadcast and what is sorted.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -80,6 +81,11 @@ struct ContextState {
   GLint viewport[4] = {0, 0, 0, 0};
   GLint scissor[4] = {0, 0, 0, 0};
   GLuint draw_fbo = 0, read_fbo = 0;
+  // The window offset each server's raster position was last placed with: the raster
+  // position lives in window coordinates, so a fresh context's (0,0) and every position set
+  // before the tiling changes (a resize with follow_window, a framebuffer object bound or
+  // unbound) must be moved on the servers when the offsets change. Empty until started.
+  std::vector<std::array<GLint, 2>> raster_offset;
   GLenum active_texture = kGL_TEXTURE0;
   std::map<std::pair<GLenum, GLenum>, GLuint> textures;  // (unit, target) -> name
   GLuint array_buffer = 0, element_buffer = 0, vertex_array_object = 0;
@@ -112,6 +118,7 @@ struct ContextState {
     KnownState known;
     GLuint list_base;
     bool list_base_known;
+    std::vector<std::array<GLint, 2>> raster_offset;
   };
   std::vector<Saved> attrib_stack;
   // A push beyond the depth every GL has may have overflowed on the servers (and then their
@@ -401,6 +408,44 @@ class TilesortSpu : public Spu,
     emit_frag_coord_offsets();
   }
 
+  // Where each server's raster position should be placed now: at its tile's offset, or at
+  // none while a framebuffer object is bound.
+  std::array<GLint, 2> raster_offset_wanted(std::size_t s) const {
+    const Tile& t = layout_.tiles()[s];
+    return {cur_->draw_fbo ? 0 : t.gl.x, cur_->draw_fbo ? 0 : t.gl.y};
+  }
+
+  // A position just set through the viewport or by glWindowPos is where it should be.
+  void raster_placed_now() {
+    if (!cur_->started) return;
+    cur_->raster_offset.resize(links_.size());
+    for (std::size_t s = 0; s < links_.size(); ++s)
+      cur_->raster_offset[s] = raster_offset_wanted(s);
+  }
+
+  // Before a command that draws at the raster position (or a list that may): moves each
+  // server's position by the change of its tile's offset since it was placed, with the
+  // zero-sized glBitmap that moves it without drawing or touching the raster colour (an
+  // invalid position stays invalid, as on one display). Done here rather than when the tiling
+  // changes, because binding a framebuffer object that is not yet complete would make the
+  // move an error. Scaling is not followed: pixel rectangles and bitmaps are not scaled on a
+  // scaled mural either.
+  void place_raster_positions() {
+    if (recording_ || !cur_->started) return;
+    std::vector<std::array<GLint, 2>>& placed = cur_->raster_offset;
+    placed.resize(links_.size(), std::array<GLint, 2>{0, 0});
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      std::array<GLint, 2> want = raster_offset_wanted(s);
+      if (want == placed[s]) continue;
+      flush_state();  // after what the program sent before
+      GLfloat dx = GLfloat(placed[s][0] - want[0]), dy = GLfloat(placed[s][1] - want[1]);
+      emit_to(int(s), Traffic::kState, [&](packer::Packer& p) {
+        pixels::pack_glBitmap(p, pixels::Source{}, 0, 0, 0, 0, dx, dy);
+      });
+      placed[s] = want;
+    }
+  }
+
   void window_rect(bool scissor, GLint x, GLint y, GLsizei w, GLsizei h) {
     if (recording_) {
       // Into the list as the program gave it; ensure_list offsets it for each server. The
@@ -454,6 +499,7 @@ class TilesortSpu : public Spu,
     flush_state();
     if (recording_) {
       packer::pack_glWindowPos3f(packer_, GLfloat(x), GLfloat(y), GLfloat(z));
+      state_op({StateOp::kRasterPlaced});
       return;
     }
     for (std::size_t s = 0; s < links_.size(); ++s) {
@@ -464,6 +510,7 @@ class TilesortSpu : public Spu,
         packer::pack_glWindowPos3f(p, GLfloat(x * sx - ox), GLfloat(y * sy - oy), GLfloat(z));
       });
     }
+    raster_placed_now();
   }
 
   // GL's minimum depth of both attribute stacks, and Mesa's.
@@ -473,7 +520,7 @@ class TilesortSpu : public Spu,
     ContextState& c = cs();
     if (c.attrib_stack.size() >= kAttribDepth) c.attrib_uncertain = true;
     ContextState::Saved sv{mask,       {},      {},          c.matrices.gl_mode(), c.active_texture,
-                           c.textures, c.known, c.list_base, c.list_base_known};
+                           c.textures, c.known, c.list_base, c.list_base_known,    c.raster_offset};
     std::memcpy(sv.viewport, c.viewport, sizeof sv.viewport);
     std::memcpy(sv.scissor, c.scissor, sizeof sv.scissor);
     c.attrib_stack.push_back(std::move(sv));
@@ -483,12 +530,14 @@ class TilesortSpu : public Spu,
     if (c.attrib_stack.empty()) return;  // GL's stack underflow: the server reports it
     ContextState::Saved sv = std::move(c.attrib_stack.back());
     c.attrib_stack.pop_back();
-    constexpr GLbitfield kViewport = 0x800, kTransform = 0x1000, kTexture = 0x40000,
+    constexpr GLbitfield kCurrent = 0x1, kViewport = 0x800, kTransform = 0x1000, kTexture = 0x40000,
                          kScissor = 0x80000, kList = 0x20000;
     // The servers restore their own (offset) viewport and scissor; these are the program's.
     if (sv.mask & kViewport) std::memcpy(c.viewport, sv.viewport, sizeof sv.viewport);
     if (sv.mask & kScissor) std::memcpy(c.scissor, sv.scissor, sizeof sv.scissor);
     if (sv.mask & kTransform) c.matrices.mode(sv.matrix_mode);
+    // The servers' raster positions come back where they were placed at the push.
+    if ((sv.mask & kCurrent) && !c.attrib_uncertain) c.raster_offset = std::move(sv.raster_offset);
     if (sv.mask & kTexture) {
       c.active_texture = sv.active_texture;
       c.textures = std::move(sv.textures);
@@ -725,6 +774,9 @@ class TilesortSpu : public Spu,
         c.known.forget_enables();
         c.known.forget_current();
         c.list_base_known = false;
+        break;
+      case StateOp::kRasterPlaced:
+        raster_placed_now();
         break;
     }
   }
@@ -1551,6 +1603,7 @@ class TilesortSpu : public Spu,
     t.glBitmap = {[](void* s, GLsizei w, GLsizei h, GLfloat x, GLfloat y, GLfloat mx, GLfloat my,
                      const GLubyte* b) {
                     self(s)->flush_state();
+                    self(s)->place_raster_positions();
                     self(s)->next_.glBitmap(w, h, x, y, mx, my, b);
                     if (!self(s)->recording_) self(s)->route_all(Traffic::kGeometry);
                   },
@@ -1558,6 +1611,7 @@ class TilesortSpu : public Spu,
     t.glDrawPixels = {[](void* s, GLsizei w, GLsizei h, GLenum format, GLenum type, const void* p) {
                         self(s)->flush_state();
                         if (!self(s)->recording_) self(s)->ensure_all_bound();
+                        self(s)->place_raster_positions();
                         self(s)->next_.glDrawPixels(w, h, format, type, p);
                         if (!self(s)->recording_) self(s)->route_all(Traffic::kGeometry);
                       },
@@ -2208,6 +2262,7 @@ class TilesortSpu : public Spu,
       return;
     }
     flush_state();
+    place_raster_positions();
     WindowBox wb;
     if (cur_->bbox_set) {
       wb = window_box(cur_->bbox);
@@ -2235,6 +2290,7 @@ class TilesortSpu : public Spu,
       next_.glCallLists(n, type, lists);
       return;
     }
+    place_raster_positions();
     // What the lists change (matrices, the state answered here) as they run, in order.
     std::vector<GLuint> names;
     if (decode_lists(n, type, lists, &names)) {
@@ -2441,6 +2497,7 @@ class TilesortSpu : public Spu,
     if (!window_readable() || recording_ ||
         (type != kGL_COLOR && type != 0x1801 && type != 0x1802) || w <= 0 || h <= 0) {
       flush_state();
+      place_raster_positions();
       next_.glCopyPixels(x, y, w, h, type);
       if (!recording_) route_all(Traffic::kGeometry);
       return;

@@ -301,20 +301,6 @@ piglit_like_direct() {
     bad=$(awk -F'\t' 'NR == FNR { if ($1 == "pass") want[$3] = 1; next }
                       ($3 in want) && $1 != "pass" { print $1 "\t" $3 }' \
       "$name-direct-$mode.tsv" "$name-through-$mode.tsv")
-    # Known differences (PIGLIT_KNOWN: "command<TAB>reason" lines) are shown, not failed.
-    if [ -n "$bad" ] && [ -n "${PIGLIT_KNOWN:-}" ]; then
-      local line cmd why rest=""
-      while IFS= read -r line; do
-        cmd=${line#*$'\t'}
-        why=$(awk -F'\t' -v c="$cmd" '$1 == c { print $2; exit }' "$PIGLIT_KNOWN")
-        if [ -n "$why" ]; then
-          say "known difference ($mode): $cmd: $why"
-        else
-          rest+="$line"$'\n'
-        fi
-      done <<<"$bad"
-      bad=${rest%$'\n'}
-    fi
     if [ -n "$bad" ]; then
       soft_fail "piglit $mode: these pass directly but not through $name:"
       echo "$bad"

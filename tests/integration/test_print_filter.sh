@@ -27,5 +27,6 @@ faked print,passthrough "print.filter=glBitmap"
 timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" >stderr-mode.out 2>stderr-mode.err
 check_exit $? ok "tessera-testdraw printing to stderr" || show_tail stderr-mode.err
 n=$(grep -c '^glBitmap(' stderr-mode.err)
-[ "$n" = 5 ] || soft_fail "expected 5 glBitmap lines on stderr, found $n"
+# One frame: a zero-sized move and the five arrows.
+[ "$n" = 6 ] || soft_fail "expected 6 glBitmap lines on stderr, found $n"
 finish

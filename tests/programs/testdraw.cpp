@@ -582,7 +582,7 @@ void draw_scissored(int width, int height) {
   glDisable(GL_SCISSOR_TEST);
 }
 
-void draw_pixels_and_bitmap() {
+void draw_pixels_and_bitmap(int width, int height) {
   // 37 RGB pixels a row is 111 bytes: with the default alignment of 4 the rows would be
   // padded, so the data only comes out right if the unpack alignment reaches the driver.
   constexpr int kW = 37, kH = 23;
@@ -599,6 +599,13 @@ void draw_pixels_and_bitmap() {
     return a;
   }();
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  // From GL's initial raster position, window (0,0), which main() saved on the attribute
+  // stack before anything moved it: no glRasterPos ever places this one. A zero-sized
+  // glBitmap moves it to the window's centre, so the image crosses every tile edge there.
+  glPopAttrib();
+  glPushAttrib(GL_CURRENT_BIT);
+  glBitmap(0, 0, 0.0f, 0.0f, GLfloat(width / 2 - kW / 2), GLfloat(height / 2 - kH / 2), nullptr);
+  glDrawPixels(kW, kH, GL_RGB, GL_UNSIGNED_BYTE, image.data());
   glRasterPos2f(-0.95f, -0.95f);
   glDrawPixels(kW, kH, GL_RGB, GL_UNSIGNED_BYTE, image.data());
 
@@ -636,7 +643,7 @@ void draw_frame(const Resources& r, int frame, int width, int height, bool basic
   if (!basic) draw_texture(r, frame);
   draw_depth();
   draw_blend();
-  if (!basic) draw_pixels_and_bitmap();
+  if (!basic) draw_pixels_and_bitmap(width, height);
   check_gl("drawing");
 }
 
@@ -1066,6 +1073,8 @@ int main(int argc, char** argv) {
     close_window(w);
     return 0;
   }
+  // GL's initial raster position, kept for draw_pixels_and_bitmap.
+  if (!o.basic) glPushAttrib(GL_CURRENT_BIT);
   Resources r = create_resources(o.basic, o.width, o.height);
 
   tessera::png::Image picture(o.width, o.height);

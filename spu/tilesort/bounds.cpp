@@ -35,29 +35,49 @@ void WindowBox::add(const WindowBox& o) {
 
 MatrixState::MatrixState() {
   for (auto& s : stacks_) s.assign(1, identity());
+  for (auto& k : known_) k.assign(1, 1);
 }
 
 void MatrixState::mode(unsigned int gl_mode) {
   gl_mode_ = gl_mode;
+  mode_known_ = true;
   mode_ = gl_mode == 0x1700 ? kModelview : gl_mode == 0x1701 ? kProjection : kOther;
 }
 
+void MatrixState::forget() {
+  mode_known_ = false;
+  forget_tops();
+}
+
+void MatrixState::forget_tops() {
+  for (auto& k : known_) k.back() = 0;
+}
+
 void MatrixState::load(const Mat4& m) {
+  if (!mode_known_) return forget_tops();
   stacks_[mode_].back() = m;
+  known_[mode_].back() = 1;
 }
 
 void MatrixState::mult(const Mat4& m) {
+  if (!mode_known_) return forget_tops();
   stacks_[mode_].back() = multiply(stacks_[mode_].back(), m);
 }
 
 void MatrixState::push() {
+  if (!mode_known_) return forget_tops();
   // GL refuses to push past its stack depth (32 for modelview); this follows without limit,
   // as the refused push leaves GL's top where it was and so does ours after the pop.
   stacks_[mode_].push_back(stacks_[mode_].back());
+  known_[mode_].push_back(known_[mode_].back());
 }
 
 void MatrixState::pop() {
-  if (stacks_[mode_].size() > 1) stacks_[mode_].pop_back();
+  if (!mode_known_) return forget_tops();
+  if (stacks_[mode_].size() > 1) {
+    stacks_[mode_].pop_back();
+    known_[mode_].pop_back();
+  }
 }
 
 Mat4 MatrixState::translate(double x, double y, double z) {

@@ -57,6 +57,14 @@ class MatrixState {
   const Mat4& modelview() const { return stacks_[kModelview].back(); }
   const Mat4& projection() const { return stacks_[kProjection].back(); }
 
+  // After commands that may have changed any matrix and the matrix mode in ways not seen
+  // here (lists that cannot be known): the tops are unknown until loaded again, the mode
+  // until set again, and while the mode is unknown every operation leaves every top unknown.
+  void forget();
+  bool known(Mode m) const { return known_[m].back() != 0; }
+  bool known() const { return known(kModelview) && known(kProjection); }
+  bool mode_known() const { return mode_known_; }
+
   static Mat4 translate(double x, double y, double z);
   static Mat4 scale(double x, double y, double z);
   static Mat4 rotate(double degrees, double x, double y, double z);
@@ -67,6 +75,9 @@ class MatrixState {
   Mode mode_ = kModelview;
   unsigned int gl_mode_ = 0x1700;  // GL_MODELVIEW
   std::array<std::vector<Mat4>, 3> stacks_;
+  std::array<std::vector<char>, 3> known_;  // per stack entry
+  bool mode_known_ = true;
+  void forget_tops();
 };
 
 // Transforms an object-space box by projection * modelview and the viewport (x, y, w, h in

@@ -48,12 +48,14 @@ struct ListItem {
     kPop,
     kMode,
     kCall,
+    kCallMany,  // glCallLists: value indexes ListRecord::many_calls, or kUnknownCalls
     kState,
     kViewport,
     kScissor
   } kind;
   Box box;
   Mat4 matrix{};
+  static constexpr unsigned int kUnknownCalls = ~0u;  // names that cannot be decoded here
   unsigned int value = 0;      // kMode: the GL matrix mode; kCall: the list; kState: index in ops
   int rect[4] = {0, 0, 0, 0};  // kViewport, kScissor: in the program's window coordinates
 };
@@ -66,7 +68,9 @@ struct ListRecord {
   std::vector<StateOp> ops;
   std::set<unsigned int> textures;
   std::set<unsigned int> lists;
-  bool calls_many = false;  // it uses glCallLists: which lists is not known here
+  // Its glCallLists, as list names before glListBase's base (which is the one in force
+  // when the list runs) is added.
+  std::vector<std::vector<unsigned int>> many_calls;
   // It sets the viewport or scissor box: its glViewport/glScissor are in the program's
   // window coordinates and are rewritten for each server as the list is sent.
   bool window_rects = false;

@@ -124,6 +124,8 @@ struct ContextState {
   // A push beyond the depth every GL has may have overflowed on the servers (and then their
   // stack no longer matches this one) until the stack is empty again.
   bool attrib_uncertain = false;
+  // Set by lists that ran unknown lists: the texture bindings above may be wrong from then on.
+  bool textures_uncertain = false;
   struct SavedClient {
     GLbitfield mask;
     KnownState known;
@@ -586,7 +588,17 @@ class TilesortSpu : public Spu,
     };
     switch (pname) {
       case 0x0BA0:  // GL_MATRIX_MODE
+        if (!c.matrices.mode_known()) return false;
         return one(GLint(c.matrices.gl_mode()));
+      case 0x84E0:  // GL_ACTIVE_TEXTURE
+      case 0x8069:  // GL_TEXTURE_BINDING_2D
+      case 0x8068:  // GL_TEXTURE_BINDING_1D
+      case 0x806A:  // GL_TEXTURE_BINDING_3D
+      case 0x8514:  // GL_TEXTURE_BINDING_CUBE_MAP
+        if (c.textures_uncertain) return false;
+        break;
+    }
+    switch (pname) {
       case 0x84E0:  // GL_ACTIVE_TEXTURE
         return one(GLint(c.active_texture));
       case 0x8069:  // GL_TEXTURE_BINDING_2D
@@ -614,6 +626,8 @@ class TilesortSpu : public Spu,
 
   bool local_matrix(GLenum pname, double* out) {
     if (pname != 0x0BA6 && pname != 0x0BA7) return false;  // GL_MODELVIEW/PROJECTION_MATRIX
+    if (!cur_->matrices.known(pname == 0x0BA6 ? MatrixState::kModelview : MatrixState::kProjection))
+      return false;
     const Mat4& m = pname == 0x0BA6 ? cur_->matrices.modelview() : cur_->matrices.projection();
     for (int i = 0; i < 16; ++i) out[i] = m[std::size_t(i)];
     return true;
@@ -781,6 +795,15 @@ class TilesortSpu : public Spu,
     }
   }
 
+  // After lists that cannot be known here ran: what they may have changed of the state
+  // followed here is no longer known (queries go to server 0, draws to every server, and
+  // textures are sent everywhere with every change).
+  void forget_what_lists_change() {
+    apply_state({StateOp::kForgetAll});
+    cur_->matrices.forget();
+    cur_->textures_uncertain = true;
+  }
+
   void set_cap(GLenum cap, bool on) {
     // Inside glBegin/glEnd it is an error, and changes nothing.
     if (in_begin_ || !KnownState::followed(cap)) return;
@@ -829,7 +852,15 @@ class TilesortSpu : public Spu,
 
   // The lists glCallLists runs, decoded as GL does; false when they cannot be known here.
   bool decode_lists(GLsizei n, GLenum type, const void* lists, std::vector<GLuint>* out) const {
-    if (!cur_->list_base_known || n < 0 || (n > 0 && !lists)) return false;
+    if (!cur_->list_base_known || !decode_list_offsets(n, type, lists, out)) return false;
+    for (GLuint& l : *out) l += cur_->list_base;
+    return true;
+  }
+
+  // The same before glListBase's base is added (which is the one in force when it runs).
+  static bool decode_list_offsets(GLsizei n, GLenum type, const void* lists,
+                                  std::vector<GLuint>* out) {
+    if (n < 0 || (n > 0 && !lists)) return false;
     const auto* b = static_cast<const unsigned char*>(lists);
     for (GLsizei i = 0; i < n; ++i) {
       std::size_t k = std::size_t(i);
@@ -870,7 +901,7 @@ class TilesortSpu : public Spu,
         default:  // GL_FLOAT (rounding is the implementation's) and errors
           return false;
       }
-      out->push_back(cur_->list_base + v);
+      out->push_back(v);
     }
     return true;
   }
@@ -1322,7 +1353,7 @@ class TilesortSpu : public Spu,
     return wb;
   }
   bool bounds_unknowable() const {
-    return cur_->program != 0 && !cur_->bbox_set;
+    return (cur_->program != 0 && !cur_->bbox_set) || !cur_->matrices.known();
   }
 
   // Sends what is in the packer (one draw) to `dest`, and its stripped form (the current
@@ -1667,6 +1698,8 @@ class TilesortSpu : public Spu,
   // What a draw on server `s` may use: the bound textures and every vertex or index buffer.
   void ensure_bound_objects(int s) {
     if (!cur_) return;
+    if (cur_->textures_uncertain)
+      for (auto& [name, r] : textures_) ensure_texture(s, name);
     for (auto& [key, name] : cur_->textures)
       if (name) ensure_texture(s, name);
     for (auto& [name, r] : buffers_) ensure_buffer(s, name);
@@ -1684,7 +1717,7 @@ class TilesortSpu : public Spu,
   template <class F>
   void texture_change(GLenum target, std::int64_t key, bool full, F&& inner) {
     GLenum base = base_target(target);
-    GLuint name = is_proxy(target) ? 0 : bound_texture(base);
+    GLuint name = is_proxy(target) || cur_->textures_uncertain ? 0 : bound_texture(base);
     if (recording_ || name == 0 || pixels_.unpack_buffer != 0) {
       if (name && !recording_) {
         flush_state();
@@ -2202,7 +2235,6 @@ class TilesortSpu : public Spu,
     auto it = lists_.find(list);
     if (it == lists_.end() || depth > 64) return;
     const ListRecord& r = it->second;
-    if (r.calls_many) wb->add(override_box());
     for (const ListItem& item : r.items) {
       switch (item.kind) {
         case ListItem::kBox:
@@ -2213,6 +2245,21 @@ class TilesortSpu : public Spu,
           break;
         case ListItem::kCall:
           list_bounds(item.value, depth + 1, wb);
+          break;
+        case ListItem::kCallMany:
+          if (item.value < r.many_calls.size() && cur_->list_base_known) {
+            // The base as the call starts, as Mesa takes it, though the lists may change it.
+            GLuint base = cur_->list_base;
+            for (GLuint offset : r.many_calls[item.value]) {
+              GLuint name = base + offset;
+              called_many_.push_back(name);
+              list_bounds(name, depth + 1, wb);
+            }
+          } else {
+            called_unknown_ = true;
+            wb->add(override_box());
+            forget_what_lists_change();
+          }
           break;
         case ListItem::kState:
           if (item.value < r.ops.size()) apply_state(r.ops[item.value]);
@@ -2263,6 +2310,8 @@ class TilesortSpu : public Spu,
     }
     flush_state();
     place_raster_positions();
+    called_many_.clear();
+    called_unknown_ = false;
     WindowBox wb;
     if (cur_->bbox_set) {
       wb = window_box(cur_->bbox);
@@ -2275,6 +2324,11 @@ class TilesortSpu : public Spu,
     for (std::size_t s = 0; s < links_.size(); ++s) {
       bool full = dest[s];
       ensure_list(int(s), list, full);
+      // Lists it runs through glCallLists go in full: those names are not rewritten in the
+      // stripped form, so a server the geometry misses draws it clipped away.
+      for (GLuint l : called_many_) ensure_list(int(s), l, true);
+      if (called_unknown_)
+        for (auto& [name, r] : lists_) ensure_list(int(s), name, true);
       if (full) ensure_bound_objects(int(s));
       GLuint name = full ? list : stripped_name(list);
       emit_to(int(s), full ? Traffic::kGeometry : Traffic::kState,
@@ -2284,9 +2338,14 @@ class TilesortSpu : public Spu,
 
   void call_lists(GLsizei n, GLenum type, const void* lists) {
     if (recording_) {
-      cur_list_->calls_many = true;
-      cur_list_->items.push_back(ListItem{ListItem::kUnknown, {}, {}, 0});
-      state_op({StateOp::kForgetAll});
+      // GL copies the names into the list; the base is added when the list runs.
+      std::vector<GLuint> offsets;
+      unsigned index = ListItem::kUnknownCalls;
+      if (decode_list_offsets(n, type, lists, &offsets)) {
+        index = unsigned(cur_list_->many_calls.size());
+        cur_list_->many_calls.push_back(std::move(offsets));
+      }
+      cur_list_->items.push_back(ListItem{ListItem::kCallMany, {}, {}, index});
       next_.glCallLists(n, type, lists);
       return;
     }
@@ -2297,7 +2356,7 @@ class TilesortSpu : public Spu,
       WindowBox ignored;
       for (GLuint l : names) list_bounds(l, 0, &ignored);
     } else {
-      apply_state({StateOp::kForgetAll});
+      forget_what_lists_change();
     }
     // Which lists run depends on glListBase and the type's decoding: every server gets all
     // lists there are, and the call.
@@ -2859,6 +2918,10 @@ class TilesortSpu : public Spu,
   GLuint cur_list_name_ = 0;
   GLenum list_mode_ = kGL_COMPILE;
   std::vector<std::byte>* recording_ = nullptr;
+  // The lists glCallLists inside the lists list_bounds went through ran, and whether some
+  // could not be known (then every list is needed).
+  std::vector<GLuint> called_many_;
+  bool called_unknown_ = false;
 
   // Contexts, windows, frames.
   GLuint next_ctx_ = 0, next_window_ = 0;

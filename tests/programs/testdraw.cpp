@@ -279,7 +279,8 @@ void close_window(GlWindow& w) {
 struct Resources {
   GLuint texture = 0;
   GLuint lists = 0;  // lists, lists+1: quad, pair-of-quads; lists+2..+4: glCallLists glyphs;
-                     // lists+5: an inset with its own viewport and scissor box
+                     // lists+5: an inset with its own viewport and scissor box;
+                     // lists+6: glCallLists of three glyph lists, inside a list
 };
 
 constexpr int kTexSize = 64;
@@ -311,7 +312,7 @@ Resources create_resources(bool basic, int width, int height) {
     glBindTexture(GL_TEXTURE_2D, 0);
   }
 
-  r.lists = glGenLists(6);
+  r.lists = glGenLists(7);
   glNewList(r.lists, GL_COMPILE);
   glBegin(GL_QUADS);
   glColor3f(0.9f, 0.3f, 0.3f);
@@ -362,6 +363,12 @@ Resources create_resources(bool basic, int width, int height) {
     glCallList(r.lists);
     glPopMatrix();
     glDisable(GL_SCISSOR_TEST);
+    glEndList();
+    // glCallLists compiled into a list: which lists run depends on the glListBase in force
+    // when this one is called, and their translations stay in force after it.
+    static const GLubyte kRow[] = {0, 1, 2};
+    glNewList(r.lists + 6, GL_COMPILE);
+    glCallLists(sizeof kRow, GL_UNSIGNED_BYTE, kRow);
     glEndList();
   }
   check_gl("creating the texture and display lists");
@@ -501,6 +508,20 @@ void draw_lists(const Resources& r) {
   glPopMatrix();
 }
 
+// Big glyphs from the middle of the left edge of the centre to its right, across both tile
+// edges of a 2x2 wall, then a quad where their translations leave the origin: on the right.
+void draw_glyph_row(const Resources& r) {
+  glPushMatrix();
+  glTranslatef(-0.3f, -0.05f, 0.0f);
+  glScalef(2.5f, 2.5f, 1.0f);
+  glListBase(r.lists + 2);
+  glCallList(r.lists + 6);
+  glListBase(0);
+  glColor3f(0.95f, 0.6f, 0.1f);
+  glRectf(0.0f, 0.0f, 0.05f, 0.05f);
+  glPopMatrix();
+}
+
 void draw_texture(const Resources& r, int frame) {
   // A patch changing with the frame, so texture updates between frames are covered.
   uint8_t patch[8 * 8 * 3];
@@ -634,6 +655,7 @@ void draw_frame(const Resources& r, int frame, int width, int height, bool basic
   draw_scissored(width, height);
   draw_immediate(frame);
   draw_arrays(frame);
+  if (!basic) draw_glyph_row(r);
   draw_lists(r);
   if (!basic) {
     glCallList(r.lists + 5);
@@ -815,6 +837,13 @@ void ask_current(Answers& a, const char* what, GLenum pname, int n) {
   a.add(what, pname, floats(f, n) + " /" + doubles(d, n));
 }
 
+void ask_matrix(Answers& a, const char* what, GLenum pname) {
+  GLdouble d[16];
+  for (GLdouble& x : d) x = 7;
+  glGetDoublev(pname, d);
+  a.add(what, pname, doubles(d, 16));
+}
+
 void ask_int(Answers& a, const char* what, GLenum pname, int n = 1) {
   GLint v[16];
   for (GLint& x : v) x = 7;
@@ -891,7 +920,7 @@ void queries_scene(const GlWindow& w, const Options& o) {
   if (o.perf_dump) dump = cr_function<PFNGLCHROMIUMPARAMETERICRPROC>("glChromiumParameteriCR");
   glViewport(0, 0, o.width, o.height);
   glClear(GL_COLOR_BUFFER_BIT);
-  GLuint lists = glGenLists(6);
+  GLuint lists = glGenLists(9);
   GLuint texture = 0;
   glGenTextures(1, &texture);
   check_gl("creating the queries scene's lists");
@@ -986,6 +1015,33 @@ void queries_scene(const GlWindow& w, const Options& o) {
   glCallLists(2, GL_UNSIGNED_BYTE, kOffsets);
   ask_all(a, "call lists");
   glListBase(0);
+  // glCallLists compiled into a list runs the lists of the base in force when that list is
+  // called, and what they do to the matrices and enables follows.
+  glNewList(lists + 5, GL_COMPILE);
+  glTranslatef(0.25f, 0.5f, 0.0f);
+  glEnable(GL_POLYGON_STIPPLE);
+  glEndList();
+  glNewList(lists + 6, GL_COMPILE);
+  glMatrixMode(GL_PROJECTION);
+  glTranslatef(-0.5f, 0.0f, 0.0f);
+  glMatrixMode(GL_MODELVIEW);
+  glDisable(GL_FOG);
+  glEndList();
+  glNewList(lists + 7, GL_COMPILE);
+  glCallLists(2, GL_UNSIGNED_BYTE, kOffsets);
+  glEndList();
+  glListBase(lists + 5);
+  glCallList(lists + 7);
+  glListBase(0);
+  ask_matrix(a, "nested call lists", GL_MODELVIEW_MATRIX);
+  ask_matrix(a, "nested call lists", GL_PROJECTION_MATRIX);
+  ask_int(a, "nested call lists", GL_MATRIX_MODE);
+  ask_cap(a, "nested call lists", GL_POLYGON_STIPPLE);
+  ask_cap(a, "nested call lists", GL_FOG);
+  glMatrixMode(GL_PROJECTION);
+  glLoadIdentity();
+  glMatrixMode(GL_MODELVIEW);
+  glLoadIdentity();
 
   // Client state (answered from the program's side in every case) and pixel store.
   glEnableClientState(GL_VERTEX_ARRAY);
@@ -1038,6 +1094,16 @@ void queries_scene(const GlWindow& w, const Options& o) {
   glListBase(0);
   ask_cap(a, "asked cap", GL_STENCIL_TEST);
   ask_int(a, "asked list base", GL_LIST_BASE);
+  // The same inside a list: what its lists did to the matrices is not known either.
+  glNewList(lists + 8, GL_COMPILE);
+  glCallLists(1, GL_FLOAT, kFloatNames);
+  glEndList();
+  glListBase(lists + 5);
+  glCallList(lists + 8);
+  glListBase(0);
+  ask_matrix(a, "asked nested call lists", GL_MODELVIEW_MATRIX);
+  ask_int(a, "asked nested call lists", GL_MATRIX_MODE);
+  glLoadIdentity();
   if (dump) dump(GL_PERF_DUMP_COUNTERS_CR, 0);
   check_gl("the queries");
 
@@ -1047,7 +1113,7 @@ void queries_scene(const GlWindow& w, const Options& o) {
   glDisable(GL_SCISSOR_TEST);
   glClear(GL_COLOR_BUFFER_BIT);
   glXSwapBuffers(w.dpy, w.drawable);
-  glDeleteLists(lists, 6);
+  glDeleteLists(lists, 9);
   glDeleteTextures(1, &texture);
   check_gl("the end of the queries scene");
 }
@@ -1105,7 +1171,7 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   if (r.texture) glDeleteTextures(1, &r.texture);
-  glDeleteLists(r.lists, 5);
+  glDeleteLists(r.lists, 7);
   check_gl("cleanup");
   close_window(w);
   return 0;

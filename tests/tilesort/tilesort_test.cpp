@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "bounds.h"
 #include "frag_coord.h"
 #include "known_state.h"
 #include "tiles.h"
@@ -197,6 +198,35 @@ TEST(FragCoord, ShadersWithoutItOrThatRedeclareItAreLeftAlone) {
   // No #version: the declaration goes first.
   ASSERT_TRUE(rewrite_frag_coord("void main() { gl_FragColor = gl_FragCoord; }", &out));
   EXPECT_EQ(out.rfind("uniform vec4 tessera_FragCoordOffset;\n", 0), 0u);
+}
+
+TEST(MatrixState, ForgottenTopsStayUnknownUntilLoadedAndTheModeUntilSet) {
+  constexpr unsigned kModelview = 0x1700, kProjection = 0x1701;
+  MatrixState m;
+  m.push();  // a known entry below the top
+  m.forget();
+  EXPECT_FALSE(m.known());
+  EXPECT_FALSE(m.mode_known());
+  // Which stack a load goes to is not known while the mode is not.
+  m.load(MatrixState::translate(1, 2, 3));
+  EXPECT_FALSE(m.known(MatrixState::kModelview));
+  m.mode(kModelview);
+  EXPECT_TRUE(m.mode_known());
+  m.mult(MatrixState::scale(2, 2, 2));
+  EXPECT_FALSE(m.known(MatrixState::kModelview));
+  m.load(MatrixState::translate(1, 2, 3));
+  EXPECT_TRUE(m.known(MatrixState::kModelview));
+  EXPECT_FALSE(m.known());  // the projection is still unknown
+  m.mode(kProjection);
+  m.load(MatrixState::ortho(0, 1, 0, 1, -1, 1));
+  EXPECT_TRUE(m.known());
+  m.mode(kModelview);
+  m.push();
+  m.forget();
+  m.mode(kModelview);
+  m.pop();  // back to the entry pushed before the forgetting: known again
+  EXPECT_TRUE(m.known(MatrixState::kModelview));
+  EXPECT_EQ(m.modelview()[12], 1.0);
 }
 
 }  // namespace

@@ -17,9 +17,15 @@ set(TESSERA_IT_ENV
     TESSERA_RANKS=$<TARGET_FILE:tessera-ranks>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
 
+# tessera_integration_test(NAME [SCRIPT ARGS...]): test_NAME.sh, or test_SCRIPT.sh ARGS.
 function(tessera_integration_test name)
+  set(script ${name})
+  set(args ${ARGN})
+  if(args)
+    list(POP_FRONT args script)
+  endif()
   add_test(NAME integration.${name}
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.sh)
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_${script}.sh ${args})
   set_tests_properties(integration.${name} PROPERTIES
     LABELS integration
     ENVIRONMENT "${TESSERA_IT_ENV}"
@@ -51,8 +57,13 @@ tessera_integration_test(launch_examples)
 tessera_integration_test(wall_programs)
 tessera_integration_test(piglit_stream)
 tessera_integration_test(piglit_wall)
+# crlaunch with the example configurations as they stand, for piglit, glmark2 and glretrace.
+tessera_integration_test(launch_programs_one launch_programs one-server)
+tessera_integration_test(launch_programs_wall launch_programs wall-2x2)
 # Four runs of the piglit list each (direct and through, both modes).
-set_tests_properties(integration.piglit_stream integration.piglit_wall PROPERTIES TIMEOUT 600)
+set_tests_properties(integration.piglit_stream integration.piglit_wall
+                     integration.launch_programs_one integration.launch_programs_wall
+                     PROPERTIES TIMEOUT 900)
 set_tests_properties(integration.wall_programs PROPERTIES TIMEOUT 600)
 tessera_integration_test(threads)
 tessera_integration_test(volren_direct)

@@ -414,6 +414,46 @@ void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const v
   out_->glEnd();
 }
 
+ClientArrays::State ClientArrays::state() const {
+  return State{vertex_, normal_, color_,  secondary_,     fog_,          edge_,
+               index_,  tex_,    attrib_, client_active_, array_buffer_, element_buffer_};
+}
+
+void ClientArrays::restore(const State& s) {
+  vertex_ = s.vertex;
+  normal_ = s.normal;
+  color_ = s.color;
+  secondary_ = s.secondary;
+  fog_ = s.fog;
+  edge_ = s.edge;
+  index_ = s.index;
+  tex_ = s.tex;
+  attrib_ = s.attrib;
+  client_active_ = s.client_active;
+  array_buffer_ = s.array_buffer;
+  element_buffer_ = s.element_buffer;
+}
+
+// GL's client attribute stack is at least 16 deep, Mesa's exactly: a push beyond it is GL's
+// error and saves nothing, and so here.
+constexpr std::size_t kClientAttribDepth = 16;
+constexpr GLbitfield kClientVertexArrayBit = 0x2;
+
+void ClientArrays::push(GLbitfield mask) {
+  if (stack_.size() >= kClientAttribDepth) return;
+  stack_.push_back({(mask & kClientVertexArrayBit) != 0, state()});
+}
+
+void ClientArrays::pop() {
+  if (stack_.empty()) return;
+  if (stack_.back().arrays) restore(stack_.back().state);
+  stack_.pop_back();
+}
+
+void ClientArrays::defaults(GLbitfield mask) {
+  if (mask & kClientVertexArrayBit) restore(State{});
+}
+
 void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::Packer* pk) {
   out_ = out;
   pk_ = pk;
@@ -471,6 +511,27 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
                                self(s)->next_.glClientActiveTexture(unit);
                              },
                              this};
+  t.glPushClientAttrib = {[](void* s, GLbitfield mask) {
+                            self(s)->push(mask);
+                            self(s)->next_.glPushClientAttrib(mask);
+                          },
+                          this};
+  t.glPopClientAttrib = {[](void* s) {
+                           self(s)->pop();
+                           self(s)->next_.glPopClientAttrib();
+                         },
+                         this};
+  t.glPushClientAttribDefaultEXT = {[](void* s, GLbitfield mask) {
+                                      self(s)->push(mask);
+                                      self(s)->defaults(mask);
+                                      self(s)->next_.glPushClientAttribDefaultEXT(mask);
+                                    },
+                                    this};
+  t.glClientAttribDefaultEXT = {[](void* s, GLbitfield mask) {
+                                  self(s)->defaults(mask);
+                                  self(s)->next_.glClientAttribDefaultEXT(mask);
+                                },
+                                this};
   // Enables go to the server too: draws from buffer objects need them there, and the
   // expansion of client-array draws (Begin/End) does not look at them.
   t.glEnableClientState = {[](void* s, GLenum cap) {

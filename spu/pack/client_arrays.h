@@ -11,6 +11,7 @@
 
 #include <array>
 #include <map>
+#include <vector>
 
 #include "tessera/dispatch/command_info.h"
 #include "tessera/packer/packer.h"
@@ -51,6 +52,26 @@ class ClientArrays {
   void draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices);
   void set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p);
   void forget_buffers(GLsizei n, const GLuint* names);
+
+  // The client attribute stack's GL_CLIENT_VERTEX_ARRAY_BIT: what a push saved comes back at
+  // the pop, and glClientAttribDefaultEXT puts GL's initial values back.
+  struct State {
+    Array vertex, normal, color, secondary, fog, edge, index;
+    std::array<Array, kTextureUnits> tex{};
+    std::array<Array, kAttribs> attrib{};
+    GLuint client_active = 0;
+    GLuint array_buffer = 0, element_buffer = 0;
+  };
+  State state() const;
+  void restore(const State& s);
+  void push(GLbitfield mask);
+  void pop();
+  void defaults(GLbitfield mask);
+  struct Saved {
+    bool arrays;  // the push had GL_CLIENT_VERTEX_ARRAY_BIT
+    State state;
+  };
+  std::vector<Saved> stack_;
 
   const DispatchTable* out_ = nullptr;
   packer::Packer* pk_ = nullptr;

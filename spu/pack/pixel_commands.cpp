@@ -117,6 +117,14 @@ void PixelState::pop() {
   stack_.pop_back();
 }
 
+void PixelState::defaults(GLbitfield mask) {
+  if (!(mask & pixels::kClientPixelStoreBit)) return;
+  unpack = pixels::PixelStore{};
+  pack = pixels::PixelStore{};
+  unpack_buffer = 0;
+  pack_buffer = 0;
+}
+
 pixels::Source PixelState::unpack_source(const void* p) const {
   pixels::Source s;
   s.store = &unpack;
@@ -244,6 +252,18 @@ void install_pixel_commands(DispatchTable& t, PackTarget* target, PixelState* st
                            self(s)->next_.glPopClientAttrib();
                          },
                          st};
+  // EXT_direct_state_access: a push that then resets, and the reset alone.
+  t.glPushClientAttribDefaultEXT = {[](void* s, GLbitfield mask) {
+                                      self(s)->push(mask);
+                                      self(s)->defaults(mask);
+                                      self(s)->next_.glPushClientAttribDefaultEXT(mask);
+                                    },
+                                    st};
+  t.glClientAttribDefaultEXT = {[](void* s, GLbitfield mask) {
+                                  self(s)->defaults(mask);
+                                  self(s)->next_.glClientAttribDefaultEXT(mask);
+                                },
+                                st};
   t.glGetIntegerv = {[](void* s, GLenum pname, GLint* out) {
                        GLint v = 0;
                        if (!self(s)->query(pname, &v))

@@ -24,6 +24,8 @@ class PixelState {
   bool query(GLenum pname, GLint* value) const;
   void push(GLbitfield mask);
   void pop();
+  // glClientAttribDefaultEXT: the groups of `mask` back to GL's initial values.
+  void defaults(GLbitfield mask);
 
  private:
   friend void install_pixel_commands(DispatchTable&, PackTarget*, PixelState*);

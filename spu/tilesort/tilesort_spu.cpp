@@ -559,6 +559,21 @@ class TilesortSpu : public Spu,
     if (c.attrib_stack.empty()) c.attrib_uncertain = false;
   }
 
+  // glClientAttribDefaultEXT: GL's initial arrays of the bound vertex array object (the
+  // enables followed here are the default object's), client active texture and array buffer
+  // binding, as Mesa resets them.
+  void client_defaults(GLbitfield mask) {
+    ContextState& c = cs();
+    if (!(mask & 0x2)) return;  // GL_CLIENT_VERTEX_ARRAY_BIT
+    if (!c.vertex_array_object) {
+      c.known.restore_client(KnownState{}, mask);
+      c.element_buffer = 0;
+    }
+    c.known.set_client_active(0);
+    c.vertex = ContextState::VertexArray{};
+    c.array_buffer = 0;
+  }
+
   void push_client_attrib(GLbitfield mask) {
     ContextState& c = cs();
     if (c.client_stack.size() >= kAttribDepth) c.client_uncertain = true;
@@ -951,6 +966,17 @@ class TilesortSpu : public Spu,
                              self(s)->next_.glPopClientAttrib();
                            },
                            this};
+    t.glPushClientAttribDefaultEXT = {[](void* s, GLbitfield mask) {
+                                        self(s)->push_client_attrib(mask);
+                                        self(s)->client_defaults(mask);
+                                        self(s)->next_.glPushClientAttribDefaultEXT(mask);
+                                      },
+                                      this};
+    t.glClientAttribDefaultEXT = {[](void* s, GLbitfield mask) {
+                                    self(s)->client_defaults(mask);
+                                    self(s)->next_.glClientAttribDefaultEXT(mask);
+                                  },
+                                  this};
     t.glClientActiveTexture = {[](void* s, GLenum unit) { self(s)->client_active_texture(unit); },
                                this};
     alias(t.glClientActiveTextureARB, t.glClientActiveTexture);

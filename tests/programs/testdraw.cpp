@@ -425,6 +425,30 @@ void draw_arrays(int frame) {
   glColorPointer(4, GL_UNSIGNED_BYTE, 0, kStripColors);
   glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
 
+  // The arrays on the client attribute stack: what changes inside a push comes back at the
+  // pop (the colour array disabled again, the vertex pointer the strip's), and
+  // glPushClientAttribDefaultEXT starts from GL's initial arrays: none enabled, so its draw
+  // draws nothing.
+  static const GLfloat kElsewhere[] = {-0.9f, 0.9f, -0.5f, 0.9f, -0.9f, 0.5f, -0.5f, 0.5f};
+  static const auto push_default = reinterpret_cast<PFNGLPUSHCLIENTATTRIBDEFAULTEXTPROC>(
+      glXGetProcAddress(reinterpret_cast<const GLubyte*>("glPushClientAttribDefaultEXT")));
+  glDisableClientState(GL_COLOR_ARRAY);
+  glPushClientAttrib(GL_CLIENT_VERTEX_ARRAY_BIT);
+  glEnableClientState(GL_COLOR_ARRAY);
+  glVertexPointer(2, GL_FLOAT, 0, kElsewhere);
+  glPopClientAttrib();
+  if (push_default) {
+    push_default(GL_CLIENT_VERTEX_ARRAY_BIT);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    glPopClientAttrib();
+  }
+  glColor3f(0.2f, 0.8f, 0.9f);
+  glPushMatrix();
+  glTranslatef(-0.55f, -0.95f, 0.0f);
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  glPopMatrix();
+  glEnableClientState(GL_COLOR_ARRAY);
+
   // Interleaved with an explicit stride, drawn by index, and the first index moves with the
   // frame number so consecutive frames differ.
   struct Vertex {
@@ -629,6 +653,22 @@ void draw_pixels_and_bitmap(int width, int height) {
   glDrawPixels(kW, kH, GL_RGB, GL_UNSIGNED_BYTE, image.data());
   glRasterPos2f(-0.95f, -0.95f);
   glDrawPixels(kW, kH, GL_RGB, GL_UNSIGNED_BYTE, image.data());
+  // glPushClientAttribDefaultEXT of the pixel store: GL's alignment of 4 until the pop, so
+  // the same picture laid out with padded rows.
+  static const auto push_default = reinterpret_cast<PFNGLPUSHCLIENTATTRIBDEFAULTEXTPROC>(
+      glXGetProcAddress(reinterpret_cast<const GLubyte*>("glPushClientAttribDefaultEXT")));
+  if (push_default) {
+    constexpr int kRow = (kW * 3 + 3) / 4 * 4;
+    static std::array<uint8_t, kRow* kH> padded = [] {
+      std::array<uint8_t, kRow * kH> a{};
+      for (int y = 0; y < kH; ++y) std::memcpy(&a[y * kRow], &image[y * kW * 3], kW * 3);
+      return a;
+    }();
+    push_default(GL_CLIENT_PIXEL_STORE_BIT);
+    glRasterPos2f(-0.55f, -0.95f);
+    glDrawPixels(kW, kH, GL_RGB, GL_UNSIGNED_BYTE, padded.data());
+    glPopClientAttrib();
+  }
 
   // An arrow, 12x12, two bytes a row (the low 4 bits of each second byte are padding).
   static const GLubyte kArrow[12 * 2] = {

@@ -17,6 +17,7 @@ Outputs (all under DIR):
 import argparse
 import hashlib
 import os
+import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -131,14 +132,32 @@ def _cstr(s: str | None) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def _abi_type(ctype: str) -> str:
+    # On this platform GLhandleARB is a GLuint and GLcharARB a char; const does not change
+    # how a pointer is passed.
+    t = ctype.replace("GLhandleARB", "GLuint").replace("GLcharARB", "GLchar")
+    return re.sub(r"\s+", "", t.replace("const", ""))
+
+
+def _abi_alias(c: apispec.Command, by_name: dict) -> str | None:
+    """The registry alias of `c` when its C signature passes the same way, else None."""
+    a = by_name.get(c.alias) if c.alias else None
+    if a is None or _abi_type(a.ret) != _abi_type(c.ret):
+        return None
+    if [_abi_type(t) for t in a.c_param_types()] != [_abi_type(t) for t in c.c_param_types()]:
+        return None
+    return a.name
+
+
 def gen_commands_cpp(api: apispec.Api) -> str:
     out = [HEADER, '#include "tessera/dispatch/command_info.h"\n', "#include <algorithm>",
            "#include <cstring>\n", "namespace tessera {\n",
            "const CommandInfo kCommands[kCommandCount] = {"]
+    by_name = {c.name: c for c in api.commands}
     for c in api.commands:
         cat = c.first_version() or (c.categories[0] if c.categories else "")
         out.append(f"    {{{_cstr(c.name)}, {c.opcode}, {_flags(c)}, {_cstr(c.ret)}, "
-                   f"{_cstr(c.c_params())}, {_cstr(cat)}}},")
+                   f"{_cstr(c.c_params())}, {_cstr(cat)}, {_cstr(_abi_alias(c, by_name))}}},")
     out.append("};\n")
     order = sorted(range(len(api.commands)), key=lambda i: api.commands[i].name)
     out.append("// Slots sorted by name, for binary search.")

@@ -91,6 +91,16 @@ void Refuser::fill(DispatchTable& table) {
   for (std::size_t i = 0; i < kCommandCount; ++i) s[i] = {refuse[i], &entries_[i]};
 }
 
+void Refuser::alias_refused(DispatchTable& table) const {
+  RawSlot* s = raw_slots(table);
+  for (std::size_t i = 0; i < kCommandCount; ++i) {
+    if (s[i].self != &entries_[i] || !kCommands[i].abi_alias) continue;
+    int a = find_command(kCommands[i].abi_alias);
+    if (a < 0 || s[a].self == &entries_[a]) continue;
+    s[i] = s[a];
+  }
+}
+
 void Forwarder::fill(DispatchTable& table) {
   RawSlot* s = raw_slots(table);
   const RawFn* plain = forward_thunks();

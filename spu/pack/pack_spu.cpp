@@ -83,6 +83,7 @@ class Worker : public PackTarget, public GlxFrontend {
     install_pixel_commands(table, this, &pixels_);
     arrays_.install(table, &table, &packer_);
     install_glx(table);
+    refuser_.alias_refused(table);
   }
 
   DispatchTable table{};

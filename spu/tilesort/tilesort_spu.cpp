@@ -188,6 +188,7 @@ class TilesortSpu : public Spu,
     pack::install_pixel_commands(table, this, &pixels_);
     arrays_.install(table, &table, &packer_);
     install_glx(table);
+    refuser_.alias_refused(table);
     sync_.wrap(table, this);
     next_ = table;
     install_strings();
@@ -342,6 +343,8 @@ class TilesortSpu : public Spu,
     }
     extensions_ = common;
     info_.extensions = join(common, " ");
+    program_uniform_ =
+        std::find(common.begin(), common.end(), "GL_ARB_separate_shader_objects") != common.end();
   }
   void install_strings() {
     table.glGetString = {[](void* s, GLenum name) -> const GLubyte* {
@@ -1157,12 +1160,13 @@ class TilesortSpu : public Spu,
     t.glUseProgram = {[](void* s, GLuint p) {
                         if (!self(s)->recording_) self(s)->cs().program = p;
                         self(s)->next_.glUseProgram(p);
-                        self(s)->emit_frag_coord_offsets();
+                        self(s)->emit_frag_coord_offsets(true);
                       },
                       this};
     t.glUseProgramObjectARB = {[](void* s, GLhandleARB p) {
                                  if (!self(s)->recording_) self(s)->cs().program = GLuint(p);
                                  self(s)->next_.glUseProgramObjectARB(p);
+                                 self(s)->emit_frag_coord_offsets(true);
                                },
                                this};
     t.glPointSize = {[](void* s, GLfloat v) {
@@ -2099,10 +2103,11 @@ class TilesortSpu : public Spu,
   // ---- shaders that read gl_FragCoord ----
   // A fragment shader's gl_FragCoord is in the server window's coordinates; rewritten
   // (frag_coord.h), it reads the program's. After a program with such a shader is linked,
-  // server 0 is asked once where the offset uniform is; whenever that program is made
-  // current, or the framebuffer or the tiles change under it, each server gets its value.
-  // Not followed: the ARB_shader_objects entry points, glUseProgram compiled into a list,
-  // and glProgramUniform-style separate programs.
+  // server 0 is asked once where the offset uniform is. Where every server has
+  // glProgramUniform (ARB_separate_shader_objects), each gets its value for every such
+  // program at the link and whenever the framebuffer binding or the tiles change, so which
+  // program is in use (glUseProgram compiled into a list too) does not matter; elsewhere
+  // the value is set at glUseProgram, for the program in use.
   void install_shaders() {
     DispatchTable& t = table;
     t.glCreateShader = {[](void* s, GLenum type) -> GLuint {
@@ -2165,6 +2170,32 @@ class TilesortSpu : public Spu,
                              if (length) *length = n;
                            },
                            this};
+    // ARB_shader_objects: the same objects under other names (GLhandleARB is a GLuint here).
+    alias(t.glCreateShaderObjectARB, t.glCreateShader);
+    alias(t.glShaderSourceARB, t.glShaderSource);
+    alias(t.glAttachObjectARB, t.glAttachShader);
+    alias(t.glDetachObjectARB, t.glDetachShader);
+    alias(t.glLinkProgramARB, t.glLinkProgram);
+    alias(t.glGetShaderSourceARB, t.glGetShaderSource);
+    t.glDeleteObjectARB = {[](void* s, GLhandleARB obj) {
+                             TilesortSpu* ts = self(s);
+                             ts->program_shaders_.erase(GLuint(obj));
+                             ts->frag_coord_programs_.erase(GLuint(obj));
+                             ts->shader_types_.erase(GLuint(obj));
+                             ts->frag_coord_shaders_.erase(GLuint(obj));
+                             ts->next_.glDeleteObjectARB(obj);
+                           },
+                           this};
+    t.glGetObjectParameterivARB = {[](void* s, GLhandleARB obj, GLenum pname, GLint* v) {
+                                     auto it = self(s)->frag_coord_shaders_.find(GLuint(obj));
+                                     if (it != self(s)->frag_coord_shaders_.end() && v &&
+                                         pname == 0x8B88 /* OBJECT_SHADER_SOURCE_LENGTH */) {
+                                       *v = GLint(it->second.size() + 1);
+                                       return;
+                                     }
+                                     self(s)->next_.glGetObjectParameterivARB(obj, pname, v);
+                                   },
+                                   this};
   }
 
   void shader_source(GLuint shader, GLsizei count, const GLchar* const* strings,
@@ -2202,24 +2233,43 @@ class TilesortSpu : public Spu,
     // One round trip a link; every server runs the same Mesa on the same source, so the
     // location is the same everywhere.
     GLint loc = table.glGetUniformLocation(program, kFragCoordUniform);
-    if (loc >= 0) frag_coord_programs_[program] = loc;
+    if (loc < 0) return;
+    frag_coord_programs_[program] = loc;
     // Linking resets the program's uniforms.
-    if (cur_ && cur_->program == program) emit_frag_coord_offsets();
+    if (program_uniform_)
+      emit_frag_coord_offsets(program, loc);
+    else if (cur_ && cur_->program == program)
+      emit_frag_coord_offsets();
   }
 
-  void emit_frag_coord_offsets() {
+  // At glUseProgram and when the tiles or the framebuffer binding change.
+  void emit_frag_coord_offsets(bool use_program = false) {
     if (recording_ || !cur_) return;
+    if (program_uniform_) {
+      if (use_program) return;  // the values are the program's already
+      for (auto& [program, loc] : frag_coord_programs_) emit_frag_coord_offsets(program, loc);
+      return;
+    }
     auto it = frag_coord_programs_.find(cur_->program);
-    if (it == frag_coord_programs_.end()) return;
-    GLint loc = it->second;
+    if (it != frag_coord_programs_.end()) emit_frag_coord_offsets(it->first, it->second);
+  }
+
+  // One program's offset uniform, on every server: by glProgramUniform4f where the servers
+  // have it, else by glUniform4f of the program in use (which must be `program`).
+  void emit_frag_coord_offsets(GLuint program, GLint loc) {
+    if (recording_ || !cur_) return;
     flush_state();
     for (std::size_t s = 0; s < links_.size(); ++s) {
       const Tile& t = layout_.tiles()[s];
       bool fbo = cur_->draw_fbo != 0;
       GLfloat ox = fbo ? 0 : GLfloat(t.gl.x), oy = fbo ? 0 : GLfloat(t.gl.y);
       GLfloat kx = fbo ? 1 : GLfloat(1 / scale_x()), ky = fbo ? 1 : GLfloat(1 / scale_y());
-      emit_to(int(s), Traffic::kState,
-              [&](packer::Packer& p) { packer::pack_glUniform4f(p, loc, ox, oy, kx, ky); });
+      emit_to(int(s), Traffic::kState, [&](packer::Packer& p) {
+        if (program_uniform_)
+          packer::pack_glProgramUniform4f(p, program, loc, ox, oy, kx, ky);
+        else
+          packer::pack_glUniform4f(p, loc, ox, oy, kx, ky);
+      });
     }
   }
 
@@ -2908,6 +2958,8 @@ class TilesortSpu : public Spu,
   std::map<GLuint, std::string> frag_coord_shaders_;  // what the program gave, to give back
   std::map<GLuint, std::set<GLuint>> program_shaders_;
   std::map<GLuint, GLint> frag_coord_programs_;
+  // Every server has glProgramUniform*: the offsets need not wait for glUseProgram.
+  bool program_uniform_ = false;
 
   std::uint64_t request_id_ = 0;
   int sync_server_ = 0;

@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "png_io.h"
@@ -149,24 +150,25 @@ GLuint compile(GLenum kind, const char* source) {
   return s;
 }
 
+const char* const kVertexShader =
+    "#version 110\n"
+    "varying vec2 pos;\n"
+    "void main() { pos = gl_Vertex.xy; gl_Position = gl_ModelViewProjectionMatrix * gl_Vertex; "
+    "}\n";
+const char* const kFragmentShader =
+    "#version 110\n"
+    "uniform vec3 tint;\n"
+    "varying vec2 pos;\n"
+    // Stripes in window coordinates too: on a wall gl_FragCoord must still be the program's.
+    "void main() {\n"
+    "  float stripe = 0.75 + 0.25 * step(0.5, fract((gl_FragCoord.x + gl_FragCoord.y) / 20.0));\n"
+    "  gl_FragColor = vec4(tint * (0.5 + 0.5 * fract(pos.x * 4.0)) * stripe, 1.0);\n"
+    "}\n";
+
 GLuint make_program() {
-  const char* vs =
-      "#version 110\n"
-      "varying vec2 pos;\n"
-      "void main() { pos = gl_Vertex.xy; gl_Position = gl_ModelViewProjectionMatrix * gl_Vertex; "
-      "}\n";
-  const char* fs =
-      "#version 110\n"
-      "uniform vec3 tint;\n"
-      "varying vec2 pos;\n"
-      // Stripes in window coordinates too: on a wall gl_FragCoord must still be the program's.
-      "void main() {\n"
-      "  float stripe = 0.75 + 0.25 * step(0.5, fract((gl_FragCoord.x + gl_FragCoord.y) / 20.0));\n"
-      "  gl_FragColor = vec4(tint * (0.5 + 0.5 * fract(pos.x * 4.0)) * stripe, 1.0);\n"
-      "}\n";
   GLuint p = glCreateProgram();
-  glAttachShader(p, compile(GL_VERTEX_SHADER, vs));
-  glAttachShader(p, compile(GL_FRAGMENT_SHADER, fs));
+  glAttachShader(p, compile(GL_VERTEX_SHADER, kVertexShader));
+  glAttachShader(p, compile(GL_FRAGMENT_SHADER, kFragmentShader));
   glLinkProgram(p);
   GLint ok = 0;
   glGetProgramiv(p, GL_LINK_STATUS, &ok);
@@ -175,8 +177,44 @@ GLuint make_program() {
   return p;
 }
 
+// The same program through the ARB_shader_objects entry points.
+template <class F>
+F gl_function(const char* name) {
+  auto f = reinterpret_cast<F>(glXGetProcAddressARB(reinterpret_cast<const GLubyte*>(name)));
+  if (!f) fail(std::string(name) + " is not there");
+  return f;
+}
+
+GLuint make_program_arb() {
+  auto create_shader = gl_function<PFNGLCREATESHADEROBJECTARBPROC>("glCreateShaderObjectARB");
+  auto source = gl_function<PFNGLSHADERSOURCEARBPROC>("glShaderSourceARB");
+  auto compile_shader = gl_function<PFNGLCOMPILESHADERARBPROC>("glCompileShaderARB");
+  auto create_program = gl_function<PFNGLCREATEPROGRAMOBJECTARBPROC>("glCreateProgramObjectARB");
+  auto attach = gl_function<PFNGLATTACHOBJECTARBPROC>("glAttachObjectARB");
+  auto link = gl_function<PFNGLLINKPROGRAMARBPROC>("glLinkProgramARB");
+  auto parameter = gl_function<PFNGLGETOBJECTPARAMETERIVARBPROC>("glGetObjectParameterivARB");
+  GLhandleARB p = create_program();
+  for (auto [kind, text] : {std::pair{GL_VERTEX_SHADER_ARB, kVertexShader},
+                            std::pair{GL_FRAGMENT_SHADER_ARB, kFragmentShader}}) {
+    GLhandleARB sh = create_shader(kind);
+    source(sh, 1, &text, nullptr);
+    compile_shader(sh);
+    GLint length = 0;
+    parameter(sh, GL_OBJECT_SHADER_SOURCE_LENGTH_ARB, &length);
+    // The program sees its own source, not the wall's rewrite of it.
+    if (length != GLint(std::strlen(text)) + 1) fail("glGetObjectParameterivARB: source length");
+    attach(p, sh);
+  }
+  link(p);
+  GLint ok = 0;
+  parameter(p, GL_OBJECT_LINK_STATUS_ARB, &ok);
+  if (!ok) fail("the ARB_shader_objects program did not link");
+  check_gl("the ARB_shader_objects program");
+  return GLuint(p);
+}
+
 struct Scene {
-  GLuint tex3d, tex2d, program, vbo, lists;
+  GLuint tex3d, tex2d, program, arb_program, vbo, lists;
 };
 
 Scene build(const Options& o) {
@@ -184,6 +222,7 @@ Scene build(const Options& o) {
   s.tex3d = make_texture_3d();
   s.tex2d = make_texture_2d();
   s.program = make_program();
+  s.arb_program = make_program_arb();
   // A quad in a buffer object.
   float r[4];
   cell(o, 3, r);
@@ -194,7 +233,7 @@ Scene build(const Options& o) {
   glBindBuffer(GL_ARRAY_BUFFER, 0);
   // Nested lists: list+1 draws a fan and calls list+0, which draws a triangle.
   cell(o, 4, r);
-  s.lists = glGenLists(2);
+  s.lists = glGenLists(3);
   glNewList(s.lists, GL_COMPILE);
   glColor3f(0.2f, 0.9f, 0.3f);
   glBegin(GL_TRIANGLES);
@@ -212,6 +251,14 @@ Scene build(const Options& o) {
   glVertex2f((r[0] + r[2]) / 2, (r[1] + r[3]) / 2);
   glEnd();
   glCallList(s.lists);
+  glEndList();
+  // The ARB program in use from inside a list: the lower half of the GLSL cell.
+  cell(o, 2, r);
+  glNewList(s.lists + 2, GL_COMPILE);
+  glUseProgram(s.arb_program);
+  glUniform3f(glGetUniformLocation(s.arb_program, "tint"), 1.0f, 0.5f, 0.2f);
+  glRectf(r[0], r[1], r[2], (r[1] + r[3]) / 2);
+  glUseProgram(0);
   glEndList();
   check_gl("the lists and buffer");
   return s;
@@ -274,8 +321,9 @@ void draw(const Options& o, const Scene& s, int frame) {
   }
   glUseProgram(s.program);
   glUniform3f(glGetUniformLocation(s.program, "tint"), 0.3f, 0.6f, 1.0f);
-  glRectf(r[0], r[1], r[2], r[3]);
+  glRectf(r[0], (r[1] + r[3]) / 2, r[2], r[3]);
   glUseProgram(0);
+  glCallList(s.lists + 2);
   if (bbox) bbox(GL_DEFAULT_BBOX_CR, GL_FLOAT, 0, nullptr);
 
   // 3: the buffer object.

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "tessera/dispatch/command_info.h"
+#include "tessera/dispatch/tables.h"
 
 namespace {
 
@@ -150,3 +151,33 @@ TEST(Registry, UnknownNamesAreNotFound) {
 }
 
 }  // namespace
+
+TEST(Registry, AbiAliasesComeFromTheRegistryAndPassTheSameWay) {
+  auto alias_of = [](const char* name) -> std::string {
+    int slot = tessera::find_command(name);
+    EXPECT_GE(slot, 0) << name;
+    const char* a = slot >= 0 ? tessera::kCommands[slot].abi_alias : nullptr;
+    return a ? a : "";
+  };
+  EXPECT_EQ(alias_of("glShaderSourceARB"), "glShaderSource");  // GLhandleARB is a GLuint
+  EXPECT_EQ(alias_of("glDrawElementsInstancedARB"), "glDrawElementsInstanced");
+  EXPECT_EQ(alias_of("glGetUniformfvARB"), "glGetUniformfv");
+  EXPECT_EQ(alias_of("glShaderSource"), "");  // not an alias itself
+  // No alias in the registry: glGetObjectParameterivARB covers shaders and programs both.
+  EXPECT_EQ(alias_of("glGetObjectParameterivARB"), "");
+}
+
+TEST(Refuser, RefusedSlotsTakeTheirAbiAliasesSlot) {
+  tessera::DispatchTable t{};
+  tessera::Refuser refuser("not here");
+  refuser.fill(t);
+  static int calls = 0;
+  t.glShaderSource = {[](void*, GLuint, GLsizei, const GLchar* const*, const GLint*) { ++calls; },
+                      nullptr};
+  refuser.alias_refused(t);
+  const GLchar* text = "void main() {}";
+  t.glShaderSourceARB(1, 1, &text, nullptr);
+  EXPECT_EQ(calls, 1);
+  // glGetUniformfv is refused itself: glGetUniformfvARB keeps its own refusal.
+  EXPECT_NE(t.glGetUniformfvARB.self, t.glGetUniformfv.self);
+}

@@ -23,6 +23,10 @@ struct CommandInfo {
   const char* ret;       // C return type
   const char* params;    // C parameter list, "GLenum mode, GLint first"
   const char* category;  // first GL/GLX version that has it, else the extension
+  // The registry's alias (same behaviour) when its C signature passes the same way: a slot
+  // that cannot handle this command may take the alias's (glShaderSourceARB is
+  // glShaderSource). Else nullptr.
+  const char* abi_alias;
 };
 
 extern const CommandInfo kCommands[kCommandCount];

@@ -16,6 +16,9 @@ class Refuser {
  public:
   explicit Refuser(std::string reason);
   void fill(DispatchTable& table);
+  // Every slot still refused whose command has an ABI alias (CommandInfo::abi_alias) that is
+  // not refused takes the alias's slot. Called once the table's other slots are installed.
+  void alias_refused(DispatchTable& table) const;
   const std::string& reason() const { return reason_; }
 
   // A slot's instance pointer is its Entry, so one thunk per signature serves every slot.

@@ -308,6 +308,31 @@ piglit_like_direct() {
   done
 }
 
+# glmark2_like_direct NAME WRAP...: glmark2 --validate in a window and off-screen, directly
+# and with WRAP in front; every scene's validation result must be the direct one's. Logs are
+# glmark2-direct-MODE.log and glmark2-NAME-MODE.log.
+glmark2_like_direct() {
+  local name=$1 mode d w
+  shift
+  for mode in window off-screen; do
+    local arg=()
+    [ $mode = off-screen ] && arg=(--off-screen)
+    timeout -k 5 120 glmark2 --validate "${arg[@]}" >"glmark2-direct-$mode.log" 2>&1
+    check_exit $? ok "glmark2 $mode direct" || show_tail "glmark2-direct-$mode.log"
+    timeout -k 5 240 "$@" glmark2 --validate "${arg[@]}" >"glmark2-$name-$mode.log" 2>&1
+    check_exit $? ok "glmark2 $mode through $name" || show_tail "glmark2-$name-$mode.log"
+    d=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-direct-$mode.log")
+    w=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-$name-$mode.log")
+    [ -n "$d" ] || soft_fail "glmark2 $mode direct validated nothing"
+    if [ "$d" != "$w" ]; then
+      soft_fail "glmark2 $mode: the validation through $name differs from direct:"
+      diff <(echo "$d") <(echo "$w")
+    else
+      say "glmark2 $mode: $(echo "$d" | grep -c Success) scenes validated through $name, as directly"
+    fi
+  done
+}
+
 # no_leftovers WHAT: no process has this test's work directory in its command line.
 no_leftovers() {
   local left

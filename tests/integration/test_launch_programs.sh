@@ -25,23 +25,7 @@ tol=()
 piglit_like_direct "$cfg" "${LAUNCH[@]}"
 no_leftovers "crlaunch, after the piglit list"
 
-for mode in window off-screen; do
-  arg=()
-  [ $mode = off-screen ] && arg=(--off-screen)
-  timeout -k 5 120 glmark2 --validate "${arg[@]}" >"glmark2-direct-$mode.log" 2>&1
-  check_exit $? ok "glmark2 $mode direct" || show_tail "glmark2-direct-$mode.log"
-  timeout -k 5 240 "${LAUNCH[@]}" glmark2 --validate "${arg[@]}" >"glmark2-$mode.log" 2>&1
-  check_exit $? ok "crlaunch $cfg -- glmark2 $mode" || show_tail "glmark2-$mode.log"
-  d=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-direct-$mode.log")
-  l=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-$mode.log")
-  [ -n "$d" ] || soft_fail "glmark2 $mode direct validated nothing"
-  if [ "$d" != "$l" ]; then
-    soft_fail "glmark2 $mode: the validation through crlaunch $cfg differs from direct:"
-    diff <(echo "$d") <(echo "$l")
-  else
-    say "glmark2 $mode: $(echo "$d" | grep -c Success) scenes validated, as directly"
-  fi
-done
+glmark2_like_direct "$cfg" "${LAUNCH[@]}"
 
 say "recording glxgears"
 timeout -k 5 3 apitrace trace -o g.trace glxgears >trace.log 2>&1

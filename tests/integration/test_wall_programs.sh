@@ -94,21 +94,6 @@ else
 fi
 
 # glmark2 --validate, window and off-screen.
-for mode in window off-screen; do
-  arg=()
-  [ $mode = off-screen ] && arg=(--off-screen)
-  timeout -k 5 120 glmark2 --validate "${arg[@]}" >"glmark2-direct-$mode.log" 2>&1
-  faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=0:0,0,400,300/1:400,0,400,300/2:0,300,400,300/3:400,300,400,300"
-  timeout -k 5 240 "${FAKED[@]}" glmark2 --validate "${arg[@]}" >"glmark2-wall-$mode.log" 2>&1
-  check_exit $? ok "glmark2 $mode on the wall" || show_tail "glmark2-wall-$mode.log"
-  d=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-direct-$mode.log")
-  w=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-wall-$mode.log")
-  [ -n "$d" ] || soft_fail "glmark2 $mode direct validated nothing"
-  if [ "$d" != "$w" ]; then
-    soft_fail "glmark2 $mode: the wall's validation differs from direct:"
-    diff <(echo "$d") <(echo "$w")
-  else
-    say "glmark2 $mode: $(echo "$d" | grep -c Success) scenes validated, as directly"
-  fi
-done
+faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=0:0,0,400,300/1:400,0,400,300/2:0,300,400,300/3:400,300,400,300"
+glmark2_like_direct wall "${FAKED[@]}"
 finish

@@ -2145,13 +2145,8 @@ class TilesortSpu : public Spu,
                         this};
     // The program sees its own source (glmark2 checks its length).
     t.glGetShaderiv = {[](void* s, GLuint shader, GLenum pname, GLint* v) {
-                         auto it = self(s)->frag_coord_shaders_.find(shader);
-                         if (it != self(s)->frag_coord_shaders_.end() && v &&
-                             pname == 0x8B88 /* GL_SHADER_SOURCE_LENGTH */) {
-                           *v = GLint(it->second.size() + 1);
-                           return;
-                         }
-                         self(s)->next_.glGetShaderiv(shader, pname, v);
+                         if (!self(s)->own_source_length(shader, pname, v))
+                           self(s)->next_.glGetShaderiv(shader, pname, v);
                        },
                        this};
     t.glGetShaderSource = {[](void* s, GLuint shader, GLsizei size, GLsizei* length, GLchar* out) {
@@ -2187,15 +2182,19 @@ class TilesortSpu : public Spu,
                            },
                            this};
     t.glGetObjectParameterivARB = {[](void* s, GLhandleARB obj, GLenum pname, GLint* v) {
-                                     auto it = self(s)->frag_coord_shaders_.find(GLuint(obj));
-                                     if (it != self(s)->frag_coord_shaders_.end() && v &&
-                                         pname == 0x8B88 /* OBJECT_SHADER_SOURCE_LENGTH */) {
-                                       *v = GLint(it->second.size() + 1);
-                                       return;
-                                     }
-                                     self(s)->next_.glGetObjectParameterivARB(obj, pname, v);
+                                     if (!self(s)->own_source_length(GLuint(obj), pname, v))
+                                       self(s)->next_.glGetObjectParameterivARB(obj, pname, v);
                                    },
                                    this};
+  }
+
+  // GL_SHADER_SOURCE_LENGTH (GL_OBJECT_SHADER_SOURCE_LENGTH_ARB) of a rewritten shader: the
+  // program's own source's, with its NUL. False for anything else.
+  bool own_source_length(GLuint shader, GLenum pname, GLint* v) const {
+    auto it = frag_coord_shaders_.find(shader);
+    if (it == frag_coord_shaders_.end() || !v || pname != 0x8B88) return false;
+    *v = GLint(it->second.size() + 1);
+    return true;
   }
 
   void shader_source(GLuint shader, GLsizei count, const GLchar* const* strings,

@@ -45,8 +45,8 @@ ClientArrays* self(void* s) {
 void ClientArrays::forget_buffers(GLsizei n, const GLuint* names) {
   for (GLsizei i = 0; names && i < n; ++i) {
     if (names[i] == 0) continue;
-    if (names[i] == array_buffer_) array_buffer_ = 0;
-    if (names[i] == element_buffer_) element_buffer_ = 0;
+    if (names[i] == st_.array_buffer) st_.array_buffer = 0;
+    if (names[i] == st_.element_buffer) st_.element_buffer = 0;
   }
 }
 
@@ -55,43 +55,43 @@ void ClientArrays::set(Array& a, GLint size, GLenum type, GLsizei stride, const 
   a.type = type;
   a.stride = stride;
   a.pointer = p;
-  a.buffer = array_buffer_;
+  a.buffer = st_.array_buffer;
   if (!a.buffer) return;
   // In a buffer object the pointer is an offset: the server sets its array from it now.
   GLintptr offset = reinterpret_cast<GLintptr>(p);
   for (int k = 0; k < kAttribs; ++k) {
-    if (&a == &attrib_[k]) {
+    if (&a == &st_.attrib[k]) {
       packer::pack_crVertexAttribPointerOffset(*pk_, k, size, type, a.normalized, stride, offset);
       return;
     }
   }
-  GLenum cap = &a == &vertex_      ? kVERTEX_ARRAY
-               : &a == &normal_    ? kNORMAL_ARRAY
-               : &a == &color_     ? kCOLOR_ARRAY
-               : &a == &secondary_ ? kSECONDARY_COLOR_ARRAY
-               : &a == &fog_       ? kFOG_COORD_ARRAY
-                                   : kTEXTURE_COORD_ARRAY;
+  GLenum cap = &a == &st_.vertex      ? kVERTEX_ARRAY
+               : &a == &st_.normal    ? kNORMAL_ARRAY
+               : &a == &st_.color     ? kCOLOR_ARRAY
+               : &a == &st_.secondary ? kSECONDARY_COLOR_ARRAY
+               : &a == &st_.fog       ? kFOG_COORD_ARRAY
+                                      : kTEXTURE_COORD_ARRAY;
   packer::pack_crArrayPointerOffset(*pk_, cap, size, type, stride, offset);
 }
 
 ClientArrays::Array* ClientArrays::array_for(GLenum cap) {
   switch (cap) {
     case kVERTEX_ARRAY:
-      return &vertex_;
+      return &st_.vertex;
     case kNORMAL_ARRAY:
-      return &normal_;
+      return &st_.normal;
     case kCOLOR_ARRAY:
-      return &color_;
+      return &st_.color;
     case kINDEX_ARRAY:
-      return &index_;
+      return &st_.index;
     case kTEXTURE_COORD_ARRAY:
-      return &tex_[client_active_];
+      return &st_.tex[st_.client_active];
     case kEDGE_FLAG_ARRAY:
-      return &edge_;
+      return &st_.edge;
     case kFOG_COORD_ARRAY:
-      return &fog_;
+      return &st_.fog;
     case kSECONDARY_COLOR_ARRAY:
-      return &secondary_;
+      return &st_.secondary;
   }
   return nullptr;
 }
@@ -102,9 +102,11 @@ ClientArrays::Source ClientArrays::source() const {
     if (!a.enabled) return;
     (a.buffer ? buffers : client) = true;
   };
-  for (const Array* a : {&vertex_, &normal_, &color_, &secondary_, &fog_, &edge_, &index_}) see(*a);
-  for (const Array& a : tex_) see(a);
-  for (const Array& a : attrib_) see(a);
+  for (const Array* a :
+       {&st_.vertex, &st_.normal, &st_.color, &st_.secondary, &st_.fog, &st_.edge, &st_.index})
+    see(*a);
+  for (const Array& a : st_.tex) see(a);
+  for (const Array& a : st_.attrib) see(a);
   if (client && buffers) return Source::kMixed;
   return client ? Source::kClient : buffers ? Source::kBuffers : Source::kNone;
 }
@@ -129,25 +131,25 @@ void ClientArrays::upload_client_arrays(GLuint lo, GLuint hi) {
   auto fixed = [&](Array& a, GLenum cap, std::size_t comps) {
     if (upload(a, comps)) packer::pack_crArrayPointerOffset(*pk_, cap, a.size, a.type, a.stride, 0);
   };
-  fixed(vertex_, kVERTEX_ARRAY, std::size_t(vertex_.size));
-  fixed(normal_, kNORMAL_ARRAY, 3);
-  fixed(color_, kCOLOR_ARRAY, std::size_t(color_.size));
-  fixed(secondary_, kSECONDARY_COLOR_ARRAY, std::size_t(secondary_.size));
-  fixed(fog_, kFOG_COORD_ARRAY, 1);
+  fixed(st_.vertex, kVERTEX_ARRAY, std::size_t(st_.vertex.size));
+  fixed(st_.normal, kNORMAL_ARRAY, 3);
+  fixed(st_.color, kCOLOR_ARRAY, std::size_t(st_.color.size));
+  fixed(st_.secondary, kSECONDARY_COLOR_ARRAY, std::size_t(st_.secondary.size));
+  fixed(st_.fog, kFOG_COORD_ARRAY, 1);
   for (int u = 0; u < kTextureUnits; ++u) {
-    Array& a = tex_[std::size_t(u)];
+    Array& a = st_.tex[std::size_t(u)];
     if (!a.enabled || a.buffer) continue;
     packer::pack_glClientActiveTexture(*pk_, kTEXTURE0 + GLenum(u));
     fixed(a, kTEXTURE_COORD_ARRAY, std::size_t(a.size));
-    packer::pack_glClientActiveTexture(*pk_, kTEXTURE0 + client_active_);
+    packer::pack_glClientActiveTexture(*pk_, kTEXTURE0 + st_.client_active);
   }
   for (int k = 0; k < kAttribs; ++k) {
-    Array& a = attrib_[std::size_t(k)];
+    Array& a = st_.attrib[std::size_t(k)];
     if (upload(a, std::size_t(a.size)))
       packer::pack_crVertexAttribPointerOffset(*pk_, GLuint(k), a.size, a.type, a.normalized,
                                                a.stride, 0);
   }
-  packer::pack_glBindBuffer(*pk_, kARRAY_BUFFER, array_buffer_);
+  packer::pack_glBindBuffer(*pk_, kARRAY_BUFFER, st_.array_buffer);
   // Those arrays now point into the scratch buffers on the server; their next use as
   // client arrays uploads again, and a new pointer call sets them afresh.
 }
@@ -158,7 +160,7 @@ bool ClientArrays::index_range(GLsizei count, GLenum type, const void* indices, 
   if ((size != 1 && size != 2 && size != 4) || count <= 0) return false;
   std::vector<unsigned char> fetched;
   const unsigned char* p = static_cast<const unsigned char*>(indices);
-  if (element_buffer_) {
+  if (st_.element_buffer) {
     // The indices are on the server: fetched to know which vertices the draw reads.
     fetched.resize(std::size_t(count) * size);
     out_->glGetBufferSubData(kELEMENT_ARRAY_BUFFER, reinterpret_cast<GLintptr>(indices),
@@ -206,9 +208,9 @@ const unsigned char* at(const void* base, GLint i, GLsizei stride, std::size_t e
 void ClientArrays::element(GLint i) {
   const DispatchTable& t = *out_;
   // Attributes first, the vertex last: the vertex call is what emits the vertex.
-  if (normal_.enabled) {
-    const void* p = at(normal_.pointer, i, normal_.stride, 3 * type_size(normal_.type));
-    switch (normal_.type) {
+  if (st_.normal.enabled) {
+    const void* p = at(st_.normal.pointer, i, st_.normal.stride, 3 * type_size(st_.normal.type));
+    switch (st_.normal.type) {
       case kBYTE:
         t.glNormal3bv(static_cast<const GLbyte*>(p));
         break;
@@ -226,10 +228,11 @@ void ClientArrays::element(GLint i) {
         break;
     }
   }
-  if (color_.enabled) {
-    const void* p = at(color_.pointer, i, color_.stride, color_.size * type_size(color_.type));
-    bool four = color_.size == 4;
-    switch (color_.type) {
+  if (st_.color.enabled) {
+    const void* p =
+        at(st_.color.pointer, i, st_.color.stride, st_.color.size * type_size(st_.color.type));
+    bool four = st_.color.size == 4;
+    switch (st_.color.type) {
       case kBYTE:
         four ? t.glColor4bv(static_cast<const GLbyte*>(p))
              : t.glColor3bv(static_cast<const GLbyte*>(p));
@@ -264,9 +267,10 @@ void ClientArrays::element(GLint i) {
         break;
     }
   }
-  if (secondary_.enabled) {
-    const void* p = at(secondary_.pointer, i, secondary_.stride, 3 * type_size(secondary_.type));
-    switch (secondary_.type) {
+  if (st_.secondary.enabled) {
+    const void* p =
+        at(st_.secondary.pointer, i, st_.secondary.stride, 3 * type_size(st_.secondary.type));
+    switch (st_.secondary.type) {
       case kUBYTE:
         t.glSecondaryColor3ubv(static_cast<const GLubyte*>(p));
         break;
@@ -278,14 +282,14 @@ void ClientArrays::element(GLint i) {
         break;
     }
   }
-  if (fog_.enabled) {
-    const void* p = at(fog_.pointer, i, fog_.stride, type_size(fog_.type));
-    if (fog_.type == kFLOAT) t.glFogCoordfv(static_cast<const GLfloat*>(p));
-    if (fog_.type == kDOUBLE) t.glFogCoorddv(static_cast<const GLdouble*>(p));
+  if (st_.fog.enabled) {
+    const void* p = at(st_.fog.pointer, i, st_.fog.stride, type_size(st_.fog.type));
+    if (st_.fog.type == kFLOAT) t.glFogCoordfv(static_cast<const GLfloat*>(p));
+    if (st_.fog.type == kDOUBLE) t.glFogCoorddv(static_cast<const GLdouble*>(p));
   }
-  if (edge_.enabled) t.glEdgeFlagv(at(edge_.pointer, i, edge_.stride, 1));
+  if (st_.edge.enabled) t.glEdgeFlagv(at(st_.edge.pointer, i, st_.edge.stride, 1));
   for (int u = 0; u < kTextureUnits; ++u) {
-    const Array& a = tex_[u];
+    const Array& a = st_.tex[u];
     if (!a.enabled) continue;
     const void* p = at(a.pointer, i, a.stride, a.size * type_size(a.type));
     GLenum unit = kTEXTURE0 + static_cast<GLenum>(u);
@@ -326,13 +330,15 @@ void ClientArrays::element(GLint i) {
     }
   }
   for (int k = kAttribs - 1; k >= 1; --k) {
-    const Array& a = attrib_[k];
+    const Array& a = st_.attrib[k];
     if (!a.enabled || a.type != kFLOAT) continue;
     GLfloat f[4] = {0, 0, 0, 1};
     std::memcpy(f, at(a.pointer, i, a.stride, a.size * 4), a.size * 4);
     t.glVertexAttrib4fv(k, f);
   }
-  const Array* v = vertex_.enabled ? &vertex_ : attrib_[0].enabled ? &attrib_[0] : nullptr;
+  const Array* v = st_.vertex.enabled      ? &st_.vertex
+                   : st_.attrib[0].enabled ? &st_.attrib[0]
+                                           : nullptr;
   if (!v) return;
   const void* p = at(v->pointer, i, v->stride, v->size * type_size(v->type));
   switch (v->type) {
@@ -378,7 +384,7 @@ void ClientArrays::draw(GLenum mode, GLint first, GLsizei count) {
 void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices) {
   Source src = source();
   std::size_t size = type_size(type);
-  if (src == Source::kMixed || (src == Source::kClient && element_buffer_)) {
+  if (src == Source::kMixed || (src == Source::kClient && st_.element_buffer)) {
     // Client arrays become buffer objects on the server, over the range the indices use.
     GLuint lo = 0, hi = 0;
     if (!index_range(count, type, indices, &lo, &hi)) return;
@@ -388,7 +394,7 @@ void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const v
   if (src != Source::kClient) {
     // The vertices are on the server; the indices are an offset into its element buffer,
     // or travel with the draw.
-    if (element_buffer_) {
+    if (st_.element_buffer) {
       packer::pack_crDrawElementsOffset(*pk_, mode, count, type,
                                         reinterpret_cast<GLintptr>(indices));
     } else {
@@ -414,26 +420,6 @@ void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const v
   out_->glEnd();
 }
 
-ClientArrays::State ClientArrays::state() const {
-  return State{vertex_, normal_, color_,  secondary_,     fog_,          edge_,
-               index_,  tex_,    attrib_, client_active_, array_buffer_, element_buffer_};
-}
-
-void ClientArrays::restore(const State& s) {
-  vertex_ = s.vertex;
-  normal_ = s.normal;
-  color_ = s.color;
-  secondary_ = s.secondary;
-  fog_ = s.fog;
-  edge_ = s.edge;
-  index_ = s.index;
-  tex_ = s.tex;
-  attrib_ = s.attrib;
-  client_active_ = s.client_active;
-  array_buffer_ = s.array_buffer;
-  element_buffer_ = s.element_buffer;
-}
-
 // GL's client attribute stack is at least 16 deep, Mesa's exactly: a push beyond it is GL's
 // error and saves nothing, and so here.
 constexpr std::size_t kClientAttribDepth = 16;
@@ -441,17 +427,17 @@ constexpr GLbitfield kClientVertexArrayBit = 0x2;
 
 void ClientArrays::push(GLbitfield mask) {
   if (stack_.size() >= kClientAttribDepth) return;
-  stack_.push_back({(mask & kClientVertexArrayBit) != 0, state()});
+  stack_.push_back({(mask & kClientVertexArrayBit) != 0, st_});
 }
 
 void ClientArrays::pop() {
   if (stack_.empty()) return;
-  if (stack_.back().arrays) restore(stack_.back().state);
+  if (stack_.back().arrays) st_ = stack_.back().state;
   stack_.pop_back();
 }
 
 void ClientArrays::defaults(GLbitfield mask) {
-  if (mask & kClientVertexArrayBit) restore(State{});
+  if (mask & kClientVertexArrayBit) st_ = State{};
 }
 
 void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::Packer* pk) {
@@ -459,55 +445,56 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
   pk_ = pk;
   next_ = t;
   t.glVertexPointer = {[](void* s, GLint size, GLenum type, GLsizei stride, const void* p) {
-                         self(s)->set(self(s)->vertex_, size, type, stride, p);
+                         self(s)->set(self(s)->st_.vertex, size, type, stride, p);
                        },
                        this};
   t.glNormalPointer = {[](void* s, GLenum type, GLsizei stride, const void* p) {
-                         self(s)->set(self(s)->normal_, 3, type, stride, p);
+                         self(s)->set(self(s)->st_.normal, 3, type, stride, p);
                        },
                        this};
   t.glColorPointer = {[](void* s, GLint size, GLenum type, GLsizei stride, const void* p) {
-                        self(s)->set(self(s)->color_, size, type, stride, p);
+                        self(s)->set(self(s)->st_.color, size, type, stride, p);
                       },
                       this};
   t.glSecondaryColorPointer = {[](void* s, GLint size, GLenum type, GLsizei stride, const void* p) {
-                                 self(s)->set(self(s)->secondary_, size, type, stride, p);
+                                 self(s)->set(self(s)->st_.secondary, size, type, stride, p);
                                },
                                this};
   t.glFogCoordPointer = {[](void* s, GLenum type, GLsizei stride, const void* p) {
-                           self(s)->set(self(s)->fog_, 1, type, stride, p);
+                           self(s)->set(self(s)->st_.fog, 1, type, stride, p);
                          },
                          this};
   t.glEdgeFlagPointer = {[](void* s, GLsizei stride, const void* p) {
-                           self(s)->set(self(s)->edge_, 1, kUBYTE, stride, p);
+                           self(s)->set(self(s)->st_.edge, 1, kUBYTE, stride, p);
                          },
                          this};
   t.glTexCoordPointer = {[](void* s, GLint size, GLenum type, GLsizei stride, const void* p) {
                            auto* c = self(s);
-                           c->set(c->tex_[c->client_active_], size, type, stride, p);
+                           c->set(c->st_.tex[c->st_.client_active], size, type, stride, p);
                          },
                          this};
   t.glVertexAttribPointer = {[](void* s, GLuint index, GLint size, GLenum type,
                                 GLboolean normalized, GLsizei stride, const void* p) {
                                auto* c = self(s);
                                if (index >= kAttribs) return;
-                               c->attrib_[index].normalized = normalized;
-                               c->set(c->attrib_[index], size, type, stride, p);
+                               c->st_.attrib[index].normalized = normalized;
+                               c->set(c->st_.attrib[index], size, type, stride, p);
                              },
                              this};
   t.glEnableVertexAttribArray = {[](void* s, GLuint index) {
-                                   if (index < kAttribs) self(s)->attrib_[index].enabled = true;
+                                   if (index < kAttribs) self(s)->st_.attrib[index].enabled = true;
                                    self(s)->next_.glEnableVertexAttribArray(index);
                                  },
                                  this};
   t.glDisableVertexAttribArray = {[](void* s, GLuint index) {
-                                    if (index < kAttribs) self(s)->attrib_[index].enabled = false;
+                                    if (index < kAttribs)
+                                      self(s)->st_.attrib[index].enabled = false;
                                     self(s)->next_.glDisableVertexAttribArray(index);
                                   },
                                   this};
   t.glClientActiveTexture = {[](void* s, GLenum unit) {
                                GLuint u = unit - kTEXTURE0;
-                               if (u < kTextureUnits) self(s)->client_active_ = u;
+                               if (u < kTextureUnits) self(s)->st_.client_active = u;
                                self(s)->next_.glClientActiveTexture(unit);
                              },
                              this};
@@ -545,14 +532,14 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
                             },
                             this};
   t.glBindBuffer = {[](void* s, GLenum target, GLuint buffer) {
-                      if (target == kARRAY_BUFFER) self(s)->array_buffer_ = buffer;
-                      if (target == kELEMENT_ARRAY_BUFFER) self(s)->element_buffer_ = buffer;
+                      if (target == kARRAY_BUFFER) self(s)->st_.array_buffer = buffer;
+                      if (target == kELEMENT_ARRAY_BUFFER) self(s)->st_.element_buffer = buffer;
                       self(s)->next_.glBindBuffer(target, buffer);
                     },
                     this};
   t.glBindBufferARB = {[](void* s, GLenum target, GLuint buffer) {
-                         if (target == kARRAY_BUFFER) self(s)->array_buffer_ = buffer;
-                         if (target == kELEMENT_ARRAY_BUFFER) self(s)->element_buffer_ = buffer;
+                         if (target == kARRAY_BUFFER) self(s)->st_.array_buffer = buffer;
+                         if (target == kELEMENT_ARRAY_BUFFER) self(s)->st_.element_buffer = buffer;
                          self(s)->next_.glBindBufferARB(target, buffer);
                        },
                        this};

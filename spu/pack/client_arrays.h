@@ -53,8 +53,8 @@ class ClientArrays {
   void set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p);
   void forget_buffers(GLsizei n, const GLuint* names);
 
-  // The client attribute stack's GL_CLIENT_VERTEX_ARRAY_BIT: what a push saved comes back at
-  // the pop, and glClientAttribDefaultEXT puts GL's initial values back.
+  // The vertex-array state GL_CLIENT_VERTEX_ARRAY_BIT names, kept whole so that the client
+  // attribute stack saves and restores it as one (and glClientAttribDefaultEXT resets it).
   struct State {
     Array vertex, normal, color, secondary, fog, edge, index;
     std::array<Array, kTextureUnits> tex{};
@@ -62,8 +62,6 @@ class ClientArrays {
     GLuint client_active = 0;
     GLuint array_buffer = 0, element_buffer = 0;
   };
-  State state() const;
-  void restore(const State& s);
   void push(GLbitfield mask);
   void pop();
   void defaults(GLbitfield mask);
@@ -76,11 +74,7 @@ class ClientArrays {
   const DispatchTable* out_ = nullptr;
   packer::Packer* pk_ = nullptr;
   DispatchTable next_{};  // the slots as they were: draws without client arrays go there
-  Array vertex_, normal_, color_, secondary_, fog_, edge_, index_;
-  std::array<Array, kTextureUnits> tex_{};
-  std::array<Array, kAttribs> attrib_{};
-  GLuint client_active_ = 0;
-  GLuint array_buffer_ = 0, element_buffer_ = 0;
+  State st_;              // the arrays as the program set them
   bool reported_ = false;
 };
 

@@ -43,12 +43,31 @@ __attribute__((constructor(101))) void fill_no_context_table() {
   no_context_refuser().fill(g_no_context);
 }
 
+// Set once a stream to a server was lost: the program's run has failed, whatever it thinks.
+std::atomic<bool> g_stream_lost{false};
+
 class FakerHost : public SpuHost {
  public:
   void enter() override { ++tls_real_depth; }
   void leave() override { --tls_real_depth; }
   std::string process_name() const override { return "faker"; }
+  void stream_lost(const std::string& why) override {
+    if (g_stream_lost.exchange(true)) return;
+    log_error("the stream to a server was lost (" + why +
+              "); what the program drew from here on is not shown, and it will exit with "
+              "status 1");
+  }
 };
+
+// Registered before the program's own handlers and destructors, so it runs after them: a
+// program whose stream was lost exits with status 1, not the 0 it would return.
+__attribute__((constructor(102))) void register_exit_status() {
+  std::atexit([] {
+    if (!g_stream_lost.load()) return;
+    std::fflush(nullptr);
+    std::_Exit(1);
+  });
+}
 
 // CR_FRAMES=N: after the program's Nth swap has gone through the chain, the chain is shut
 // down in order (so servers get everything) and the program ends with status 0. The swap
@@ -82,7 +101,7 @@ void count_frame() {
   // _Exit, not exit: the program's own destructors and atexit handlers could call GL into
   // the chain that was just shut down.
   std::fflush(nullptr);
-  std::_Exit(0);
+  std::_Exit(g_stream_lost.load() ? 1 : 0);
 }
 
 void limit_frames(ChainState& s, long n) {

@@ -81,8 +81,15 @@ Refuser::Refuser(std::string reason)
 }
 
 void Refuser::refuse(Entry* e) {
+  Refuser* r = e->owner;
+  if (r->raises_) r->gl_error_.store(0x0502);  // GL_INVALID_OPERATION
   if (e->reported.exchange(true)) return;
-  log_error(std::string(kCommands[e->slot].name) + ": " + e->owner->reason_);
+  log_error(std::string(kCommands[e->slot].name) + ": " + r->reason_ +
+            (r->raises_ ? " (the program's glGetError reports GL_INVALID_OPERATION)" : ""));
+}
+
+bool Refuser::refuses(const DispatchTable& table, std::size_t slot) {
+  return slot < kCommandCount && raw_slots(table)[slot].fn == refuse_thunks()[slot];
 }
 
 void Refuser::fill(DispatchTable& table) {

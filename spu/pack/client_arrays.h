@@ -23,6 +23,10 @@ class ClientArrays {
   // Overrides the array slots of `table`; `out` is the table ArrayElement expands into (the
   // pack SPU's own, so the expanded calls are encoded like any other).
   void install(DispatchTable& table, const DispatchTable* out, packer::Packer* pk);
+  // Draws from client arrays go to the server as buffer objects of the used range, drawn by
+  // GL's own array path (pack: exactly what Mesa does, current values included), instead of
+  // their Begin/End expansion (tilesort, which routes the expanded vertices by their bounds).
+  void upload_client_draws(bool on) { upload_draws_ = on; }
 
  private:
   struct Array {
@@ -33,6 +37,9 @@ class ClientArrays {
     const void* pointer = nullptr;
     GLuint buffer = 0;  // GL_ARRAY_BUFFER when the pointer was set: nonzero = server data
     bool normalized = false;
+    // Generic attributes only: set by glVertexAttribIPointer (integers reach the shader as
+    // integers) or glVertexAttribLPointer (doubles as doubles).
+    enum class Kind { kFloat, kInteger, kDouble } kind = Kind::kFloat;
   };
   static constexpr int kTextureUnits = 8;
   static constexpr int kAttribs = 16;
@@ -52,6 +59,15 @@ class ClientArrays {
   void draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices);
   void set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p);
   void forget_buffers(GLsizei n, const GLuint* names);
+  // One generic attribute's element as the immediate-mode call GL 2.1 defines for it.
+  void attribute(GLuint index, const Array& a, GLint i) const;
+  // Points the server's generic attribute `index` at `offset` in its bound array buffer.
+  void attrib_offset(GLuint index, const Array& a, GLintptr offset);
+  // Vertex array objects own the arrays and the element buffer binding (not the array
+  // buffer binding or the client active texture): binding one swaps them in.
+  void bind_vertex_array(GLuint vao);
+  void interleaved(GLenum format, GLsizei stride, const void* pointer);
+  void delete_vertex_arrays(GLsizei n, const GLuint* names);
 
   // The vertex-array state GL_CLIENT_VERTEX_ARRAY_BIT names, kept whole so that the client
   // attribute stack saves and restores it as one (and glClientAttribDefaultEXT resets it).
@@ -61,6 +77,7 @@ class ClientArrays {
     std::array<Array, kAttribs> attrib{};
     GLuint client_active = 0;
     GLuint array_buffer = 0, element_buffer = 0;
+    GLuint vertex_array = 0;  // the bound vertex array object, 0 the default one
   };
   void push(GLbitfield mask);
   void pop();
@@ -75,7 +92,13 @@ class ClientArrays {
   packer::Packer* pk_ = nullptr;
   DispatchTable next_{};  // the slots as they were: draws without client arrays go there
   State st_;              // the arrays as the program set them
+  std::map<GLuint, State> vertex_arrays_;  // the arrays of the objects not bound now
   bool reported_ = false;
+  bool upload_draws_ = false;
+  bool in_begin_ = false;  // between the program's glBegin and glEnd
+  // A draw from client arrays that the expansion cannot express: GL's array path draws it
+  // (no vertex nor generic attribute 0 array, whose calls would emit the vertices), or pack.
+  bool upload_instead() const;
 };
 
 }  // namespace tessera::pack

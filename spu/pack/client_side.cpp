@@ -1,5 +1,6 @@
 #include "client_side.h"
 
+#include <cstring>
 #include <string>
 
 #include "tessera/packer/generated.h"
@@ -8,6 +9,13 @@ namespace tessera::pack {
 namespace {
 ClientNames* self(void* s) {
   return static_cast<ClientNames*>(s);
+}
+
+void uniform_data(const DispatchTable* out, GLuint program, GLint location, GLenum type,
+                  void* params, std::size_t elem) {
+  GLuint words[32] = {};
+  GLint n = out->crGetUniformData(program, location, type, words);
+  if (n > 0 && n <= 16 && params) std::memcpy(params, words, std::size_t(n) * elem);
 }
 }  // namespace
 
@@ -89,6 +97,26 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
                         packer::pack_crShaderSource(self(s)->target->packer(), shader, count,
                                                     static_cast<GLsizei>(joined.size()),
                                                     joined.data());
+                      },
+                      names};
+  // glGetUniform*v: the server says how many components the uniform has (its type decides),
+  // and only those are written into the program's memory.
+  t.glGetUniformfv = {[](void* s, GLuint program, GLint location, GLfloat* params) {
+                        uniform_data(self(s)->out, program, location, 0x1406, params, 4);
+                      },
+                      names};
+  t.glGetUniformiv = {[](void* s, GLuint program, GLint location, GLint* params) {
+                        uniform_data(self(s)->out, program, location, 0x1404, params, 4);
+                      },
+                      names};
+  t.glGetUniformfvARB = t.glGetUniformfv;
+  t.glGetUniformivARB = t.glGetUniformiv;
+  t.glGetUniformuiv = {[](void* s, GLuint program, GLint location, GLuint* params) {
+                         uniform_data(self(s)->out, program, location, 0x1405, params, 4);
+                       },
+                       names};
+  t.glGetUniformdv = {[](void* s, GLuint program, GLint location, GLdouble* params) {
+                        uniform_data(self(s)->out, program, location, 0x140A, params, 8);
                       },
                       names};
   // A callback is a pointer into this process: it stays here. The server's debug messages

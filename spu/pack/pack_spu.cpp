@@ -27,6 +27,7 @@
 #include "glx_frontend.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
+#include "render_mode.h"
 #include "server_connect.h"
 #include "tessera/command_list.h"
 #include "tessera/log.h"
@@ -60,6 +61,14 @@ struct Shared {
   NameCounters names;
   std::map<GLXDrawable, ServerWindow> windows;
   std::map<GLuint, GLuint> context_visual;  // context id -> visual bits of its config
+  SpuHost* host = nullptr;
+  // The connection failed or the server gave the stream up: say so once, and tell the host.
+  void lost(const std::string& why) {
+    if (broken) return;
+    broken = true;
+    log_error("pack: " + why + "; further GL calls are dropped");
+    if (host) host->stream_lost("pack: " + why);
+  }
 };
 
 // One thread's encoder: its buffer goes to the shared connection.
@@ -77,13 +86,23 @@ class Worker : public PackTarget, public GlxFrontend {
  public:
   explicit Worker(Shared& sh) : sh_(sh), sink_(sh, *this), packer_(sink_) {
     PackTarget::packer_ = &packer_;
+    refuser_.raise_gl_errors();
     refuser_.fill(table);
     install_generated(table, this);
     install_special();
     install_pixel_commands(table, this, &pixels_);
+    arrays_.upload_client_draws(true);
     arrays_.install(table, &table, &packer_);
+    render_mode_.install(table, &table, [this] { return bound_ctx; });
     install_glx(table);
     refuser_.alias_refused(table);
+    // A refused call is the program's GL error, reported before the server's.
+    get_error_ = table.glGetError;
+    table.glGetError = {[](void* s) -> GLenum {
+                          if (GLenum e = self(s)->refuser_.take_gl_error()) return e;
+                          return self(s)->get_error_();
+                        },
+                        this};
   }
 
   DispatchTable table{};
@@ -102,8 +121,7 @@ class Worker : public PackTarget, public GlxFrontend {
     std::span<const std::byte> payload;
     std::string error;
     if (!wait_for_reply(*sh_.conn, id, &sh_.reply, &payload, &error)) {
-      log_error(std::string("pack: ") + command + ": no reply from the server: " + error);
-      sh_.broken = true;
+      sh_.lost(std::string(command) + ": no reply from the server: " + error);
       return ReplyReader::none(command);
     }
     // Read before the lock goes: the reply buffer is shared.
@@ -217,7 +235,9 @@ class Worker : public PackTarget, public GlxFrontend {
   Refuser refuser_{"cannot be sent through the stream yet (see docs/wire-format.md)"};
   ClientNames names_;
   ClientArrays arrays_;
+  RenderModeClient render_mode_;
   PixelState pixels_;
+  decltype(DispatchTable::glGetError) get_error_{};
   std::vector<std::byte> reply_copy_;
 };
 
@@ -243,11 +263,8 @@ void WorkerSink::send_commands(std::span<const std::span<const std::byte>> parts
   }
   sh_.last_sender = &w_;
   all.insert(all.end(), parts.begin(), parts.end());
-  if (net::Status s = sh_.conn->send(net::MessageType::kCommands, all); !s.is_ok()) {
-    sh_.broken = true;
-    log_error("pack: the server connection failed: " + s.message() +
-              "; further GL calls are dropped");
-  }
+  if (net::Status s = sh_.conn->send(net::MessageType::kCommands, all); !s.is_ok())
+    sh_.lost("the server connection failed: " + s.message());
 }
 
 // GLX calls come through the SPU's own table whatever the thread: each goes on to the
@@ -260,7 +277,8 @@ struct GlxEntry {
 
 class PackSpu : public Spu {
  public:
-  PackSpu(ServerStream stream, bool swap_sync) : owner_(std::this_thread::get_id()) {
+  PackSpu(ServerStream stream, bool swap_sync, SpuHost& host) : owner_(std::this_thread::get_id()) {
+    sh_.host = &host;
     sh_.conn = std::move(stream.conn);
     sh_.has_server = stream.has_server;
     sh_.info = std::move(stream.info);
@@ -285,6 +303,7 @@ class PackSpu : public Spu {
   }
 
   const DispatchTable* thread_table() override { return &worker()->table; }
+  bool refuses(std::size_t slot) const override { return Refuser::refuses(first_->table, slot); }
 
   // For perf: what went to the server and came back.
   void connections(std::vector<ConnectionCounters>* out) const override {
@@ -349,7 +368,8 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   if (!open_server_stream(args.options.get_string("server"), args.options.get_string("secret_file"),
                           args.options.get_string("compress"), "pack", &stream, error))
     return nullptr;
-  return std::make_unique<PackSpu>(std::move(stream), args.options.get_bool("swap_sync"));
+  return std::make_unique<PackSpu>(std::move(stream), args.options.get_bool("swap_sync"),
+                                   args.host);
 }
 
 const SpuDescriptor kDescriptor{kSpuAbi,

@@ -5,6 +5,7 @@
 
 #include "render_spu.h"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdarg>
 #include <cstdio>
@@ -13,10 +14,12 @@
 #include <mutex>
 #include <thread>
 #include <unordered_map>
+#include <vector>
 
 #include "backend.h"
 #include "color_index_clip.h"
 #include "tessera/log.h"
+#include "uniform_query.h"
 
 namespace tessera::render {
 namespace {
@@ -96,6 +99,18 @@ class RenderSpuImpl final : public RenderSpu {
         [](void* s, GLuint w, GLuint read, GLuint ctx) { self(s)->make_current(w, read, ctx); },
         this};
     t.crSwapBuffers = {[](void* s, GLuint w, GLuint flags) { self(s)->swap(w, flags); }, this};
+    t.crFeedbackBuffer = {
+        [](void* s, GLsizei size, GLenum type) { self(s)->feedback_buffer(size, type); }, this};
+    t.crSelectBuffer = {[](void* s, GLsizei size) { self(s)->select_buffer(size); }, this};
+    t.crGetUniformData = {
+        [](void* s, GLuint program, GLint location, GLenum type, GLuint* data) -> GLint {
+          return get_uniform_data(self(s)->inner_, program, location, type, data);
+        },
+        this};
+    t.crGetRenderModeData = {[](void* s, GLenum mode, GLsizei count, GLuint* data) {
+                               self(s)->render_mode_data(mode, count, data);
+                             },
+                             this};
     t.glGetBooleanv = {&get<GLboolean, &DispatchTable::glGetBooleanv>, this};
     t.glGetIntegerv = {&get<GLint, &DispatchTable::glGetIntegerv>, this};
     t.glGetFloatv = {&get<GLfloat, &DispatchTable::glGetFloatv>, this};
@@ -138,6 +153,10 @@ class RenderSpuImpl final : public RenderSpu {
     std::unique_ptr<BackendContext> impl;
     bool ever_current = false;
     std::thread::id current_on{};  // the default id means "not current anywhere"
+    // Where GL writes in feedback and selection mode (crFeedbackBuffer, crSelectBuffer); the
+    // client reads them back with crGetRenderModeData.
+    std::vector<GLfloat> feedback;
+    std::vector<GLuint> select;
   };
   struct Window {
     GLuint id = 0;
@@ -170,6 +189,54 @@ class RenderSpuImpl final : public RenderSpu {
       }
     }
     draw_pixels(inner_, ww, wh, w, h, format, type, p);
+  }
+
+  std::shared_ptr<Context> current_context() {
+    std::lock_guard lock(mu_);
+    auto cur = current_.find(std::this_thread::get_id());
+    return cur == current_.end() ? nullptr : cur->second.ctx;
+  }
+
+  GLint render_mode() {
+    GLint mode = 0;
+    inner_.glGetIntegerv(0x0C40 /* GL_RENDER_MODE */, &mode);
+    return mode;
+  }
+
+  // GL keeps the pointer: storage is replaced only by a call GL accepts (its checks, GL 1.0
+  // 5.3), so GL never holds a pointer to freed memory; a call it refuses raises its error.
+  void feedback_buffer(GLsizei size, GLenum type) {
+    std::shared_ptr<Context> c = current_context();
+    constexpr GLsizei kMaxValues = 1 << 26;
+    bool valid_type = type >= 0x0600 && type <= 0x0604;  // GL_2D .. GL_4D_COLOR_TEXTURE
+    if (c && size >= 0 && size <= kMaxValues && valid_type && render_mode() != 0x1C01) {
+      c->feedback.assign(std::size_t(size), 0.0f);
+      return inner_.glFeedbackBuffer(size, type, c->feedback.data());
+    }
+    if (size > kMaxValues) size = -1;  // more than this server gives: GL_INVALID_VALUE
+    GLfloat* keep = c ? c->feedback.data() : nullptr;
+    inner_.glFeedbackBuffer(size, type, keep);
+  }
+
+  void select_buffer(GLsizei size) {
+    std::shared_ptr<Context> c = current_context();
+    constexpr GLsizei kMaxValues = 1 << 26;
+    if (c && size >= 0 && size <= kMaxValues && render_mode() != 0x1C02) {
+      c->select.assign(std::size_t(size), 0u);
+      return inner_.glSelectBuffer(size, c->select.data());
+    }
+    if (size > kMaxValues) size = -1;
+    GLuint* keep = c ? c->select.data() : nullptr;
+    inner_.glSelectBuffer(size, keep);
+  }
+
+  void render_mode_data(GLenum mode, GLsizei count, GLuint* data) {
+    std::shared_ptr<Context> c = current_context();
+    if (!c || !data || count <= 0) return;
+    const void* src = mode == 0x1C01 ? static_cast<const void*>(c->feedback.data())
+                                     : static_cast<const void*>(c->select.data());
+    std::size_t have = mode == 0x1C01 ? c->feedback.size() : c->select.size();
+    std::memcpy(data, src, std::min(have, std::size_t(count)) * 4);
   }
 
   template <class T, auto Member>

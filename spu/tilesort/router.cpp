@@ -78,8 +78,10 @@ void Router::flush(int server) {
     if (net::Status s = l.conn->send(net::MessageType::kCommands, std::span(&part, 1));
         !s.is_ok()) {
       l.broken = true;
-      log_error("tilesort: server " + std::to_string(server) + " (" + l.address +
-                ") failed: " + s.message() + "; its tiles get nothing more");
+      std::string why = "tilesort: server " + std::to_string(server) + " (" + l.address +
+                        ") failed: " + s.message();
+      log_error(why + "; its tiles get nothing more");
+      if (host_) host_->stream_lost(why);
     }
   }
   l.out.clear();

@@ -14,6 +14,7 @@
 
 #include "tessera/net/connection.h"
 #include "tessera/packer/packer.h"
+#include "tessera/spu/spu.h"
 
 namespace tessera::tilesort {
 
@@ -32,6 +33,8 @@ struct ServerLink {
 class Router : public packer::Sink {
  public:
   explicit Router(std::vector<ServerLink>* links) : links_(links) {}
+  // Told when a server's connection fails (the program's run has then failed).
+  void on_lost(SpuHost* host) { host_ = host; }
 
   // Where the next flushed commands go.
   void to_all(Traffic t = Traffic::kState);
@@ -55,6 +58,7 @@ class Router : public packer::Sink {
   std::vector<bool> dest_;
   Traffic traffic_ = Traffic::kState;
   std::vector<std::byte>* record_ = nullptr;
+  SpuHost* host_ = nullptr;
 };
 
 }  // namespace tessera::tilesort

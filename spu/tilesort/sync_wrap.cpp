@@ -29,14 +29,20 @@ struct Thunk<Slot<R, A...>> {
 
 void SyncWrapper::wrap(DispatchTable& table, SyncRouting* routing) {
   constexpr std::uint32_t kSkip = CommandInfo::kGlx | CommandInfo::kWindowSystem;
-#define TESSERA_WRAP_SYNC(i, name)                                                  \
-  if ((kCommands[i].flags & CommandInfo::kSync) && !(kCommands[i].flags & kSkip)) { \
-    Entry& e = entries_[i];                                                         \
-    e.routing = routing;                                                            \
-    e.slot = i;                                                                     \
-    e.inner = raw_slots(table)[i];                                                  \
-    table.name.fn = &Thunk<decltype(table.name)>::call;                             \
-    table.name.self = &e;                                                           \
+  // Tessera's own sync commands travel like GL's (the window-system ones are the SPU's).
+  auto wrapped = [&](std::size_t i) {
+    if (!(kCommands[i].flags & CommandInfo::kSync)) return false;
+    return !(kCommands[i].flags & kSkip) || i == slot::crGetRenderModeData ||
+           i == slot::crGetUniformData;
+  };
+#define TESSERA_WRAP_SYNC(i, name)                      \
+  if (wrapped(i)) {                                     \
+    Entry& e = entries_[i];                             \
+    e.routing = routing;                                \
+    e.slot = i;                                         \
+    e.inner = raw_slots(table)[i];                      \
+    table.name.fn = &Thunk<decltype(table.name)>::call; \
+    table.name.self = &e;                               \
   }
   TESSERA_COMMANDS(TESSERA_WRAP_SYNC)
 #undef TESSERA_WRAP_SYNC

@@ -25,6 +25,7 @@
 #include "known_state.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
+#include "render_mode.h"
 #include "retained.h"
 #include "router.h"
 #include "server_connect.h"
@@ -182,6 +183,7 @@ class TilesortSpu : public Spu,
     broadcast_ = options_.bucket == "broadcast";
     pipelined_ = options_.swap == "pipelined";
     merge_info();
+    refuser_.raise_gl_errors();
     refuser_.fill(table);
     pack::install_generated(table, this);
     pack::install_client_side(table, this, &names_);
@@ -190,6 +192,11 @@ class TilesortSpu : public Spu,
     install_glx(table);
     refuser_.alias_refused(table);
     sync_.wrap(table, this);
+    // Feedback and selection are read from server 0, whose feedback coordinates are its
+    // tile's: moved back to the program's window here.
+    render_mode_.install(
+        table, &table, [this] { return current_ctx_; },
+        [this](GLenum type, GLfloat* v, GLsizei n) { feedback_to_window(type, v, n); });
     next_ = table;
     install_strings();
     install_state();
@@ -251,10 +258,11 @@ class TilesortSpu : public Spu,
   // SyncRouting
   void before_sync(std::size_t slot) override {
     const char* name = kCommands[slot].name;
-    bool query = std::strncmp(name, "glGet", 5) == 0 || std::strncmp(name, "glIs", 4) == 0 ||
-                 std::strcmp(name, "glReadPixels") == 0 ||
-                 std::strcmp(name, "glAreTexturesResident") == 0 ||
-                 std::strcmp(name, "glCheckFramebufferStatus") == 0;
+    bool query =
+        std::strncmp(name, "glGet", 5) == 0 || std::strncmp(name, "glIs", 4) == 0 ||
+        std::strcmp(name, "glReadPixels") == 0 || std::strcmp(name, "glAreTexturesResident") == 0 ||
+        std::strcmp(name, "glCheckFramebufferStatus") == 0 ||
+        std::strcmp(name, "crGetRenderModeData") == 0 || std::strcmp(name, "crGetUniformData") == 0;
     flush_state();
     // Sync commands nest (a mapping asks for the buffer's size): each restores the routing
     // of the one around it.
@@ -305,9 +313,11 @@ class TilesortSpu : public Spu,
     };
     if (!pack::wait_for_reply(*l.conn, id, &replies_[std::size_t(s)], payload, &error, expected,
                               &pending_finish_[std::size_t(s)])) {
-      log_error(std::string("tilesort: ") + command + ": no reply from server " +
-                std::to_string(s) + " (" + l.address + "): " + error);
+      std::string why = std::string("tilesort: ") + command + ": no reply from server " +
+                        std::to_string(s) + " (" + l.address + "): " + error;
+      log_error(why);
       l.broken = true;
+      if (host_) host_->stream_lost(why);
       return false;
     }
     return true;
@@ -930,6 +940,8 @@ class TilesortSpu : public Spu,
                       ContextState& c = self(s)->cs();
                       GLenum e = c.pending_error;
                       c.pending_error = 0;
+                      // A call refused here is the program's error too, before the servers'.
+                      if (!e) e = self(s)->refuser_.take_gl_error();
                       return e ? e : self(s)->next_.glGetError();
                     },
                     this};
@@ -1383,7 +1395,54 @@ class TilesortSpu : public Spu,
     return wb;
   }
   bool bounds_unknowable() const {
-    return (cur_->program != 0 && !cur_->bbox_set) || !cur_->matrices.known();
+    // In feedback and selection mode nothing is drawn, and server 0 must see every primitive.
+    return (cur_->program != 0 && !cur_->bbox_set) || !cur_->matrices.known() ||
+           render_mode_.mode() != 0x1C00;
+  }
+
+  // Server 0 wrote window coordinates of its tile (its viewport was moved by the tile's origin
+  // and scaled to the mural): each vertex's x and y go back to the program's window.
+  void feedback_to_window(GLenum type, GLfloat* v, GLsizei n) const {
+    if (cur_->draw_fbo || links_.empty()) return;
+    const Tile& t = layout_.tiles()[0];
+    const double sx = scale_x(), sy = scale_y();
+    // Values per vertex: GL_2D, GL_3D, GL_3D_COLOR, GL_3D_COLOR_TEXTURE, GL_4D_COLOR_TEXTURE
+    // (RGBA colours: the servers' contexts are RGBA).
+    static constexpr int kSize[] = {2, 3, 7, 11, 12};
+    if (type < 0x0600 || type > 0x0604) return;
+    const GLsizei size = kSize[type - 0x0600];
+    auto vertex = [&](GLsizei at) {
+      if (at + size > n) return;
+      v[at] = GLfloat((v[at] + t.gl.x) / sx);
+      v[at + 1] = GLfloat((v[at + 1] + t.gl.y) / sy);
+    };
+    GLsizei i = 0;
+    while (i < n) {
+      const auto token = GLint(v[i++]);
+      GLsizei vertices = 0;
+      switch (token) {
+        case 0x0700:  // GL_PASS_THROUGH_TOKEN: one value, no vertex
+          ++i;
+          continue;
+        case 0x0701:  // GL_POINT_TOKEN
+        case 0x0704:  // GL_BITMAP_TOKEN
+        case 0x0705:  // GL_DRAW_PIXEL_TOKEN
+        case 0x0706:  // GL_COPY_PIXEL_TOKEN
+          vertices = 1;
+          break;
+        case 0x0702:  // GL_LINE_TOKEN
+        case 0x0707:  // GL_LINE_RESET_TOKEN
+          vertices = 2;
+          break;
+        case 0x0703:  // GL_POLYGON_TOKEN: a count, then that many vertices
+          if (i >= n) return;
+          vertices = GLsizei(v[i++]);
+          break;
+        default:
+          return;  // not a token: what follows cannot be read
+      }
+      for (GLsizei k = 0; k < vertices; ++k, i += size) vertex(i);
+    }
   }
 
   // Sends what is in the packer (one draw) to `dest`, and its stripped form (the current
@@ -1442,6 +1501,9 @@ class TilesortSpu : public Spu,
   void array_draw(F&& inner, GLint first, GLsizei count, GLenum index_type, const void* indices,
                   bool instanced) {
     ContextState& c = cs();
+    // Inside glBegin/glEnd a draw is GL's error: it stays in the primitive's block, whose
+    // servers report it.
+    if (in_begin_) return inner();
     if (c.vertex.enabled && c.vertex.buffer == 0 && c.vertex_array_object == 0 &&
         !bounds_unknowable() && !c.bbox_set) {
       if (recording_) return inner();
@@ -2775,6 +2837,7 @@ class TilesortSpu : public Spu,
       packer::pack_crMakeCurrent(packer_, 0, 0, 0);
       flush_state();
       cur_ = &no_context_;
+      current_ctx_ = 0;
       return;
     }
     Context& ctx = contexts_[ctx_id(c)];
@@ -2783,6 +2846,7 @@ class TilesortSpu : public Spu,
     packer::pack_crMakeCurrent(packer_, w.id, r, ctx_id(c));
     flush_state();
     cur_ = &ctx.state;
+    current_ctx_ = ctx_id(c);
     bool resized = w.width != app_w_ || w.height != app_h_;
     app_w_ = w.width;
     app_h_ = w.height;
@@ -3005,6 +3069,9 @@ class TilesortSpu : public Spu,
   std::map<GLuint, Context> contexts_;
   ContextState no_context_;
   ContextState* cur_ = &no_context_;
+  GLuint current_ctx_ = 0;  // the program's context id (0: none)
+  SpuHost* host_ = nullptr;
+  pack::RenderModeClient render_mode_;
   std::map<GLXDrawable, AppWindow> windows_;
   int app_w_ = 0, app_h_ = 0;
   std::uint64_t frames_ = 0;
@@ -3013,6 +3080,11 @@ class TilesortSpu : public Spu,
   std::set<std::string> warned_;
 
  public:
+  void set_host(SpuHost* host) {
+    host_ = host;
+    router_.on_lost(host);
+  }
+
   void set_server_count(std::size_t n) {
     server_count_ = n;
   }
@@ -3090,6 +3162,7 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   auto spu = std::make_unique<TilesortSpu>(std::move(layout), std::move(links), std::move(infos),
                                            std::move(o));
   spu->set_server_count(servers.size());
+  spu->set_host(&args.host);
   return spu;
 }
 

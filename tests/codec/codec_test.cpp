@@ -235,12 +235,20 @@ struct Bindings {
                         },
                         this};
   }
+  // A malformed stream's error, or "" (GL errors the stream raised are in gl_errors()).
   std::string decode(const std::vector<std::byte>& p) {
-    unpacker::Unpacker u;
-    NoReplies r;
     std::string error;
-    return u.decode(p, t, r, &error) ? "" : error;
+    return u.decode(p, t, replies, &error) ? "" : error;
   }
+  // The GL errors decoded commands raised without GL, and why, since the last call.
+  std::string gl_errors() {
+    std::string all;
+    for (const std::string& m : u.stream_errors().messages) all += m + "\n";
+    u.stream_errors().messages.clear();
+    return all;
+  }
+  unpacker::Unpacker u;
+  NoReplies replies;
 };
 
 std::vector<std::byte> packed(void (*fn)(packer::Packer&)) {
@@ -256,17 +264,58 @@ TEST(ProtocolDecoders, OffsetsNeedABoundBuffer) {
     packer::pack_crVertexAttribPointerOffset(pk, 1, 3, 0x1406, 0, 12, 64);
   });
   Bindings b;
-  std::string e = b.decode(p);
+  // Not a malformed stream: GL's error, and the pointer is never set.
+  EXPECT_EQ(b.decode(p), "");
+  std::string e = b.gl_errors();
   EXPECT_NE(e.find("no buffer object is bound on the server"), std::string::npos) << e;
   EXPECT_EQ(b.attrib_pointer, nullptr);
+  EXPECT_EQ(b.u.stream_errors().pending, std::vector<std::uint32_t>{0x0502});
   b.bound = 7;
   EXPECT_EQ(b.decode(p), "");
   EXPECT_EQ(b.attrib_pointer, reinterpret_cast<const void*>(64));
   auto neg = packed([](packer::Packer& pk) {
     packer::pack_crVertexAttribPointerOffset(pk, 1, 3, 0x1406, 0, 12, -8);
   });
-  e = b.decode(neg);
+  EXPECT_EQ(b.decode(neg), "");
+  e = b.gl_errors();
   EXPECT_NE(e.find("negative buffer offset -8"), std::string::npos) << e;
+  EXPECT_EQ(b.u.stream_errors().pending, (std::vector<std::uint32_t>{0x0502, 0x0501}));
+}
+
+TEST(ProtocolDecoders, GetErrorAnswersTheStreamsErrorsFirst) {
+  Bindings b;
+  b.t.glGetError = {[](void*) -> GLenum { return 0x0500; }, nullptr};  // GL's own error
+  EXPECT_EQ(b.decode(packed([](packer::Packer& pk) {
+    packer::pack_crVertexAttribPointerOffset(pk, 1, 3, 0x1406, 0, 12, 64);
+  })),
+            "");
+  auto get_error = packed([](packer::Packer& pk) { packer::pack_glGetError(pk, 9); });
+  auto answer = [&] {
+    b.replies.replies.clear();
+    EXPECT_EQ(b.decode(get_error), "");
+    EXPECT_EQ(b.replies.replies.size(), 1u);
+    std::uint64_t cell = 0;
+    std::memcpy(&cell, b.replies.replies.at(0).data() + 8, 8);
+    return cell;
+  };
+  EXPECT_EQ(answer(), 0x0502u);  // GL_INVALID_OPERATION, the stream's
+  EXPECT_EQ(answer(), 0x0500u);  // then GL's
+}
+
+TEST(ProtocolDecoders, DrawsWithoutIndicesAreAnErrorNotADrop) {
+  // What VTK's draws became when the client lost track of the element buffer its vertex
+  // array object holds: indices as a NULL pointer, with the right size.
+  auto p = packed([](packer::Packer& pk) {
+    packer::pack_crDrawElementsData(pk, 4, 324, 0x1405, 1296, nullptr);
+  });
+  Bindings b;
+  bool drew = false;
+  b.t.glDrawElements = {
+      [](void* d, GLenum, GLsizei, GLenum, const void*) { *static_cast<bool*>(d) = true; }, &drew};
+  EXPECT_EQ(b.decode(p), "");
+  std::string e = b.gl_errors();
+  EXPECT_NE(e.find("no indices"), std::string::npos) << e;
+  EXPECT_FALSE(drew);
 }
 
 TEST(ProtocolDecoders, IndicesMustMatchTheirCount) {
@@ -295,7 +344,7 @@ TEST(ProtocolDecoders, ShaderSourceStringsAreCheckedAndSplit) {
   EXPECT_NE(e.find("string 0 is not terminated"), std::string::npos) << e;
 }
 
-TEST(ProtocolDecoders, DrawsFromClientArraysAreRefusedNotRead) {
+TEST(ProtocolDecoders, DrawsFromClientArraysAreSkippedNotRead) {
   // The peer enabled the vertex array and draws: with no buffer object behind the array the
   // server's GL would read its own memory at the array's address.
   auto p = packed([](packer::Packer& pk) { packer::pack_glDrawArrays(pk, 4, 0, 3); });
@@ -304,7 +353,8 @@ TEST(ProtocolDecoders, DrawsFromClientArraysAreRefusedNotRead) {
   b.t.glIsEnabled = {[](void*, GLenum cap) -> GLboolean { return cap == 0x8074; }, &b};
   b.t.glDrawArrays = {[](void* d, GLenum, GLint, GLsizei) { *static_cast<bool*>(d) = true; },
                       &drew};
-  std::string e = b.decode(p);
+  EXPECT_EQ(b.decode(p), "");  // GL's error: the program goes on
+  std::string e = b.gl_errors();
   EXPECT_NE(e.find("the vertex array is enabled but not in a buffer object"), std::string::npos)
       << e;
   EXPECT_FALSE(drew);

@@ -15,7 +15,7 @@ namespace {
 constexpr GLenum kARRAY_BUFFER_BINDING = 0x8894, kELEMENT_ARRAY_BUFFER_BINDING = 0x8895;
 constexpr GLenum kVERTEX_ARRAY = 0x8074, kNORMAL_ARRAY = 0x8075, kCOLOR_ARRAY = 0x8076,
                  kTEXTURE_COORD_ARRAY = 0x8078, kFOG_COORD_ARRAY = 0x8457,
-                 kSECONDARY_COLOR_ARRAY = 0x845E;
+                 kSECONDARY_COLOR_ARRAY = 0x845E, kINDEX_ARRAY = 0x8077, kEDGE_FLAG_ARRAY = 0x8079;
 
 bool bound(const DispatchTable& t, GLenum binding) {
   GLint b[4] = {0, 0, 0, 0};
@@ -27,10 +27,18 @@ const void* as_pointer(GLintptr offset) {
   return reinterpret_cast<const void*>(offset);
 }
 
-bool offset_ok(Reader& r, const DispatchTable& t, GLenum binding, GLintptr offset) {
-  if (offset < 0) return r.fail("negative buffer offset " + std::to_string(offset));
+constexpr std::uint32_t kINVALID_VALUE = 0x0501, kINVALID_OPERATION = 0x0502;
+
+// Whether an offset may become a pointer. When not, *skip says the command is GL's error
+// (logged, seen by glGetError) and must not run; false means the stream is malformed.
+bool offset_ok(Reader& r, const DispatchTable& t, GLenum binding, GLintptr offset, bool* skip) {
+  *skip = true;
+  if (offset < 0)
+    return r.gl_error(kINVALID_VALUE, "negative buffer offset " + std::to_string(offset));
   if (!bound(t, binding))
-    return r.fail("an offset was sent but no buffer object is bound on the server");
+    return r.gl_error(kINVALID_OPERATION,
+                      "an offset was sent but no buffer object is bound on the server");
+  *skip = false;
   return true;
 }
 
@@ -56,9 +64,16 @@ bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
     t.glGetIntegerv(pname, v);
     return v[0];
   };
+  // Not a malformed stream: GL would draw from client memory, which is not here. The draw is
+  // skipped as GL's error, and the program goes on.
+  auto refuse = [&](const std::string& what) {
+    r.gl_error(kINVALID_OPERATION,
+               what + " is enabled but not in a buffer object on the server; the draw is skipped");
+    return false;
+  };
   for (const Cap& c : kCaps) {
     if (t.glIsEnabled(c.cap) && get(c.binding) == 0)
-      return r.fail(std::string("the ") + c.name + " array is enabled but not in a buffer object");
+      return refuse(std::string("the ") + c.name + " array");
   }
   GLint units = std::min<GLint>(get(0x8871 /* MAX_TEXTURE_COORDS */), 32);
   GLint active = get(0x84E1 /* CLIENT_ACTIVE_TEXTURE */);
@@ -66,8 +81,7 @@ bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
   for (GLint u = 0; u < units && ok; ++u) {
     t.glClientActiveTexture(0x84C0 + u);
     if (t.glIsEnabled(0x8078) && get(0x889A) == 0)
-      ok = r.fail("texture coordinate array " + std::to_string(u) +
-                  " is enabled but not in a buffer object");
+      ok = refuse("texture coordinate array " + std::to_string(u));
   }
   if (units > 0) t.glClientActiveTexture(static_cast<GLenum>(active));
   if (!ok) return false;
@@ -77,18 +91,44 @@ bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
     t.glGetVertexAttribiv(static_cast<GLuint>(i), 0x8622, &enabled);
     if (!enabled) continue;
     t.glGetVertexAttribiv(static_cast<GLuint>(i), 0x889F, &buffer);
-    if (!buffer)
-      return r.fail("vertex attribute array " + std::to_string(i) +
-                    " is enabled but not in a buffer object");
+    if (!buffer) return refuse("vertex attribute array " + std::to_string(i));
   }
   return true;
 }
 
 // Draws that read vertex arrays: the generated decoder runs only when the arrays are safe.
+// The operands are decoded either way, so that a malformed draw is still found malformed.
 bool d_guarded_draw(Reader& r, const DispatchTable& t, ReplySink& reply) {
-  if (!arrays_from_buffers(r, t)) return false;
   int slot = find_command(r.name());
-  return slot >= 0 && kGeneratedDecoders[slot] && kGeneratedDecoders[slot](r, t, reply);
+  if (slot < 0 || !kGeneratedDecoders[slot]) return false;
+  if (arrays_from_buffers(r, t)) return kGeneratedDecoders[slot](r, t, reply);
+  // The draw is skipped: decode it into a table that does nothing.
+  static const DispatchTable kNothing = [] {
+    DispatchTable n{};
+    RawSlot* slots = raw_slots(n);
+    for (std::size_t i = 0; i < kCommandCount; ++i)
+      slots[i] = {reinterpret_cast<RawFn>(+[]() {}), nullptr};
+    return n;
+  }();
+  return kGeneratedDecoders[slot](r, kNothing, reply);
+}
+
+// glGetError: an error this stream raised on the server without GL comes first.
+bool d_get_error(Reader& r, const DispatchTable& t, ReplySink& reply) {
+  std::uint64_t request_id = 0;
+  if (!r.get(request_id)) return false;
+  GLenum result = 0;
+  StreamErrors* e = r.stream_errors();
+  if (e && !e->pending.empty()) {
+    result = e->pending.front();
+    e->pending.erase(e->pending.begin());
+  } else {
+    result = t.glGetError();
+  }
+  ReplyWriter w(reply, request_id);
+  w.result(result);
+  w.send();
+  return true;
 }
 
 bool reads_vertex_arrays(std::string_view n) {
@@ -110,8 +150,41 @@ bool d_vertex_attrib_offset(Reader& r, const DispatchTable& t, ReplySink&) {
   if (!r.get(index) || !r.get(size) || !r.get(type) || !r.get(normalized) || !r.get(stride) ||
       !r.get(offset))
     return false;
-  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset)) return false;
+  bool skip;
+  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset, &skip)) return false;
+  if (skip) return true;
   t.glVertexAttribPointer(index, size, type, normalized, stride, as_pointer(offset));
+  return true;
+}
+
+// glVertexAttribIPointer (integer) and glVertexAttribLPointer (double) into the bound buffer.
+bool d_vertex_attrib_ipointer_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLuint index;
+  GLint size;
+  GLenum type;
+  GLsizei stride;
+  GLintptr offset;
+  if (!r.get(index) || !r.get(size) || !r.get(type) || !r.get(stride) || !r.get(offset))
+    return false;
+  bool skip;
+  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset, &skip)) return false;
+  if (skip) return true;
+  t.glVertexAttribIPointer(index, size, type, stride, as_pointer(offset));
+  return true;
+}
+
+bool d_vertex_attrib_lpointer_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLuint index;
+  GLint size;
+  GLenum type;
+  GLsizei stride;
+  GLintptr offset;
+  if (!r.get(index) || !r.get(size) || !r.get(type) || !r.get(stride) || !r.get(offset))
+    return false;
+  bool skip;
+  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset, &skip)) return false;
+  if (skip) return true;
+  t.glVertexAttribLPointer(index, size, type, stride, as_pointer(offset));
   return true;
 }
 
@@ -122,7 +195,9 @@ bool d_array_offset(Reader& r, const DispatchTable& t, ReplySink&) {
   GLintptr offset;
   if (!r.get(array) || !r.get(size) || !r.get(type) || !r.get(stride) || !r.get(offset))
     return false;
-  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset)) return false;
+  bool skip;
+  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset, &skip)) return false;
+  if (skip) return true;
   const void* p = as_pointer(offset);
   switch (array) {
     case kVERTEX_ARRAY:
@@ -143,6 +218,12 @@ bool d_array_offset(Reader& r, const DispatchTable& t, ReplySink&) {
     case kFOG_COORD_ARRAY:
       t.glFogCoordPointer(type, stride, p);
       return true;
+    case kINDEX_ARRAY:
+      t.glIndexPointer(type, stride, p);
+      return true;
+    case kEDGE_FLAG_ARRAY:
+      t.glEdgeFlagPointer(stride, p);
+      return true;
   }
   return r.fail("array 0x" + std::to_string(array) + " is not a vertex array");
 }
@@ -152,8 +233,9 @@ bool d_draw_elements_offset(Reader& r, const DispatchTable& t, ReplySink&) {
   GLsizei count;
   GLintptr offset;
   if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(offset)) return false;
-  if (!offset_ok(r, t, kELEMENT_ARRAY_BUFFER_BINDING, offset)) return false;
-  if (!arrays_from_buffers(r, t)) return false;
+  bool skip;
+  if (!offset_ok(r, t, kELEMENT_ARRAY_BUFFER_BINDING, offset, &skip)) return false;
+  if (skip || !arrays_from_buffers(r, t)) return true;
   t.glDrawElements(mode, count, type, as_pointer(offset));
   return true;
 }
@@ -176,14 +258,25 @@ bool d_draw_elements_data(Reader& r, const DispatchTable& t, ReplySink&) {
   if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(bytes)) return false;
   const void* indices = nullptr;
   if (!r.array(indices, codec::elems(bytes), "indices")) return false;
+  // A negative count or a bad type is GL's own error: GL raises it and reads nothing.
+  if (count < 0 || !index_size(type)) {
+    t.glDrawElements(mode, count, type, nullptr);
+    return true;
+  }
   std::uint64_t need = codec::byte_count(codec::elems(count), index_size(type));
-  if (index_size(type) && (need != codec::elems(bytes) || !indices))
+  if (indices && need != codec::elems(bytes))
     return r.fail("indices hold " + std::to_string(bytes) + " bytes, count and type say " +
                   std::to_string(need));
+  if (!indices && count > 0)
+    return r.gl_error(kINVALID_OPERATION,
+                      "no indices (a NULL pointer) and no element buffer bound; the draw is "
+                      "skipped");
   // With an element buffer bound, GL would take the pointer for an offset.
   if (bound(t, kELEMENT_ARRAY_BUFFER_BINDING))
-    return r.fail("indices were sent but an element buffer is bound on the server");
-  if (!arrays_from_buffers(r, t)) return false;
+    return r.gl_error(kINVALID_OPERATION,
+                      "indices were sent but an element buffer is bound on the server; the draw "
+                      "is skipped");
+  if (!arrays_from_buffers(r, t)) return true;
   t.glDrawElements(mode, count, type, indices);
   return true;
 }
@@ -219,6 +312,9 @@ void register_protocol_decoders(Unpacker& u) {
       u.set_decoder(i, &d_guarded_draw);
   }
   u.set_decoder(slot::crVertexAttribPointerOffset, &d_vertex_attrib_offset);
+  u.set_decoder(slot::crVertexAttribIPointerOffset, &d_vertex_attrib_ipointer_offset);
+  u.set_decoder(slot::crVertexAttribLPointerOffset, &d_vertex_attrib_lpointer_offset);
+  u.set_decoder(slot::glGetError, &d_get_error);
   u.set_decoder(slot::crArrayPointerOffset, &d_array_offset);
   u.set_decoder(slot::crDrawElementsOffset, &d_draw_elements_offset);
   u.set_decoder(slot::crDrawElementsData, &d_draw_elements_data);

@@ -10,6 +10,18 @@ bool Reader::fail(const std::string& why) {
   return false;
 }
 
+bool Reader::gl_error(std::uint32_t code, const std::string& why) {
+  if (!errors_) return fail(why);
+  if (std::find(errors_->pending.begin(), errors_->pending.end(), code) == errors_->pending.end())
+    errors_->pending.push_back(code);
+  // A program that repeats the call every frame must not fill the log: the first few of a
+  // stream are logged, then one line says the rest are not.
+  ++errors_->raised;
+  if (errors_->raised <= 16) errors_->messages.push_back(std::string(name_) + ": " + why);
+  if (errors_->raised == 16) errors_->messages.push_back("further GL errors are not logged");
+  return true;
+}
+
 void Reader::short_of(const char* what) {
   fail(std::string("command ends before ") + what);
 }
@@ -128,6 +140,7 @@ bool Unpacker::decode(std::span<const std::byte> payload, const DispatchTable& t
   const std::byte* const end = base + payload.size();
   const std::byte* p = base;
   Reader r(base, base, base, nullptr);
+  r.errors_ = &errors_;
   // The count lives in a local until the end: the decoders are opaque calls, so a member
   // would be stored and reloaded around every one of them.
   std::uint64_t index = 0;

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <atomic>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -20,6 +21,14 @@ class Refuser {
   // not refused takes the alias's slot. Called once the table's other slots are installed.
   void alias_refused(DispatchTable& table) const;
   const std::string& reason() const { return reason_; }
+  // A refused call is then the program's GL error: GL_INVALID_OPERATION, which the caller's
+  // glGetError reports before anything else (take_gl_error). Off for tables where no program
+  // asks (no current context, the end of a chain).
+  void raise_gl_errors() { raises_ = true; }
+  // Whether `table`'s slot holds a refusal (of any Refuser): for tables of what travels.
+  static bool refuses(const DispatchTable& table, std::size_t slot);
+  // The error a refused call raised since the last take, or 0.
+  std::uint32_t take_gl_error() { return gl_error_.exchange(0); }
 
   // A slot's instance pointer is its Entry, so one thunk per signature serves every slot.
   struct Entry {
@@ -32,6 +41,8 @@ class Refuser {
  private:
   std::string reason_;
   std::unique_ptr<Entry[]> entries_;
+  bool raises_ = false;
+  std::atomic<std::uint32_t> gl_error_{0};
 };
 
 // Wraps calls into a real library (GLX ones only) so the faker knows its own exports are

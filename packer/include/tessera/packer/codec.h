@@ -77,4 +77,10 @@ constexpr std::uint64_t call_lists_bytes(std::int32_t n, std::uint32_t type) {
   return byte_count(elems(n), size);
 }
 
+// glChromiumParametervCR and its getter: count values of `type` (the GL scalar types).
+constexpr std::uint64_t typed_values_bytes(std::int32_t count, std::uint32_t type) {
+  if (type == 0x140A) return byte_count(elems(count), 8);  // GL_DOUBLE
+  return call_lists_bytes(count, type);
+}
+
 }  // namespace tessera::codec

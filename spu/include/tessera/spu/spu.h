@@ -18,7 +18,7 @@
 namespace tessera {
 
 // Bumped when this header changes incompatibly.
-inline constexpr std::uint32_t kSpuAbi = 4;
+inline constexpr std::uint32_t kSpuAbi = 5;
 
 // Traffic of one network connection since it was made, for SPUs that report it (perf).
 // "raw" is before compression, "wire" what travelled; both include the 32-byte headers.
@@ -53,6 +53,10 @@ class SpuHost : public RealCallGuard {
   // A chain loaded only to ask its SPUs something (crserver's start-up probe of the
   // renderer's strings): it should leave no output behind.
   virtual bool probe() const { return false; }
+  // An SPU's stream to a server broke (the connection failed, the server dropped it as
+  // malformed, or no reply came): what the program draws is lost, so its run has failed.
+  // The faker makes the program's exit status say so; elsewhere it is only logged.
+  virtual void stream_lost(const std::string& why) { (void)why; }
 };
 
 class Spu;
@@ -78,6 +82,12 @@ class Spu {
   // The table the calling thread should use, for the head of a chain: an SPU that keeps
   // state per thread (pack's buffers) gives each thread its own; the default is `table`.
   virtual const DispatchTable* thread_table() { return &table; }
+  // Whether the command in `slot` is refused here (it cannot travel; docs/commands.md). Asked
+  // of the SPU itself: its refusals are its own module's code, unknown outside it.
+  virtual bool refuses(std::size_t slot) const {
+    (void)slot;
+    return false;
+  }
 };
 
 struct SpuDescriptor {

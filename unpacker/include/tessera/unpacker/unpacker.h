@@ -18,6 +18,16 @@
 
 namespace tessera::unpacker {
 
+// What a stream's commands raised that GL itself cannot: a command that decodes but that the
+// stream cannot carry out (a draw from arrays the server does not have, an offset without a
+// buffer bound) is skipped, and the program's glGetError reports `pending` first, as GL would
+// report an error of its own. Only a stream that cannot be decoded ends a client.
+struct StreamErrors {
+  std::vector<std::uint32_t> pending;  // GL error codes, oldest first, each code once
+  std::vector<std::string> messages;   // why, for the server's log
+  std::uint64_t raised = 0;            // how many, logged or not
+};
+
 // Reads the operands of one command: [begin, end) is the command after its 8-byte header.
 // The decoder keeps one Reader for a whole payload and points it at each command in turn,
 // so that starting a command costs three stores.
@@ -69,6 +79,10 @@ class Reader {
     return true;
   }
   bool fail(const std::string& why);
+  // The command decoded but is GL's error `code` (GL_INVALID_OPERATION, ...): it is skipped,
+  // the stream goes on, and the program's glGetError sees `code`. Returns true.
+  bool gl_error(std::uint32_t code, const std::string& why);
+  StreamErrors* stream_errors() const { return errors_; }
   const std::string& error() const { return error_; }
   const char* name() const { return name_; }
 
@@ -100,6 +114,7 @@ class Reader {
   const std::byte* end_;
   const char* name_;
   std::string error_;
+  StreamErrors* errors_ = nullptr;
 };
 
 // Where replies to sync commands go (the client's connection, or a test).
@@ -171,6 +186,9 @@ class Unpacker {
   bool decode(std::span<const std::byte> payload, const DispatchTable& table, ReplySink& reply,
               std::string* error);
   std::uint64_t commands_decoded() const { return decoded_; }
+  // The GL errors the stream's commands raised here (see StreamErrors); the caller logs and
+  // clears `messages`.
+  StreamErrors& stream_errors() { return errors_; }
 
  private:
   // What the loop needs of one opcode, in one place: its decoder (nullptr: none, or an
@@ -191,6 +209,7 @@ class Unpacker {
   std::vector<Entry> by_opcode_;
   std::vector<int> slot_by_opcode_;  // -1 for none
   std::uint64_t decoded_ = 0;
+  StreamErrors errors_;
 };
 
 }  // namespace tessera::unpacker

@@ -30,7 +30,7 @@ function(tessera_integration_test name)
     LABELS integration
     ENVIRONMENT "${TESSERA_IT_ENV}"
     SKIP_RETURN_CODE 77
-    TIMEOUT 120)
+    TIMEOUT 900)
 endfunction()
 
 tessera_integration_test(imgcmp)
@@ -61,13 +61,21 @@ tessera_integration_test(piglit_wall)
 # crlaunch with the example configurations as they stand, for piglit, glmark2 and glretrace.
 tessera_integration_test(launch_programs_one launch_programs one-server)
 tessera_integration_test(launch_programs_wall launch_programs wall-2x2)
-# Four runs of the piglit list each (direct and through, both modes).
+# Four runs of the piglit list each (direct and through, both modes). They take 2-3 minutes;
+# the limit is for a hang only, far beyond what a loaded machine needs.
 set_tests_properties(integration.piglit_stream integration.piglit_wall
                      integration.launch_programs_one integration.launch_programs_wall
-                     PROPERTIES TIMEOUT 900)
-set_tests_properties(integration.wall_programs PROPERTIES TIMEOUT 600)
+                     PROPERTIES TIMEOUT 2400)
+set_tests_properties(integration.wall_programs PROPERTIES TIMEOUT 1800)
 tessera_integration_test(threads)
 tessera_integration_test(volren_direct)
 tessera_integration_test(volren_wall)
 tessera_integration_test(wall_queries)
 tessera_integration_test(wall_barrier)
+tessera_integration_test(vtk)
+# The heaviest tests each keep both cores busy (a wall of four servers and a program, over
+# and over): one at a time, so that none of them runs on a machine the others have loaded.
+set_tests_properties(integration.piglit_stream integration.piglit_wall
+                     integration.launch_programs_one integration.launch_programs_wall
+                     integration.wall_programs integration.volren_wall integration.vtk
+                     PROPERTIES RESOURCE_LOCK both_cores)

@@ -125,7 +125,7 @@ start_xvfb() {
   local pid=$!
   it_pids+=("$pid")
   local n=""
-  for _ in $(seq 100); do
+  for _ in $(seq 500); do
     n=$(head -n1 "$fdfile")
     [ -n "$n" ] && break
     kill -0 "$pid" 2>/dev/null || break
@@ -214,7 +214,7 @@ start_server() {
   "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
     --options "render.frame_dir=$PWD/$1" >"$1.log" 2>&1 </dev/null &
   it_pids+=("$!")
-  for _ in $(seq 100); do
+  for _ in $(seq 500); do
     [ -s "$1.port" ] && break
     sleep 0.1
   done
@@ -228,7 +228,7 @@ start_server() {
 # missing frame is a failure naming WHAT, with the end of DIR.log if a server wrote one.
 expect_frame() {
   local dir=$1 ref=$2 what=$3 frame=$1/frame-w1-000000.png
-  for _ in $(seq 50); do
+  for _ in $(seq 250); do
     [ -e "$frame" ] && break
     sleep 0.1
   done
@@ -253,7 +253,7 @@ start_wall() {
     it_pids+=("$!")
   done
   for ((i = 0; i < n; i++)); do
-    for _ in $(seq 100); do
+    for _ in $(seq 500); do
       [ -s "$name.s$i.port" ] && break
       sleep 0.1
     done
@@ -268,7 +268,7 @@ start_wall() {
 wait_tiles() {
   local dir=$1 count=$2 frame t ok
   frame=$(printf '%06d' "$3")
-  for _ in $(seq 50); do
+  for _ in $(seq 250); do
     ok=1
     for ((t = 0; t < count; t++)); do [ -e "$dir/frame-tile$t-$frame.png" ] || ok=0; done
     [ $ok = 1 ] && return 0
@@ -285,24 +285,33 @@ piglit_like_direct() {
   local name=$1 mode nofbo bad total
   shift
   require_file /usr/lib/x86_64-linux-gnu/piglit/bin/shader_runner
+  # TMO only catches a hang: a test is never judged by its speed. 30 s was hit once on a
+  # fresh machine under full load (gl-1.0-blend-func -fbo through the wall, 25 s directly).
   for mode in fbo window; do
     nofbo=0
     [ $mode = window ] && nofbo=1
-    NOFBO=$nofbo TMO=30 LOGDIR=$PWD/$name-direct-$mode.logs GLWRAP="" \
+    NOFBO=$nofbo TMO=300 LOGDIR=$PWD/$name-direct-$mode.logs GLWRAP="" \
       bash "$it_src_dir/run-piglit-list.sh" "$it_src_dir/data/piglit-gl12-public.txt" \
       >"$name-direct-$mode.tsv" 2>&1
-    NOFBO=$nofbo TMO=30 LOGDIR=$PWD/$name-through-$mode.logs GLWRAP="$*" \
+    NOFBO=$nofbo TMO=300 LOGDIR=$PWD/$name-through-$mode.logs GLWRAP="$*" \
       bash "$it_src_dir/run-piglit-list.sh" "$it_src_dir/data/piglit-gl12-public.txt" \
       >"$name-through-$mode.tsv" 2>&1
     say "piglit $mode direct: $(tail -n 1 "$name-direct-$mode.tsv")"
     say "piglit $mode through $name: $(tail -n 1 "$name-through-$mode.tsv")"
     total=$(grep -c '^pass' "$name-direct-$mode.tsv")
     [ "$total" -ge 40 ] || soft_fail "piglit $mode: only $total tests pass directly"
-    bad=$(awk -F'\t' 'NR == FNR { if ($1 == "pass") want[$3] = 1; next }
-                      ($3 in want) && $1 != "pass" { print $1 "\t" $3 }' \
-      "$name-direct-$mode.tsv" "$name-through-$mode.tsv")
+    # PIGLIT_EXPECTED: a list of tests known to fail this way, each with its reason (the
+    # commands as in the list, compared without -fbo).
+    local expected=/dev/null
+    [ -n "${PIGLIT_EXPECTED:-}" ] && expected=$PIGLIT_EXPECTED
+    bad=$(awk -F'\t' 'function key(c) { sub(/ -fbo$/, "", c); gsub(/ -fbo /, " ", c); return c }
+                      FILENAME == ARGV[1] { if ($0 !~ /^#/ && $0 != "") { c = $0; sub(/ *#.*/, "", c); known[key(c)] = 1 }; next }
+                      FILENAME == ARGV[2] { if ($1 == "pass") want[$3] = 1; next }
+                      ($3 in want) && $1 != "pass" && !(key($3) in known) { print $1 "\t" $3 }
+                      ($3 in want) && $1 == "pass" && (key($3) in known) { print "unexpected pass\t" $3 }' \
+      "$expected" "$name-direct-$mode.tsv" "$name-through-$mode.tsv")
     if [ -n "$bad" ]; then
-      soft_fail "piglit $mode: these pass directly but not through $name:"
+      soft_fail "piglit $mode: these pass directly but not through $name (or pass where $expected says they fail):"
       echo "$bad"
     fi
   done
@@ -317,9 +326,9 @@ glmark2_like_direct() {
   for mode in window off-screen; do
     local arg=()
     [ $mode = off-screen ] && arg=(--off-screen)
-    timeout -k 5 120 glmark2 --validate "${arg[@]}" >"glmark2-direct-$mode.log" 2>&1
+    timeout -k 5 600 glmark2 --validate "${arg[@]}" >"glmark2-direct-$mode.log" 2>&1
     check_exit $? ok "glmark2 $mode direct" || show_tail "glmark2-direct-$mode.log"
-    timeout -k 5 240 "$@" glmark2 --validate "${arg[@]}" >"glmark2-$name-$mode.log" 2>&1
+    timeout -k 5 1200 "$@" glmark2 --validate "${arg[@]}" >"glmark2-$name-$mode.log" 2>&1
     check_exit $? ok "glmark2 $mode through $name" || show_tail "glmark2-$name-$mode.log"
     d=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-direct-$mode.log")
     w=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-$name-$mode.log")

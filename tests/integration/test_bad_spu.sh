@@ -23,7 +23,7 @@ chains=(nosuchspu)
 for chain in "${chains[@]}"; do
   name=${chain//,/-}
   faked "$chain"
-  timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out "$name.png" >"$name.out" 2>"$name.err"
+  timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out "$name.png" >"$name.out" 2>"$name.err"
   rc=$?
   echo "CR_SPU_CHAIN=$chain: exit status $rc; stderr:"
   sed 's/^/  /' "$name.err" | head -20

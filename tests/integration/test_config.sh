@@ -12,14 +12,14 @@ system_gl=${TESSERA_SYSTEM_GL:-}
 [ -n "$system_gl" ] || system_gl=$(ldconfig -p | awk '/libGL\.so\.1 .*x86-64/ {print $NF; exit}')
 [ -e "$system_gl" ] || fail "cannot find the system libGL.so.1 (set TESSERA_SYSTEM_GL)"
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
 check_exit $? ok "tessera-testdraw direct" || show_tail direct.out
 
 # works NAME ENV...: the run succeeds without faker errors and draws the direct picture.
 works() {
   local name=$1
   shift
-  timeout -k 5 20 env LD_PRELOAD="$TESSERA_FAKER" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
+  timeout -k 5 100 env LD_PRELOAD="$TESSERA_FAKER" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
     >"$name.out" 2>"$name.err"
   check_exit $? ok "$name ($*)" || { show_tail "$name.err"; return; }
   check_faker_stderr "$name.err"
@@ -36,7 +36,7 @@ refused() {
     shift
   done
   shift
-  timeout -k 5 20 env LD_PRELOAD="$TESSERA_FAKER" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
+  timeout -k 5 100 env LD_PRELOAD="$TESSERA_FAKER" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
     >"$name.out" 2>"$name.err"
   rc=$?
   echo "$name ($*): exit status $rc: $(grep '^tessera:' "$name.err" | head -3)"

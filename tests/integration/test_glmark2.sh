@@ -11,11 +11,11 @@ require_faker
 start_xvfb
 
 say "glmark2 --validate direct"
-timeout -k 5 40 glmark2 --validate >direct.log 2>&1
+timeout -k 5 200 glmark2 --validate >direct.log 2>&1
 check_exit $? ok "glmark2 direct" || show_tail direct.log
 say "glmark2 --validate through the faker"
 faked print,passthrough "print.file=$PWD/print.log;print.filter=glXMakeCurrent,glXCreate*,glReadPixels"
-timeout -k 5 40 "${FAKED[@]}" glmark2 --validate >faker.log 2>&1
+timeout -k 5 200 "${FAKED[@]}" glmark2 --validate >faker.log 2>&1
 check_exit $? ok "glmark2 through the faker" || show_tail faker.log
 check_faker_stderr faker.log
 

@@ -19,11 +19,11 @@ apitrace trim --frames=0-59 -o g60.trace g.trace >trim.log 2>&1 || {
 }
 mkdir direct faker
 say "replaying direct"
-timeout -k 5 30 glretrace -s direct/ g60.trace >direct.log 2>&1
+timeout -k 5 150 glretrace -s direct/ g60.trace >direct.log 2>&1
 check_exit $? ok "glretrace direct" || show_tail direct.log
 say "replaying through the faker"
 faked print,passthrough "print.file=$PWD/print.log;print.filter=glXSwapBuffers,glXMakeCurrent"
-timeout -k 5 30 "${FAKED[@]}" glretrace -s faker/ g60.trace >faker.log 2>&1
+timeout -k 5 150 "${FAKED[@]}" glretrace -s faker/ g60.trace >faker.log 2>&1
 check_exit $? ok "glretrace through the faker" || show_tail faker.log
 check_faker_stderr faker.log
 grep -h Rendered direct.log faker.log
@@ -60,7 +60,7 @@ say "replaying through the stream (pack -> crserver)"
 start_server server
 mkdir stream
 faked pack "pack.server=$ADDR"
-timeout -k 5 60 "${FAKED[@]}" glretrace -s stream/ g60.trace >stream.log 2>&1
+timeout -k 5 300 "${FAKED[@]}" glretrace -s stream/ g60.trace >stream.log 2>&1
 check_exit $? ok "glretrace through the stream" || show_tail stream.log
 check_faker_stderr stream.log
 np=0

@@ -7,10 +7,10 @@ require_cmd glxinfo
 require_faker
 start_xvfb
 
-timeout -k 5 20 glxinfo -B >direct.txt 2>direct.err
+timeout -k 5 100 glxinfo -B >direct.txt 2>direct.err
 check_exit $? ok "glxinfo -B direct" || { show_tail direct.err; finish; }
 faked print,passthrough "print.file=$PWD/print.log"
-timeout -k 5 20 "${FAKED[@]}" glxinfo -B >faker.txt 2>faker.err
+timeout -k 5 100 "${FAKED[@]}" glxinfo -B >faker.txt 2>faker.err
 check_exit $? ok "glxinfo -B through the faker" || show_tail faker.err
 check_faker_stderr faker.err
 

@@ -8,7 +8,7 @@ require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP"
 start_xvfb
 
 draw() {
-  timeout -k 5 20 "$TESSERA_TESTDRAW" "$@" >>draw.log 2>&1 || {
+  timeout -k 5 100 "$TESSERA_TESTDRAW" "$@" >>draw.log 2>&1 || {
     show_tail draw.log
     fail "tessera-testdraw $* failed"
   }

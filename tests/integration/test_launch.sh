@@ -24,13 +24,13 @@ start_xvfb
 launch() {
   local name=$1
   shift
-  timeout -k 5 60 "$TESSERA_CRLAUNCH" "$@" >"$name.out" 2>"$name.err"
+  timeout -k 5 300 "$TESSERA_CRLAUNCH" "$@" >"$name.out" 2>"$name.err"
   RC=$?
 }
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
-timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --frames 2 --out direct2.png >direct2.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --scene basic --frames 2 --out direct2.png >direct2.out 2>&1
 check_exit $? ok "direct tessera-testdraw --frames 2" || show_tail direct2.out
 
 say "one server, the program's own read-back and the wall image"
@@ -113,19 +113,19 @@ launch no-program "$conf/one-server.toml"
 [ "$RC" = 2 ] || soft_fail "no program: crlaunch returned $RC, expected 2"
 
 say "crserver --config FILE --name NAME"
-timeout -k 5 60 "$TESSERA_CRSERVER" --config "$conf/one-server.toml" --name server0 \
+timeout -k 5 300 "$TESSERA_CRSERVER" --config "$conf/one-server.toml" --name server0 \
   --port-file "$PWD/alone.port" --out "$PWD/alone" >alone.log 2>&1 </dev/null &
 it_pids+=("$!")
 server_pid=$!
-for _ in $(seq 100); do
+for _ in $(seq 500); do
   [ -s alone.port ] && break
   sleep 0.1
 done
 [ -s alone.port ] || { show_tail alone.log; fail "crserver --config did not start"; }
 faked pack "pack.server=$(cat alone.port)"
-timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >alone-app.out 2>alone-app.err
+timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >alone-app.out 2>alone-app.err
 check_exit $? ok "tessera-testdraw into crserver --config" || show_tail alone-app.err
-for _ in $(seq 50); do
+for _ in $(seq 250); do
   [ -e alone/frames/frame-w1-000000.png ] && break
   sleep 0.1
 done

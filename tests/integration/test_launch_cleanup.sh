@@ -40,7 +40,7 @@ start_bg() {
 
 # wait_for FILE WHAT: up to 20 s.
 wait_for() {
-  for _ in $(seq 200); do
+  for _ in $(seq 1000); do
     [ -e "$1" ] && return 0
     sleep 0.1
   done
@@ -50,7 +50,7 @@ wait_for() {
 
 # wait_exit PID: waits up to 30 s for it to end; sets RC (124 if it did not end).
 wait_exit() {
-  for _ in $(seq 300); do
+  for _ in $(seq 1500); do
     kill -0 "$1" 2>/dev/null || break
     sleep 0.1
   done
@@ -67,7 +67,7 @@ wait_exit() {
 say "a program that crashes, leaving a child behind"
 printf 'while :; do sleep 1; done\n' >"$PWD/crash-child.sh"
 mkdir crash
-timeout -k 5 60 "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash" -- \
+timeout -k 5 300 "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash" -- \
   sh -c "sh $PWD/crash/../crash-child.sh & kill -SEGV \$\$" >crash.out 2>crash.err
 rc=$?
 [ $rc = 139 ] || { soft_fail "crashed program: crlaunch returned $rc, expected 139"; show_tail crash.err; }
@@ -75,7 +75,7 @@ grep -q "the program ended: killed by signal 11" crash.err || soft_fail "no mess
 no_leftovers crash
 
 say "a GL program that crashes while it draws"
-timeout -k 5 60 "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash-gl" -- \
+timeout -k 5 300 "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash-gl" -- \
   sh -c "$TESSERA_TESTDRAW --scene basic --size 64x64 --frames 100000 --out $PWD/crash-gl/x.png & \
          p=\$!; while [ ! -e $PWD/crash-gl/frames/frame-w1-000003.png ]; do sleep 0.1; done; \
          kill -SEGV \$p; wait \$p" >crash-gl.out 2>crash-gl.err

@@ -20,18 +20,18 @@ start_xvfb
 launch() {
   local name=$1
   shift
-  timeout -k 5 90 "$TESSERA_CRLAUNCH" "$@" >"$name.out" 2>"$name.err"
+  timeout -k 5 450 "$TESSERA_CRLAUNCH" "$@" >"$name.out" 2>"$name.err"
   check_exit $? ok "crlaunch $name" || show_tail "$name.err" 30
   check_faker_stderr "$name.err"
   no_leftovers "$name"
 }
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
 
 if [ -e "$TESSERA_SPU_DIR/libtilesortspu.so" ]; then
   say "wall-2x2.toml"
-  timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --size 1024x768 --out direct-wall.png \
+  timeout -k 5 100 "$TESSERA_TESTDRAW" --scene basic --size 1024x768 --out direct-wall.png \
     >direct-wall.out 2>&1
   launch wall "$conf/wall-2x2.toml" --out "$PWD/wall" -- "$TESSERA_TESTDRAW" --scene basic \
     --size 1024x768 --out "$PWD/app-wall.png"
@@ -55,7 +55,7 @@ launch record "$conf/record.toml" --out "$PWD/record" -- "$TESSERA_TESTDRAW" --s
 [ -s record/run.tsr ] || soft_fail "record.toml: no recording record/run.tsr"
 grep -q "recording of server 'recording': $PWD/record/run.tsr" record.err ||
   soft_fail "record.toml: crlaunch did not say where the recording is"
-timeout -k 5 30 "$TESSERA_CRSERVER" --config "$conf/record.toml" --name recording \
+timeout -k 5 150 "$TESSERA_CRSERVER" --config "$conf/record.toml" --name recording \
   --out "$PWD/record" >replay.log 2>&1
 check_exit $? ok "crserver --config record.toml --name recording (replay)" || show_tail replay.log
 same_image direct.png record/replay/frame-w1-000000.png --diff diff-replay.png

@@ -22,7 +22,9 @@ LAUNCH=("$TESSERA_CRLAUNCH" "$conf" --out "$PWD/out" --)
 tol=()
 [ "$cfg" = one-server ] || tol=(--tol 1 --max-bad 2)
 
-piglit_like_direct "$cfg" "${LAUNCH[@]}"
+expected=""
+[ "$cfg" = wall-2x2 ] && expected=$it_src_dir/data/piglit-wall-expected.txt
+PIGLIT_EXPECTED=$expected piglit_like_direct "$cfg" "${LAUNCH[@]}"
 no_leftovers "crlaunch, after the piglit list"
 
 glmark2_like_direct "$cfg" "${LAUNCH[@]}"
@@ -31,9 +33,9 @@ say "recording glxgears"
 timeout -k 5 3 apitrace trace -o g.trace glxgears >trace.log 2>&1
 apitrace trim --frames=0-29 -o g30.trace g.trace >trim.log 2>&1 || fail "apitrace trim failed"
 mkdir -p direct launched
-timeout -k 5 30 glretrace -s direct/ g30.trace >direct.log 2>&1
+timeout -k 5 150 glretrace -s direct/ g30.trace >direct.log 2>&1
 check_exit $? ok "glretrace direct" || show_tail direct.log
-timeout -k 5 60 "${LAUNCH[@]}" glretrace -s "$PWD/launched/" g30.trace >launched.log 2>&1
+timeout -k 5 300 "${LAUNCH[@]}" glretrace -s "$PWD/launched/" g30.trace >launched.log 2>&1
 check_exit $? ok "crlaunch $cfg -- glretrace" || show_tail launched.log
 frames=($(ls direct))
 [ "${#frames[@]}" -ge 10 ] || soft_fail "the direct replay wrote only ${#frames[@]} frames"

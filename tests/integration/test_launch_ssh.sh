@@ -39,7 +39,7 @@ EOF
   # A relative path keeps this directory out of its command line, which no_leftovers checks.
   /usr/sbin/sshd -D -e -f sshd_config >sshd.log 2>&1 </dev/null &
   it_pids+=("$!")
-  for _ in $(seq 50); do
+  for _ in $(seq 250); do
     grep -q "Server listening" sshd.log && break
     kill -0 "$!" 2>/dev/null || break
     sleep 0.1
@@ -62,9 +62,9 @@ host = "127.0.0.2"
 port = 0
 TOML
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
-timeout -k 5 60 "$TESSERA_CRLAUNCH" remote.toml --ssh "$SSH" --out "$PWD/remote" -- \
+timeout -k 5 300 "$TESSERA_CRLAUNCH" remote.toml --ssh "$SSH" --out "$PWD/remote" -- \
   "$TESSERA_TESTDRAW" --scene basic --out "$PWD/app.png" >remote.out 2>remote.err
 check_exit $? ok "crlaunch with a server over ssh" || show_tail remote.err 30
 check_faker_stderr remote.err
@@ -81,7 +81,7 @@ say "crlaunch killed while its server runs over ssh"
   >killed.out 2>killed.err &
 launcher=$!
 it_pids+=("$launcher")
-for _ in $(seq 100); do
+for _ in $(seq 500); do
   pgrep -f -- "crserver --config.*--out $PWD/killed" >/dev/null &&
     pgrep -f -- "$PWD/killed-app.png" >/dev/null && break
   sleep 0.1
@@ -93,7 +93,7 @@ wait "$launcher" 2>/dev/null
 # The program is left to itself by a launcher killed so; it is this test's to stop.
 pkill -TERM -f -- "$PWD/killed-app.png"
 left=""
-for _ in $(seq 50); do
+for _ in $(seq 250); do
   left=$(pgrep -af -- "crserver --config.*--out $PWD/killed")
   [ -z "$left" ] && break
   sleep 0.1

@@ -4,8 +4,8 @@
 #    texture and buffer bytes, display lists; see perf_scene() in tests/programs/testdraw.cpp)
 #    runs through perf,pack into a crserver whose chain is perf,render. Both sides' rows must
 #    have exactly those numbers, frame by frame: the app side counts what the program called,
-#    the server side what arrived (client-array draws arrive as immediate mode). What the app
-#    sent in a frame is what the server received in it, byte for byte.
+#    the server side what arrived (client-array draws arrive as draws from scratch buffer
+#    objects). What the app sent in a frame is what the server received in it, byte for byte.
 #  - the program's request for a dump (glChromiumParameteriCR(GL_PERF_DUMP_COUNTERS_CR))
 #    gives a row on both sides; its token (GL_PERF_SET_TOKEN_CR) labels the app's rows.
 #  - the same program through perf,null writing CSV with every=0: only the request and exit
@@ -24,7 +24,7 @@ mkdir -p frames
   >server.log 2>&1 </dev/null &
 server_pid=$!
 it_pids+=("$server_pid")
-for _ in $(seq 100); do
+for _ in $(seq 500); do
   [ -s server.port ] && break
   sleep 0.1
 done
@@ -33,7 +33,7 @@ ADDR=$(cat server.port)
 say "crserver with perf,render on $ADDR"
 
 faked perf,pack "perf.file=$PWD/app.jsonl;pack.server=$ADDR;pack.swap_sync=true"
-timeout -k 5 30 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene perf --frames 3 >app.out 2>app.err
+timeout -k 5 150 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene perf --frames 3 >app.out 2>app.err
 check_exit $? ok "tessera-testdraw --scene perf through perf,pack" || show_tail app.err
 # pack cannot carry glChromiumParametervCR yet (docs/wire-format.md) and says so; perf has
 # already taken the token from it.
@@ -42,7 +42,7 @@ check_faker_stderr app.err.checked
 
 # The server's chain serves every client; its perf writes the exit row when the server stops.
 kill -TERM "$server_pid"
-for _ in $(seq 100); do
+for _ in $(seq 500); do
   kill -0 "$server_pid" 2>/dev/null || break
   sleep 0.1
 done
@@ -89,16 +89,19 @@ setup = {"texture.bytes.image.1d": 256, "texture.bytes.image.2d": 3072,
          "texture.bytes.image.3d": 8192, "lists.defined": 2, "buffer.bytes.data": 36,
          "buffer.bytes.allocated": 36}
 setup.update(draws({("compiled", "GL_QUADS"): (4, 1), ("compiled", "GL_TRIANGLES"): (3, 1)}))
-# The app calls glDrawArrays/glDrawElements on client arrays; pack sends them as immediate
-# mode, so the server counts them there.
+# The app calls glDrawArrays/glDrawElements on client arrays; pack sends the arrays' used
+# range as scratch buffer objects and the same draws (wire-format.md, "Client vertex arrays"),
+# so the server counts array draws too, and 64 more bytes of buffer data a frame.
 app_arrays = {("arrays", "GL_TRIANGLE_STRIP"): (4, 2), ("indexed", "GL_TRIANGLES"): (6, 2),
               ("instanced", "GL_TRIANGLES"): (12, 4)}
-server_arrays = {("immediate", "GL_TRIANGLE_STRIP"): (4, 2), ("immediate", "GL_TRIANGLES"): (6, 2),
-                 ("instanced", "GL_TRIANGLES"): (12, 4)}
+server_arrays = app_arrays
+scratch = {"buffer.bytes.subdata": 64, "buffer.bytes.allocated": 64}
 request_part = add(draws(immediate), uploads, {"vertices.total": 14, "primitives.total": 9})
 
 for side, rs, arrays in (("app", app, app_arrays), ("server", server, server_arrays)):
     frame = add(draws(immediate), uploads, draws(lists), rest)
+    if side == "server":
+        frame = add(frame, scratch)
     for (kind, mode), (v, p) in arrays.items():
         frame = add(frame, {"vertices.%s.%s" % (kind, mode): v, "primitives.%s.%s" % (kind, mode): p})
     triggers = [(r["frame"], r["trigger"]) for r in rs]
@@ -151,7 +154,7 @@ EOF
 # The same program with no server: CSV, dumps only when the program asks, and at exit.
 # The token option is replaced by the program's GL_PERF_SET_TOKEN_CR.
 faked perf,null "perf.file=$PWD/null-{pid}.csv;perf.format=csv;perf.every=0;perf.token=solo"
-timeout -k 5 30 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene perf --frames 3 >null.out 2>null.err
+timeout -k 5 150 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene perf --frames 3 >null.out 2>null.err
 check_exit $? ok "tessera-testdraw --scene perf through perf,null" || show_tail null.err
 check_faker_stderr null.err
 csv=$(ls null-*.csv 2>/dev/null | head -n1)
@@ -171,7 +174,7 @@ check_exit $? ok "crperf" || show_tail crperf.err
 cat crperf.out
 expect_lines crperf.out \
   '^side +instance +frames +calls +vertices +primitives +tex 1D B +tex 2D B +tex 3D B' \
-  '^server +crserver +3 +[0-9]+ +153 +63 +448 +3648 +8576 +72 +12 ' \
+  '^server +crserver +3 +[0-9]+ +153 +63 +448 +3648 +8576 +264 +12 ' \
   '^app +app@[^ ]+ +3 +[0-9]+ +153 +63 +448 +3648 +8576 +72 +12 ' \
   '^plot: plots/perf-server-texture\.bytes\.all\.3d\.svg$' '^plot: plots/perf-server-net\.bytes\.in\.wire\.svg$'
 [ "$(grep -c '^app ' crperf.out)" = 2 ] || soft_fail "crperf: expected two app instances (pack and null runs)"

@@ -7,10 +7,10 @@ require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP"
 require_faker
 start_xvfb
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
 check_exit $? ok "tessera-testdraw direct" || show_tail direct.out
 faked print,passthrough "print.file=$PWD/print.log;print.filter=glX*,glDraw*,glCallList"
-timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out filtered.png >filtered.out 2>filtered.err
+timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out filtered.png >filtered.out 2>filtered.err
 check_exit $? ok "tessera-testdraw with print.filter" || show_tail filtered.err
 check_faker_stderr filtered.err
 same_image direct.png filtered.png --diff diff.png
@@ -24,7 +24,7 @@ fi
 
 # The default destination is stderr.
 faked print,passthrough "print.filter=glBitmap"
-timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" >stderr-mode.out 2>stderr-mode.err
+timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" >stderr-mode.out 2>stderr-mode.err
 check_exit $? ok "tessera-testdraw printing to stderr" || show_tail stderr-mode.err
 n=$(grep -c '^glBitmap(' stderr-mode.err)
 # One frame: a zero-sized move and the five arrows.

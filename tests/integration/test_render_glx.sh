@@ -24,7 +24,7 @@ glx_server() {
     --options "render.backend=glx;render.display=$DISPLAY;render.frame_dir=$PWD/$1" \
     >"$1.log" 2>&1 </dev/null &
   it_pids+=("$!")
-  for _ in $(seq 100); do
+  for _ in $(seq 500); do
     [ -s "$1.port" ] && break
     sleep 0.1
   done
@@ -33,12 +33,12 @@ glx_server() {
   say "crserver $1 (glx) on $ADDR"
 }
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
 
 glx_server frames
 faked pack "pack.server=$ADDR"
-timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >pack.out 2>pack.err
+timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >pack.out 2>pack.err
 check_exit $? ok "tessera-testdraw through the stream" || show_tail pack.err
 check_faker_stderr pack.err
 expect_frame frames direct.png "tessera-testdraw into the glx backend"
@@ -50,7 +50,7 @@ faked pack "pack.server=$ADDR"
   >live.out 2>live.err </dev/null &
 prog=$!
 it_pids+=("$prog")
-for _ in $(seq 100); do
+for _ in $(seq 500); do
   [ -e live/frame-w1-000002.png ] && break
   sleep 0.1
 done
@@ -67,7 +67,7 @@ else
   # The window shows the last swap. One more swap may still complete after the stop; the
   # newest frame file is compared, and looked at again if it changed under us.
   same=0
-  for _ in $(seq 20); do
+  for _ in $(seq 100); do
     newest=$(find live -name 'frame-w1-*.png' | sort | tail -n1)
     xwd -id "$wid" -silent >window.xwd && /usr/bin/python3 "$xwd2png" window.xwd window.png >/dev/null &&
       "$TESSERA_IMGCMP" window.png "$newest" --tol 0 --max-bad 0 >cmp.out 2>&1 &&
@@ -84,16 +84,16 @@ mkdir -p bad
 "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file bad.port \
   --options "render.backend=glx;render.display=:4711" >bad.log 2>&1 </dev/null &
 it_pids+=("$!")
-for _ in $(seq 100); do
+for _ in $(seq 500); do
   [ -s bad.port ] && break
   grep -q ":4711" bad.log 2>/dev/null && break
   sleep 0.1
 done
 if [ -s bad.port ]; then
   faked pack "pack.server=$(cat bad.port)"
-  timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >bad.out 2>bad.err
+  timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >bad.out 2>bad.err
 fi
-for _ in $(seq 50); do
+for _ in $(seq 250); do
   grep -q "cannot open the X display ':4711'" bad.log && break
   sleep 0.1
 done
@@ -101,7 +101,7 @@ grep -q "cannot open the X display ':4711'" bad.log ||
   { soft_fail "a bad render.display is not named in the server's log"; show_tail bad.log; }
 
 if [ -x "$render_tests" ]; then
-  timeout -k 5 100 "$render_tests" --gtest_filter='*/glx:RenderGlx.*' >unit.out 2>&1
+  timeout -k 5 500 "$render_tests" --gtest_filter='*/glx:RenderGlx.*' >unit.out 2>&1
   check_exit $? ok "render_tests of the glx backend" || show_tail unit.out 30
 else
   soft_fail "$render_tests is missing (not built?)"

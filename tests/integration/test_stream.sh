@@ -15,17 +15,17 @@ require_faker
 start_xvfb
 
 start_server frames
-timeout -k 5 20 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --scene basic --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
 
 faked pack "pack.server=$ADDR"
-timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >pack.out 2>pack.err
+timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >pack.out 2>pack.err
 check_exit $? ok "tessera-testdraw through the stream" || show_tail pack.err
 check_faker_stderr pack.err
 expect_frame frames direct.png "tessera-testdraw through the stream"
 
 direct_renderer=$(glxinfo -B | grep 'OpenGL renderer string')
-timeout -k 5 20 "${FAKED[@]}" glxinfo -B >glxinfo.out 2>glxinfo.err
+timeout -k 5 100 "${FAKED[@]}" glxinfo -B >glxinfo.out 2>glxinfo.err
 check_exit $? ok "glxinfo through the stream" || show_tail glxinfo.err
 check_faker_stderr glxinfo.err
 grep -qF "$direct_renderer" glxinfo.out ||
@@ -42,23 +42,23 @@ say "glxgears: $n frames on the server"
 
 # Record to a file, then replay it into a server of our own.
 faked pack "pack.server=file://$PWD/testdraw.tsr"
-timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >rec.out 2>rec.err
+timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene basic >rec.out 2>rec.err
 check_exit $? ok "tessera-testdraw recorded to a file" || show_tail rec.err
 check_faker_stderr rec.err
 mkdir -p replay
-timeout -k 5 20 "$TESSERA_CRSERVER" --replay testdraw.tsr --options "render.frame_dir=$PWD/replay" \
+timeout -k 5 100 "$TESSERA_CRSERVER" --replay testdraw.tsr --options "render.frame_dir=$PWD/replay" \
   >replay.log 2>&1
 check_exit $? ok "crserver --replay" || show_tail replay.log
 expect_frame replay direct.png "crserver --replay"
 
 # crreplay: the same recording into a running server, and into a local render.
 start_server replayed
-timeout -k 5 20 "$TESSERA_CRREPLAY" testdraw.tsr --server "$ADDR" >crreplay.log 2>&1
+timeout -k 5 100 "$TESSERA_CRREPLAY" testdraw.tsr --server "$ADDR" >crreplay.log 2>&1
 check_exit $? ok "crreplay into a server" || show_tail crreplay.log
 check_faker_stderr crreplay.log
 expect_frame replayed direct.png "crreplay into a server"
 mkdir -p local
-timeout -k 5 20 "$TESSERA_CRREPLAY" testdraw.tsr --options "render.frame_dir=$PWD/local" \
+timeout -k 5 100 "$TESSERA_CRREPLAY" testdraw.tsr --options "render.frame_dir=$PWD/local" \
   >crreplay-local.log 2>&1
 check_exit $? ok "crreplay into a local render" || show_tail crreplay-local.log
 expect_frame local direct.png "crreplay into a local render"

@@ -9,11 +9,11 @@ require_file "$TESSERA_CRSERVER"
 require_faker
 start_xvfb
 
-timeout -k 5 60 glmark2 --validate --off-screen >direct.log 2>&1
+timeout -k 5 300 glmark2 --validate --off-screen >direct.log 2>&1
 check_exit $? ok "glmark2 direct" || show_tail direct.log
 start_server frames
 faked pack "pack.server=$ADDR"
-timeout -k 5 120 "${FAKED[@]}" glmark2 --validate --off-screen >stream.log 2>&1
+timeout -k 5 600 "${FAKED[@]}" glmark2 --validate --off-screen >stream.log 2>&1
 check_exit $? ok "glmark2 through the stream" || show_tail stream.log
 check_faker_stderr stream.log
 grep -q 'malformed stream' frames.log && soft_fail "the server refused the stream: $(grep -m1 malformed frames.log)"

@@ -11,11 +11,11 @@ require_faker
 start_xvfb
 
 start_server frames
-timeout -k 5 20 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw (full scene)" || show_tail direct.out
 
 faked pack "pack.server=$ADDR"
-timeout -k 5 20 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out stream.png >pack.out 2>pack.err
+timeout -k 5 100 "${FAKED[@]}" "$TESSERA_TESTDRAW" --out stream.png >pack.out 2>pack.err
 check_exit $? ok "tessera-testdraw (full scene) through the stream" || show_tail pack.err
 check_faker_stderr pack.err
 expect_frame frames direct.png "tessera-testdraw (full scene) through the stream"

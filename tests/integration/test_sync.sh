@@ -31,7 +31,7 @@ serve() {
     "$@" >"$name.log" 2>&1 </dev/null &
   SERVER_PID=$!
   it_pids+=("$SERVER_PID")
-  for _ in $(seq 100); do
+  for _ in $(seq 500); do
     [ -s "$name.port" ] && break
     sleep 0.1
   done
@@ -44,7 +44,7 @@ ranks() {
   local name=$1 n=$2 scenario=$3 r pids=() ok=0
   faked pack "pack.server=$ADDR"
   for ((r = 0; r < n; r++)); do
-    CR_RANK=$r CR_SIZE=$n timeout -k 5 40 "${FAKED[@]}" "$RANKS" --scenario "$scenario" \
+    CR_RANK=$r CR_SIZE=$n timeout -k 5 200 "${FAKED[@]}" "$RANKS" --scenario "$scenario" \
       >"$name.r$r.out" 2>"$name.r$r.err" &
     pids+=("$!")
   done
@@ -58,7 +58,7 @@ ranks() {
 # stop_server: SIGTERM, and wait; the print SPU's file is complete then.
 stop_server() {
   kill -TERM "$SERVER_PID"
-  for _ in $(seq 100); do
+  for _ in $(seq 500); do
     kill -0 "$SERVER_PID" 2>/dev/null || return 0
     sleep 0.1
   done
@@ -118,7 +118,7 @@ fi
 # A deadlock: reported after --deadlock-timeout, with the clients and the barrier.
 serve deadlock --deadlock-timeout 1
 ranks deadlock 2 deadlock
-for _ in $(seq 100); do
+for _ in $(seq 500); do
   grep -q 'dropping the waiting streams' deadlock.log && break
   sleep 0.1
 done

@@ -10,10 +10,10 @@ start_xvfb
 for mode in visual fbconfig; do
   args=(--frames 2)
   [ $mode = fbconfig ] && args+=(--fbconfig)
-  timeout -k 5 20 "$TESSERA_TESTDRAW" --out direct-$mode.png "${args[@]}" >direct-$mode.out 2>&1
+  timeout -k 5 100 "$TESSERA_TESTDRAW" --out direct-$mode.png "${args[@]}" >direct-$mode.out 2>&1
   check_exit $? ok "tessera-testdraw direct ($mode)" || { show_tail direct-$mode.out; continue; }
   log=$PWD/print-$mode.log
-  timeout -k 5 20 env LD_LIBRARY_PATH="$TESSERA_GL_DIR" CR_SPU_CHAIN=print,passthrough \
+  timeout -k 5 100 env LD_LIBRARY_PATH="$TESSERA_GL_DIR" CR_SPU_CHAIN=print,passthrough \
     CR_SPU_OPTIONS="print.file=$log" "$TESSERA_TESTDRAW" --out libpath-$mode.png "${args[@]}" \
     >libpath-$mode.out 2>libpath-$mode.err
   check_exit $? ok "tessera-testdraw with LD_LIBRARY_PATH ($mode)" || {

@@ -18,7 +18,7 @@ draw() {
     shift
   done
   shift
-  timeout -k 5 20 "${wrap[@]}" "$TESSERA_TESTDRAW" --out "$name.png" "$@" >"$name.out" 2>"$name.err"
+  timeout -k 5 100 "${wrap[@]}" "$TESSERA_TESTDRAW" --out "$name.png" "$@" >"$name.out" 2>"$name.err"
   local rc=$?
   cat "$name.out"
   check_exit $rc ok "tessera-testdraw $* ($name)" || { show_tail "$name.err"; return 1; }

@@ -18,7 +18,7 @@ SMALL=(--dims "64,32,32" --block 16 --frames 4 --size 256x256)
 volren() {
   local name=$1
   shift
-  timeout -k 5 60 "$VOLREN" "$@" >"$name.out" 2>"$name.err"
+  timeout -k 5 300 "$VOLREN" "$@" >"$name.out" 2>"$name.err"
 }
 
 # not_blank PNG: more than 3% of the pixels differ from the corner pixel (the clear colour)
@@ -82,7 +82,7 @@ expect_lines first.out '^end frames=4 '
 
 # Through the faker (passthrough to the same system GL): the same picture.
 faked passthrough
-timeout -k 5 60 "${FAKED[@]}" "$VOLREN" "${SMALL[@]}" --png faked.png >faked.out 2>faked.err
+timeout -k 5 300 "${FAKED[@]}" "$VOLREN" "${SMALL[@]}" --png faked.png >faked.out 2>faked.err
 check_exit $? ok "tessera-volren through the faker" || show_tail faked.err
 check_faker_stderr faked.err
 [ -s faked.png ] && same_image first.png faked.png --diff diff-faked.png &&
@@ -104,7 +104,7 @@ fi
 # and each rank owns its round-robin share of the blocks.
 for r in 0 1 2; do
   faked print,null "print.file=$PWD/rank$r.log;print.filter=glBarrier*,glClear,glXSwapBuffers"
-  CR_RANK=$r CR_SIZE=3 timeout -k 5 60 "${FAKED[@]}" "$VOLREN" "${SMALL[@]}" >"rank$r.out" 2>"rank$r.err"
+  CR_RANK=$r CR_SIZE=3 timeout -k 5 300 "${FAKED[@]}" "$VOLREN" "${SMALL[@]}" >"rank$r.out" 2>"rank$r.err"
   check_exit $? ok "tessera-volren rank $r of 3 into the null SPU" || show_tail "rank$r.err"
   check_faker_stderr "rank$r.err"
 done

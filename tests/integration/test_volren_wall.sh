@@ -26,9 +26,9 @@ port = 0
 chain = [{ spu = "perf", file = "\${OUT}/perf-\${SERVER}.jsonl" }, { spu = "render", backend = "egl" }]
 TOML
 
-timeout -k 5 90 "$TESSERA_CRLAUNCH" one.toml --out one -- "$VOLREN" "${ARGS[@]}" >one.out 2>&1
+timeout -k 5 450 "$TESSERA_CRLAUNCH" one.toml --out one -- "$VOLREN" "${ARGS[@]}" >one.out 2>&1
 check_exit $? ok "1 rank on 1 server" || show_tail one.out
-timeout -k 5 90 "$TESSERA_CRLAUNCH" "$REPO/conf/volren-2x2.toml" --out wall -- "$VOLREN" "${ARGS[@]}" \
+timeout -k 5 450 "$TESSERA_CRLAUNCH" "$REPO/conf/volren-2x2.toml" --out wall -- "$VOLREN" "${ARGS[@]}" \
   >wall.out 2>&1
 check_exit $? ok "4 ranks on the 2x2 wall" || show_tail wall.out
 n=$(grep -c '^end frames=4' wall.out)
@@ -49,7 +49,7 @@ for t in 0 1 2 3; do
 done
 
 # The small experiment.
-timeout -k 5 100 python3 "$REPO/bench/paper/paper.py" --quick --build "$TESSERA_BUILD_DIR" --out paper \
+timeout -k 5 500 python3 "$REPO/bench/paper/paper.py" --quick --build "$TESSERA_BUILD_DIR" --out paper \
   >paper.out 2>&1
 check_exit $? ok "bench/paper/paper.py --quick" || show_tail paper.out
 for f in traffic.csv runs.csv table.md plots/fig6-ranks.svg plots/fig7-servers.svg \

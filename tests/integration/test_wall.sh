@@ -14,9 +14,9 @@ require_file "$TESSERA_TESTDRAW" "$TESSERA_IMGCMP" "$TESSERA_CRSERVER" "$TESSERA
 require_faker
 start_xvfb
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --size 256x256 --out direct.png >direct.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --size 256x256 --out direct.png >direct.out 2>&1
 check_exit $? ok "direct tessera-testdraw" || show_tail direct.out
-timeout -k 5 20 "$TESSERA_TESTDRAW" --size 256x256 --frames 4 --out direct4.png >direct4.out 2>&1
+timeout -k 5 100 "$TESSERA_TESTDRAW" --size 256x256 --frames 4 --out direct4.png >direct4.out 2>&1
 check_exit $? ok "direct tessera-testdraw, 4 frames" || show_tail direct4.out
 
 # wall NAME SERVERS TILES TOLERANCE [OPTIONS [FRAMES]]: one run of tessera-testdraw on a
@@ -26,7 +26,7 @@ wall() {
   ntiles=$(echo "$tiles" | tr '/' '\n' | wc -l)
   start_wall "$name" "$nservers"
   faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=$tiles;tilesort.stats_file=$PWD/$name.stats$extra"
-  timeout -k 5 30 "${FAKED[@]}" "$TESSERA_TESTDRAW" --size 256x256 --frames "$frames" \
+  timeout -k 5 150 "${FAKED[@]}" "$TESSERA_TESTDRAW" --size 256x256 --frames "$frames" \
     --out "$name.read.png" >"$name.out" 2>"$name.err"
   check_exit $? ok "tessera-testdraw on wall $name" || { show_tail "$name.err"; return; }
   check_faker_stderr "$name.err"

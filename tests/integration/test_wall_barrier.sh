@@ -23,7 +23,7 @@ for i in 0 1 2; do
   it_pids+=("$!")
 done
 for i in 0 1 2; do
-  for _ in $(seq 100); do
+  for _ in $(seq 500); do
     [ -s "s$i.port" ] && break
     sleep 0.1
   done
@@ -36,7 +36,7 @@ TILES="0:0,0,64,64/1:64,0,64,64/2:0,64,64,64/0:64,64,64,64"
 faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=$TILES"
 pids=()
 for r in 0 1 2; do
-  CR_RANK=$r CR_SIZE=3 timeout -k 5 40 "${FAKED[@]}" "$RANKS" --scenario barrier \
+  CR_RANK=$r CR_SIZE=3 timeout -k 5 200 "${FAKED[@]}" "$RANKS" --scenario barrier \
     >"r$r.out" 2>"r$r.err" &
   pids+=("$!")
 done

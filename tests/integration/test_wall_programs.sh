@@ -25,11 +25,11 @@ start_wall tiles 4
 T="0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/3:128,128,128,128"
 
 # The wall scene, spread and in one corner.
-timeout -k 5 20 "$WALLSCENE" --frames 3 --out direct-scene.png >scene.out 2>&1
+timeout -k 5 100 "$WALLSCENE" --frames 3 --out direct-scene.png >scene.out 2>&1
 check_exit $? ok "direct tessera-wallscene" || show_tail scene.out
 for place in spread corner; do
   faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=$T;tilesort.stats_file=$PWD/$place.json"
-  timeout -k 5 30 "${FAKED[@]}" "$WALLSCENE" --place "$place" --bbox-hint --frames 3 \
+  timeout -k 5 150 "${FAKED[@]}" "$WALLSCENE" --place "$place" --bbox-hint --frames 3 \
     --out "$place.read.png" >"$place.out" 2>"$place.err"
   check_exit $? ok "tessera-wallscene --place $place on the wall" || show_tail "$place.err"
   check_faker_stderr "$place.err"
@@ -66,12 +66,12 @@ say "recording glxgears"
 timeout -k 5 3 apitrace trace -o g.trace glxgears >trace.log 2>&1
 apitrace trim --frames=0-29 -o g30.trace g.trace >trim.log 2>&1 || fail "apitrace trim failed"
 mkdir -p direct wall gears
-timeout -k 5 30 glretrace -s direct/ g30.trace >direct.log 2>&1
+timeout -k 5 150 glretrace -s direct/ g30.trace >direct.log 2>&1
 check_exit $? ok "glretrace direct" || show_tail direct.log
 start_wall gears 4
 G=grid:2x2  # the tiles follow glretrace's window, whatever size the trace gives it
 faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=$G"
-timeout -k 5 60 "${FAKED[@]}" glretrace -s wall/ g30.trace >wall.log 2>&1
+timeout -k 5 300 "${FAKED[@]}" glretrace -s wall/ g30.trace >wall.log 2>&1
 check_exit $? ok "glretrace on the wall" || show_tail wall.log
 check_faker_stderr wall.log
 frames=($(ls direct))

@@ -17,13 +17,13 @@ require_faker
 require_cmd python3
 start_xvfb
 
-timeout -k 5 20 "$TESSERA_TESTDRAW" --scene queries >direct.out 2>direct.err
+timeout -k 5 100 "$TESSERA_TESTDRAW" --scene queries >direct.out 2>direct.err
 check_exit $? ok "direct tessera-testdraw --scene queries" || show_tail direct.err
 
 TILES="0:0,0,128,128/1:128,0,128,128/2:0,128,128,128/0:128,128,128,128"
 start_wall wall 3
 faked perf,tilesort "perf.file=$PWD/perf.jsonl;perf.every=0;tilesort.servers=$SERVERS;tilesort.tiles=$TILES"
-timeout -k 5 30 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene queries --perf-dump >wall.out 2>wall.err
+timeout -k 5 150 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene queries --perf-dump >wall.out 2>wall.err
 check_exit $? ok "tessera-testdraw --scene queries on the wall" || show_tail wall.err
 check_faker_stderr wall.err
 

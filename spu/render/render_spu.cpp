@@ -13,6 +13,7 @@
 #include <mutex>
 #include <thread>
 #include <unordered_map>
+#include <vector>
 
 #include "backend.h"
 #include "color_index_clip.h"
@@ -23,6 +24,8 @@ namespace {
 
 constexpr GLenum kGL_DOUBLEBUFFER = 0x0C32;
 constexpr GLenum kGL_DRAW_FRAMEBUFFER_BINDING = 0x8CA6;
+constexpr GLenum kGL_FEEDBACK_BUFFER_POINTER = 0x0DF0;
+constexpr GLenum kGL_SELECTION_BUFFER_POINTER = 0x0DF3;
 
 std::string ids(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 std::string ids(const char* fmt, ...) {
@@ -104,6 +107,10 @@ class RenderSpuImpl final : public RenderSpu {
                         self(s)->draw_pixels_here(w, h, format, type, p);
                       },
                       this};
+    t.glSelectBuffer = {[](void* s, GLsizei size, GLuint*) { self(s)->select_buffer(size); }, this};
+    t.glFeedbackBuffer = {
+        [](void* s, GLsizei size, GLenum type, GLfloat*) { self(s)->feedback_buffer(size, type); },
+        this};
   }
 
   ~RenderSpuImpl() override {
@@ -136,6 +143,10 @@ class RenderSpuImpl final : public RenderSpu {
   struct Context {
     GLuint id = 0;
     std::unique_ptr<BackendContext> impl;
+    // What GL was given by glSelectBuffer and glFeedbackBuffer: it writes there at later
+    // calls (the name stack, glRenderMode), as long as the context lives.
+    std::vector<GLuint> select;
+    std::vector<GLfloat> feedback;
     bool ever_current = false;
     std::thread::id current_on{};  // the default id means "not current anywhere"
   };
@@ -170,6 +181,40 @@ class RenderSpuImpl final : public RenderSpu {
       }
     }
     draw_pixels(inner_, ww, wh, w, h, format, type, p);
+  }
+
+  std::shared_ptr<Context> current_context() {
+    std::lock_guard lock(mu_);
+    auto cur = current_.find(std::this_thread::get_id());
+    return cur == current_.end() ? nullptr : cur->second.ctx;
+  }
+
+  // The decoder's buffer lives only for the call that names it (it carries no results: the
+  // hits and feedback values are written later), so GL gets one of the context's own instead.
+  // It takes the place of the context's old one only once GL holds it (GL refuses a new buffer
+  // in the middle of a selection, and keeps writing the old one).
+  void select_buffer(GLsizei size) {
+    std::shared_ptr<Context> ctx = current_context();
+    if (!ctx || size < 0) return inner_.glSelectBuffer(size, nullptr);  // GL's own error
+    std::vector<GLuint> fresh(static_cast<std::size_t>(size));
+    inner_.glSelectBuffer(size, fresh.data());
+    if (!fresh.empty() && held_by_gl(kGL_SELECTION_BUFFER_POINTER, fresh.data()))
+      ctx->select = std::move(fresh);
+  }
+
+  void feedback_buffer(GLsizei size, GLenum type) {
+    std::shared_ptr<Context> ctx = current_context();
+    if (!ctx || size < 0) return inner_.glFeedbackBuffer(size, type, nullptr);
+    std::vector<GLfloat> fresh(static_cast<std::size_t>(size));
+    inner_.glFeedbackBuffer(size, type, fresh.data());
+    if (!fresh.empty() && held_by_gl(kGL_FEEDBACK_BUFFER_POINTER, fresh.data()))
+      ctx->feedback = std::move(fresh);
+  }
+
+  bool held_by_gl(GLenum pname, const void* p) {
+    void* held = nullptr;
+    inner_.glGetPointerv(pname, &held);
+    return held == p;
   }
 
   template <class T, auto Member>

@@ -13,6 +13,19 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Werror)
 
+# Sanitizer builds (docs/hardening.md): "address,undefined" or "thread", in a build
+# directory of their own (tools/setup/sanitize.sh). Every target gets them, the faker and
+# the SPU modules too, so a report can come from any of them. UBSan does not recover: a test
+# that hits undefined behaviour fails instead of printing a line nobody reads.
+set(TESSERA_SANITIZE "" CACHE STRING "sanitizers to build with: address,undefined or thread")
+if(TESSERA_SANITIZE)
+  add_compile_options(-fsanitize=${TESSERA_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${TESSERA_SANITIZE})
+  if(TESSERA_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+
 # Programs in build/bin, the faker and libraries in build/lib, SPUs in build/lib/spu.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

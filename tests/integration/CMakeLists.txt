@@ -17,6 +17,16 @@ set(TESSERA_IT_ENV
     TESSERA_RANKS=$<TARGET_FILE:tessera-ranks>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
 
+# Under a sanitizer our code runs a few times slower (Mesa, which is not instrumented, does not).
+set(TESSERA_IT_TIMEOUT_SCALE 1)
+if(TESSERA_SANITIZE)
+  set(TESSERA_IT_TIMEOUT_SCALE 4)
+endif()
+function(tessera_it_timeout seconds)
+  math(EXPR t "${seconds} * ${TESSERA_IT_TIMEOUT_SCALE}")
+  set_tests_properties(${ARGN} PROPERTIES TIMEOUT ${t})
+endfunction()
+
 # tessera_integration_test(NAME [SCRIPT ARGS...]): test_NAME.sh, or test_SCRIPT.sh ARGS.
 function(tessera_integration_test name)
   set(script ${name})
@@ -29,8 +39,8 @@ function(tessera_integration_test name)
   set_tests_properties(integration.${name} PROPERTIES
     LABELS integration
     ENVIRONMENT "${TESSERA_IT_ENV}"
-    SKIP_RETURN_CODE 77
-    TIMEOUT 120)
+    SKIP_RETURN_CODE 77)
+  tessera_it_timeout(120 integration.${name})
 endfunction()
 
 tessera_integration_test(imgcmp)
@@ -62,10 +72,9 @@ tessera_integration_test(piglit_wall)
 tessera_integration_test(launch_programs_one launch_programs one-server)
 tessera_integration_test(launch_programs_wall launch_programs wall-2x2)
 # Four runs of the piglit list each (direct and through, both modes).
-set_tests_properties(integration.piglit_stream integration.piglit_wall
-                     integration.launch_programs_one integration.launch_programs_wall
-                     PROPERTIES TIMEOUT 900)
-set_tests_properties(integration.wall_programs PROPERTIES TIMEOUT 600)
+tessera_it_timeout(900 integration.piglit_stream integration.piglit_wall
+                   integration.launch_programs_one integration.launch_programs_wall)
+tessera_it_timeout(600 integration.wall_programs)
 tessera_integration_test(threads)
 tessera_integration_test(volren_direct)
 tessera_integration_test(volren_wall)

@@ -10,6 +10,7 @@
 // program or server), every process it started is stopped before it returns.
 
 #include <fcntl.h>
+#include <link.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -30,6 +31,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tessera/config/config.h"
@@ -342,6 +344,27 @@ void unset_env(std::vector<std::string>* env, const std::string& name) {
                 [&](const std::string& e) { return e.compare(0, prefix.size(), prefix) == 0; });
 }
 
+// In a sanitizer build (docs/hardening.md) the faker needs the sanitizer's runtime, which a
+// program not built with it lacks, and ASan must come before every other library of the
+// program: the runtime crlaunch itself runs with goes first in the program's LD_PRELOAD.
+std::string sanitizer_runtime() {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  std::string found;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, std::size_t, void* data) {
+        std::string_view name = info->dlpi_name ? info->dlpi_name : "";
+        std::string_view base = name.substr(name.rfind('/') + 1);
+        if (!base.starts_with("libasan.so") && !base.starts_with("libtsan.so")) return 0;
+        *static_cast<std::string*>(data) = std::string(name);
+        return 1;
+      },
+      &found);
+  return found;
+#else
+  return "";
+#endif
+}
+
 // What the program is given on top of crlaunch's own environment.
 std::vector<std::pair<std::string, std::string>> program_vars(const Options& o, const Config& c,
                                                               const std::string& faker,
@@ -361,7 +384,9 @@ std::vector<std::pair<std::string, std::string>> program_vars(const Options& o, 
   }
   std::vector<std::pair<std::string, std::string>> vars;
   std::string preload = env_or("LD_PRELOAD", "");
-  vars.emplace_back("LD_PRELOAD", preload.empty() ? faker : faker + ":" + preload);
+  preload = preload.empty() ? faker : faker + ":" + preload;
+  if (std::string rt = sanitizer_runtime(); !rt.empty()) preload = rt + ":" + preload;
+  vars.emplace_back("LD_PRELOAD", preload);
   vars.emplace_back("CR_SPU_CHAIN", tessera::join(names, ","));
   vars.emplace_back("CR_SPU_OPTIONS", tessera::join(items, ";"));
   vars.emplace_back("CR_SPU_DIR", c.global.spu_dir);

@@ -14,6 +14,7 @@
 #   TESSERA_TESTDRAW   tessera-testdraw (default: $TESSERA_BUILD_DIR/bin/tessera-testdraw)
 #   TESSERA_IMGCMP     crimgcmp (default: $TESSERA_BUILD_DIR/bin/crimgcmp)
 #   TESSERA_WORK_ROOT  where each test keeps its files (default: $TESSERA_BUILD_DIR/tests/work)
+# Set here: TESSERA_PRELOAD, what LD_PRELOAD gets to run a program through the faker.
 # Exit status: 0 pass, 1 fail, 77 skip (CTest SKIP_RETURN_CODE).
 
 set -u
@@ -32,6 +33,19 @@ TESSERA_WORK_ROOT=${TESSERA_WORK_ROOT:-$TESSERA_BUILD_DIR/tests/work}
 
 # A user's own faker settings must not leak into the direct runs, nor change the faked ones.
 unset LD_PRELOAD CR_SPU_CHAIN CR_SPU_OPTIONS
+
+# A sanitizer build (tools/setup/sanitize.sh): our binaries carry the sanitizer, the programs
+# we run through the faker do not. ASan must be loaded before anything else of such a program
+# (it refuses to start otherwise), so it goes first, then the faker: TESSERA_PRELOAD is what
+# LD_PRELOAD gets (crlaunch does the same). Leaks are not looked for here (the programs and
+# Mesa are not ours; the unit tests look for Tessera's).
+TESSERA_SANITIZER_RT=$(ldd "$TESSERA_FAKER" 2>/dev/null |
+  awk '$1 ~ /^lib(asan|tsan)\.so/ { print $3; exit }')
+TESSERA_PRELOAD=$TESSERA_FAKER
+if [ -n "$TESSERA_SANITIZER_RT" ]; then
+  TESSERA_PRELOAD=$TESSERA_SANITIZER_RT:$TESSERA_FAKER
+  export ASAN_OPTIONS="detect_leaks=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+fi
 
 it_pids=()
 it_failed=0
@@ -145,7 +159,7 @@ start_xvfb() {
 FAKED=()
 faked() {
   # shellcheck disable=SC2034  # read by the test scripts that source this file
-  FAKED=(env "LD_PRELOAD=$TESSERA_FAKER" "CR_SPU_CHAIN=$1" "CR_SPU_OPTIONS=${2:-}")
+  FAKED=(env "LD_PRELOAD=$TESSERA_PRELOAD" "CR_SPU_CHAIN=$1" "CR_SPU_OPTIONS=${2:-}")
 }
 
 # check_faker_stderr FILE: the faker reports trouble on stderr as "tessera: ..."; anything

@@ -19,7 +19,7 @@ check_exit $? ok "tessera-testdraw direct" || show_tail direct.out
 works() {
   local name=$1
   shift
-  timeout -k 5 20 env LD_PRELOAD="$TESSERA_FAKER" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
+  timeout -k 5 20 env LD_PRELOAD="$TESSERA_PRELOAD" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
     >"$name.out" 2>"$name.err"
   check_exit $? ok "$name ($*)" || { show_tail "$name.err"; return; }
   check_faker_stderr "$name.err"
@@ -36,7 +36,7 @@ refused() {
     shift
   done
   shift
-  timeout -k 5 20 env LD_PRELOAD="$TESSERA_FAKER" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
+  timeout -k 5 20 env LD_PRELOAD="$TESSERA_PRELOAD" "$@" "$TESSERA_TESTDRAW" --out "$name.png" \
     >"$name.out" 2>"$name.err"
   rc=$?
   echo "$name ($*): exit status $rc: $(grep '^tessera:' "$name.err" | head -3)"

@@ -80,7 +80,7 @@ cp "$conf/one-server.toml" dry-one.toml
 launch dry "$PWD/dry-one.toml" --dry-run --frames 3 -- "$TESSERA_TESTDRAW" --scene basic
 check_exit $RC ok "crlaunch --dry-run" || show_tail dry.err
 expect_lines dry.out "crserver --config $PWD/dry-one.toml --name server0 --port-file" \
-  "LD_PRELOAD=$TESSERA_FAKER" "CR_SPU_CHAIN=pack" \
+  "LD_PRELOAD=$TESSERA_PRELOAD" "CR_SPU_CHAIN=pack" \
   "CR_SPU_OPTIONS=0.server=tcp://127.0.0.1:<port of server0>" "CR_FRAMES=3" "CR_RANK=0" \
   "CR_SIZE=1" "tessera-testdraw --scene basic"
 launch dry-wall "$conf/wall-2x2.toml" --dry-run -- glxgears

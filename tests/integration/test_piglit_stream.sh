@@ -6,6 +6,6 @@ setup piglit_stream
 require_faker
 start_xvfb
 start_server frames
-piglit_like_direct stream env "LD_PRELOAD=$TESSERA_FAKER" CR_SPU_CHAIN=pack \
+piglit_like_direct stream env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=pack \
   "CR_SPU_OPTIONS=pack.server=$ADDR"
 finish

@@ -7,6 +7,6 @@ setup piglit_wall
 require_faker
 start_xvfb
 start_wall tiles 4
-piglit_like_direct wall env "LD_PRELOAD=$TESSERA_FAKER" CR_SPU_CHAIN=tilesort \
+piglit_like_direct wall env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=tilesort \
   "CR_SPU_OPTIONS=tilesort.servers=$SERVERS;tilesort.tiles=grid:2x2"
 finish

@@ -26,6 +26,20 @@ if(TESSERA_SANITIZE)
   endif()
 endif()
 
+# libFuzzer targets (tests/fuzz, bench/fuzz.sh), clang only: everything is built with ASan,
+# UBSan and coverage for the fuzzer, in a build directory of its own. clang links the
+# sanitizer runtimes into executables only, so modules resolve them at load time from the
+# fuzz target (no -Wl,--no-undefined for them here).
+option(TESSERA_FUZZ "build the libFuzzer targets of tests/fuzz (clang)" OFF)
+if(TESSERA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TESSERA_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Programs in build/bin, the faker and libraries in build/lib, SPUs in build/lib/spu.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

@@ -14,7 +14,9 @@ function(tessera_add_spu name)
   target_link_libraries(${name}spu PRIVATE tessera_spu)
   set_target_properties(${name}spu PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TESSERA_SPU_DIR}
                                               PREFIX "lib")
-  target_link_options(${name}spu PRIVATE -Wl,--no-undefined)
+  if(NOT TESSERA_FUZZ)
+    target_link_options(${name}spu PRIVATE -Wl,--no-undefined)
+  endif()
 endfunction()
 
 add_subdirectory(passthrough)

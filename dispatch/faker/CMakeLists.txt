@@ -4,7 +4,9 @@ set_source_files_properties(${TESSERA_GEN_DIR}/faker_entrypoints.cpp PROPERTIES 
 add_dependencies(crfaker tessera_generated)
 target_include_directories(crfaker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(crfaker PRIVATE tessera_spu ${CMAKE_DL_LIBS})
-target_link_options(crfaker PRIVATE -Wl,--no-undefined)
+if(NOT TESSERA_FUZZ)
+  target_link_options(crfaker PRIVATE -Wl,--no-undefined)
+endif()
 set_target_properties(crfaker PROPERTIES PREFIX "lib")
 
 # build/lib/gl: a libGL.so.1 and libGL.so that are the faker, for LD_LIBRARY_PATH use.

@@ -8,6 +8,8 @@ PACKAGES=(
   khronos-api libgl-dev libegl-dev libx11-dev libosmesa6-dev libglm-dev
   libffi-dev libgtest-dev libzstd-dev libtomlplusplus-dev libpng-dev
   xvfb x11-utils mesa-utils glmark2-x11 apitrace piglit python3-pil clang-format
+  # integration.gliv: a GTK2 GtkGLExt image viewer (its texture queries once crashed crserver).
+  gliv
   # CMake's default generator; only a Recommends of cmake, which this script does not install.
   make
   # xwd for the demo's screenshot: x11-utils does not ship it.

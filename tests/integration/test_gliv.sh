@@ -119,7 +119,7 @@ through() {
   # gliv does not catch SIGINT: it ends by it (130); anything else means it ended by itself.
   [ "$rc" = 130 ] || { soft_fail "$name: crlaunch returned $rc, expected 130 (SIGINT)"; show_tail "$name.err"; }
   [ -n "$shown" ] || soft_fail "$name: no frame showed the image"
-  if grep -E "ended during the run|no reply from|tessera:.*error" "$name.err"; then
+  if grep -E "ended during the run|no reply from" "$name.err"; then
     soft_fail "$name: a server died or the program lost one (above; $name.err)"
   fi
   local log

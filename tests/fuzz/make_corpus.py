@@ -102,6 +102,32 @@ def main():
                     kept += 1
         write(a.out, "fuzz_framing", stream)
 
+    # A few COMMANDS payloads by hand (docs/wire-format.md, "Command buffers"), gliv's
+    # GL_SELECT picking among them, for when no recording is given.
+    ops = {}
+    for line in open(os.path.join(os.path.dirname(__file__), "..", "..", "dispatch", "spec",
+                                  "opcodes.txt")):
+        f = line.split()
+        if len(f) == 2 and f[0].isdigit():
+            ops[f[1]] = int(f[0])
+
+    def cmd(name, *cells, sync=False):
+        body = struct.pack("<Q", 7) if sync else b""
+        for c in cells:
+            body += struct.pack("<f", c) if isinstance(c, float) else struct.pack("<I", c)
+        body += bytes(-(8 + len(body)) % 8)
+        return struct.pack("<II", ops[name], 8 + len(body)) + body
+
+    tri = (cmd("glBegin", 4) + cmd("glColor3f", 1.0, 0.5, 0.0) + cmd("glVertex3f", -1.0, -1.0, 0.0) +
+           cmd("glVertex3f", 1.0, -1.0, 0.0) + cmd("glVertex3f", 0.0, 1.0, 0.0) + cmd("glEnd"))
+    for p in [cmd("glClearColor", 0.2, 0.3, 0.4, 1.0) + cmd("glClear", 0x4000) +
+              cmd("crSwapBuffers", 1, 0),
+              tri + cmd("glFinish", sync=True),
+              cmd("glSelectBuffer", 4, sync=True) + cmd("glRenderMode", 0x1C02, sync=True) + tri +
+              cmd("glRenderMode", 0x1C00, sync=True) + cmd("glGetIntegerv", 0x0BA2, sync=True)]:
+        write(a.out, "fuzz_unpacker_render", p)
+        write(a.out, "fuzz_unpacker_null", p)
+
     # Handshakes, both sides, as they go on the wire.
     name = b"fuzz glxgears"
     hello = struct.pack("<III", 1, 0, len(name)) + name

@@ -13,6 +13,33 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Werror)
 
+# Sanitizer builds (docs/hardening.md): "address,undefined" or "thread", in a build
+# directory of their own (tools/setup/sanitize.sh). Every target gets them, the faker and
+# the SPU modules too, so a report can come from any of them. UBSan does not recover: a test
+# that hits undefined behaviour fails instead of printing a line nobody reads.
+set(TESSERA_SANITIZE "" CACHE STRING "sanitizers to build with: address,undefined or thread")
+if(TESSERA_SANITIZE)
+  add_compile_options(-fsanitize=${TESSERA_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${TESSERA_SANITIZE})
+  if(TESSERA_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+
+# libFuzzer targets (tests/fuzz, bench/fuzz.sh), clang only: everything is built with ASan,
+# UBSan and coverage for the fuzzer, in a build directory of its own. clang links the
+# sanitizer runtimes into executables only, so modules resolve them at load time from the
+# fuzz target (no -Wl,--no-undefined for them here).
+option(TESSERA_FUZZ "build the libFuzzer targets of tests/fuzz (clang)" OFF)
+if(TESSERA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TESSERA_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Programs in build/bin, the faker and libraries in build/lib, SPUs in build/lib/spu.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

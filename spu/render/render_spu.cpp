@@ -26,6 +26,8 @@ namespace {
 
 constexpr GLenum kGL_DOUBLEBUFFER = 0x0C32;
 constexpr GLenum kGL_DRAW_FRAMEBUFFER_BINDING = 0x8CA6;
+constexpr GLenum kGL_FEEDBACK_BUFFER_POINTER = 0x0DF0;
+constexpr GLenum kGL_SELECTION_BUFFER_POINTER = 0x0DF3;
 
 std::string ids(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 std::string ids(const char* fmt, ...) {
@@ -119,6 +121,10 @@ class RenderSpuImpl final : public RenderSpu {
                         self(s)->draw_pixels_here(w, h, format, type, p);
                       },
                       this};
+    t.glSelectBuffer = {[](void* s, GLsizei size, GLuint*) { self(s)->select_buffer(size); }, this};
+    t.glFeedbackBuffer = {
+        [](void* s, GLsizei size, GLenum type, GLfloat*) { self(s)->feedback_buffer(size, type); },
+        this};
   }
 
   ~RenderSpuImpl() override {
@@ -151,12 +157,13 @@ class RenderSpuImpl final : public RenderSpu {
   struct Context {
     GLuint id = 0;
     std::unique_ptr<BackendContext> impl;
+    // What GL was given by glSelectBuffer and glFeedbackBuffer (or crSelectBuffer and
+    // crFeedbackBuffer): it writes there at later calls (the name stack, glRenderMode), as
+    // long as the context lives; the client reads it back with crGetRenderModeData.
+    std::vector<GLuint> select;
+    std::vector<GLfloat> feedback;
     bool ever_current = false;
     std::thread::id current_on{};  // the default id means "not current anywhere"
-    // Where GL writes in feedback and selection mode (crFeedbackBuffer, crSelectBuffer); the
-    // client reads them back with crGetRenderModeData.
-    std::vector<GLfloat> feedback;
-    std::vector<GLuint> select;
   };
   struct Window {
     GLuint id = 0;
@@ -197,37 +204,37 @@ class RenderSpuImpl final : public RenderSpu {
     return cur == current_.end() ? nullptr : cur->second.ctx;
   }
 
-  GLint render_mode() {
-    GLint mode = 0;
-    inner_.glGetIntegerv(0x0C40 /* GL_RENDER_MODE */, &mode);
-    return mode;
-  }
-
-  // GL keeps the pointer: storage is replaced only by a call GL accepts (its checks, GL 1.0
-  // 5.3), so GL never holds a pointer to freed memory; a call it refuses raises its error.
-  void feedback_buffer(GLsizei size, GLenum type) {
-    std::shared_ptr<Context> c = current_context();
-    constexpr GLsizei kMaxValues = 1 << 26;
-    bool valid_type = type >= 0x0600 && type <= 0x0604;  // GL_2D .. GL_4D_COLOR_TEXTURE
-    if (c && size >= 0 && size <= kMaxValues && valid_type && render_mode() != 0x1C01) {
-      c->feedback.assign(std::size_t(size), 0.0f);
-      return inner_.glFeedbackBuffer(size, type, c->feedback.data());
-    }
-    if (size > kMaxValues) size = -1;  // more than this server gives: GL_INVALID_VALUE
-    GLfloat* keep = c ? c->feedback.data() : nullptr;
-    inner_.glFeedbackBuffer(size, type, keep);
-  }
+  // The decoder's buffer lives only for the call that names it (it carries no results: the
+  // hits and feedback values are written later), so GL gets one of the context's own instead.
+  // It takes the place of the context's old one only once GL holds it (GL refuses a new buffer
+  // in the middle of a selection, and keeps writing the old one).
+  // A buffer the server will not give (a stream asking for gigabytes) is GL_INVALID_VALUE.
+  static constexpr GLsizei kMaxRenderModeValues = 1 << 26;
 
   void select_buffer(GLsizei size) {
-    std::shared_ptr<Context> c = current_context();
-    constexpr GLsizei kMaxValues = 1 << 26;
-    if (c && size >= 0 && size <= kMaxValues && render_mode() != 0x1C02) {
-      c->select.assign(std::size_t(size), 0u);
-      return inner_.glSelectBuffer(size, c->select.data());
-    }
-    if (size > kMaxValues) size = -1;
-    GLuint* keep = c ? c->select.data() : nullptr;
-    inner_.glSelectBuffer(size, keep);
+    std::shared_ptr<Context> ctx = current_context();
+    if (size > kMaxRenderModeValues) size = -1;
+    if (!ctx || size < 0) return inner_.glSelectBuffer(size, nullptr);  // GL's own error
+    std::vector<GLuint> fresh(static_cast<std::size_t>(size));
+    inner_.glSelectBuffer(size, fresh.data());
+    if (!fresh.empty() && held_by_gl(kGL_SELECTION_BUFFER_POINTER, fresh.data()))
+      ctx->select = std::move(fresh);
+  }
+
+  void feedback_buffer(GLsizei size, GLenum type) {
+    std::shared_ptr<Context> ctx = current_context();
+    if (size > kMaxRenderModeValues) size = -1;
+    if (!ctx || size < 0) return inner_.glFeedbackBuffer(size, type, nullptr);
+    std::vector<GLfloat> fresh(static_cast<std::size_t>(size));
+    inner_.glFeedbackBuffer(size, type, fresh.data());
+    if (!fresh.empty() && held_by_gl(kGL_FEEDBACK_BUFFER_POINTER, fresh.data()))
+      ctx->feedback = std::move(fresh);
+  }
+
+  bool held_by_gl(GLenum pname, const void* p) {
+    void* held = nullptr;
+    inner_.glGetPointerv(pname, &held);
+    return held == p;
   }
 
   void render_mode_data(GLenum mode, GLsizei count, GLuint* data) {

@@ -30,7 +30,7 @@ grep -E 'malformed|disconnecting' one.log && soft_fail "the server dropped VTK's
 
 start_wall wall 4
 for s in surface volume both; do
-  timeout -k 5 600 env "LD_PRELOAD=$TESSERA_FAKER" CR_SPU_CHAIN=tilesort \
+  timeout -k 5 600 env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=tilesort \
     "CR_SPU_OPTIONS=tilesort.servers=$SERVERS;tilesort.tiles=grid:2x2" \
     /usr/bin/python3 "$scene" $s "wall-$s.png" >"wall-$s.out" 2>&1
   check_exit $? ok "vtk $s through the 2x2 wall" || show_tail "wall-$s.out"

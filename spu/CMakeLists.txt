@@ -1,5 +1,5 @@
 # The SPU interface and loader, linked into every process that runs a chain.
-add_library(tessera_spu STATIC loader/options.cpp loader/chain.cpp)
+add_library(tessera_spu STATIC loader/options.cpp loader/chain.cpp loader/server_slots.cpp)
 target_include_directories(tessera_spu PUBLIC include)
 target_link_libraries(tessera_spu PUBLIC tessera_dispatch)
 

@@ -19,6 +19,7 @@
 #include "tessera/dispatch/real_gl.h"
 #include "tessera/log.h"
 #include "tessera/spu/chain.h"
+#include "tessera/spu/server_slots.h"
 
 // Lets any library ask whether an address or a "system" libGL is really Tessera's faker.
 extern "C" __attribute__((visibility("default"))) const char tessera_faker_marker[] =
@@ -107,14 +108,33 @@ void limit_frames(ChainState& s, long n) {
                                   &f};
 }
 
+// CR_SERVER_SLOTS=DIR: the options of the first free DIR/slot-K, held until the process
+// exits (server_slots.h). Taken here, at the first GLX call, so that processes that load the
+// faker and never draw (a test runner, a shell) hold no slot.
+std::string slot_options() {
+  const char* dir = std::getenv("CR_SERVER_SLOTS");
+  if (!dir || !*dir) return "";
+  static ServerSlot slot;  // never released: the servers are this process's until it ends
+  std::string error;
+  if (!take_server_slot(dir, &slot, &error, [dir] {
+        log_info(std::string("CR_SERVER_SLOTS: every slot of ") + dir + " is taken; waiting");
+      })) {
+    log_error("cannot take a server slot: " + error);
+    std::_Exit(1);
+  }
+  log_info("CR_SERVER_SLOTS: " + slot.path + ": " + slot.options);
+  return slot.options;
+}
+
 void load_chain() {
   ChainState& s = chain_state();
   const char* chain = std::getenv("CR_SPU_CHAIN");
-  const char* opts = std::getenv("CR_SPU_OPTIONS");
+  const char* env_opts = std::getenv("CR_SPU_OPTIONS");
+  std::string opts = append_options(env_opts ? env_opts : "", slot_options());
   std::vector<ChainEntry> entries;
   std::string error;
   std::string dir = default_spu_dir();
-  if (parse_chain_spec(chain ? chain : "passthrough", opts ? opts : "", &entries, &error)) {
+  if (parse_chain_spec(chain ? chain : "passthrough", opts, &entries, &error)) {
     s.chain = Chain::load(entries, dir, s.host, &error);
   }
   if (!s.chain) {

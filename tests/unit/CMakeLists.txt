@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 
-add_executable(unit_tests registry_test.cpp chain_test.cpp faker_test.cpp)
+add_executable(unit_tests registry_test.cpp chain_test.cpp faker_test.cpp server_slots_test.cpp)
 target_link_libraries(unit_tests PRIVATE tessera_spu GTest::gtest_main ${CMAKE_DL_LIBS})
 target_compile_definitions(unit_tests PRIVATE
   TESSERA_GL_XML="${KHRONOS_GL_XML}" TESSERA_GLX_XML="${KHRONOS_GLX_XML}"

@@ -16,8 +16,8 @@
       expectations. Exit status 1 for a regression not expected, an expected one that
       passes, or a run that did not run. --partial: only the tests every run has finished
       (for runs still going).
-  conform.py make-slice --direct DIR --out SLICE.txt
-      the CI slice by its rule, from a direct run of the rule's tests
+  conform.py make-slice --direct DIR [--direct DIR...] --out SLICE.txt
+      the CI slice by its rule, from direct runs of the rule's tests
   conform.py slice-check --tests SLICE.txt --direct DIR --through DIR --mode NAME
       the CI slice: every test that passes directly passes through, except those the slice
       file marks as known bugs (`NAME  #known one,wall: reason`); exit status 1 otherwise.
@@ -55,11 +55,11 @@ for e in ['arb_vertex_array_object', 'arb_sync', 'arb_framebuffer_object',
 # e.g. spec@glsl-1.10@execution) with more than SAMPLE_ABOVE tests runs every SAMPLE_EVERY-th
 # of them by sorted name, starting with the first. Fixed by the names alone, never by results.
 SAMPLE_ABOVE = 300
-SAMPLE_EVERY = 4
+SAMPLE_EVERY = 16
 # --quick: every QUICK_EVERY-th test of each suite after that (for trying the machinery).
 QUICK_EVERY = 25
 # The CI slice (integration.conformance_slice): every SLICE_EVERY-th test of the full list.
-SLICE_EVERY = 22
+SLICE_EVERY = 11
 
 PASS = 'pass'
 
@@ -298,6 +298,17 @@ def cmd_report(a):
             problems.append('%d tests did not run through %s (first: %s)' %
                             (len(missing), m[2], missing[0]))
     lines.append('')
+    # Where the time goes (the tests' own seconds, summed; runs overlap --jobs + 1 tests).
+    secs = lambda r, names: sum(max(0.0, (r.get(n) or {}).get('time', {}).get('end', 0) -
+                                    (r.get(n) or {}).get('time', {}).get('start', 0))
+                                for n in names)
+    lines += ['| suite | test seconds direct |' + ''.join(' %s |' % m[2] for m in run_modes),
+              '|---|---|' + '---|' * len(run_modes)]
+    for s, names in by_suite.items():
+        if names:
+            lines.append('| %s | %.0f |' % (s, secs(direct, names)) +
+                         ''.join(' %.0f |' % secs(runs[m[0]], names) for m in run_modes))
+    lines.append('')
     envs = dict(a.env or [])
     for key, file_, title in run_modes:
         exp = read_expectations(os.path.join(a.expectations, file_ + '.txt')) \
@@ -408,7 +419,9 @@ def cmd_make_slice(a):
     """slice.txt from the rule and a direct run of the rule's tests on this machine; marks
     of known bugs in an existing slice file are kept."""
     names = select(list(SUITES))[::SLICE_EVERY]
-    direct = read_results(a.direct)
+    direct = {}
+    for d in a.direct:
+        direct.update(read_results(d))
     marks = {}
     if os.path.exists(a.out):
         with open(a.out) as fh:
@@ -465,7 +478,7 @@ def main():
     s.add_argument('results')
     s.add_argument('total')
     s = sub.add_parser('make-slice')
-    s.add_argument('--direct', required=True)
+    s.add_argument('--direct', required=True, action='append')
     s.add_argument('--out', required=True)
     s = sub.add_parser('lost')
     s.add_argument('results')

@@ -47,7 +47,10 @@ mkdir -p "$out" || fail "cannot create $out"
 out=$(cd "$out" && pwd)
 cd "$out" || fail "cannot enter $out"
 # Only the runs asked for are replaced: --modes one,wall compares with an earlier direct run.
-for mode in ${modes//,/ }; do rm -rf "$mode" "$mode.log" "slots-$mode"; done
+for mode in ${modes//,/ }; do
+  rm -rf "$mode" "$mode.log" "$mode-rerun" "$mode-rerun.log" "$mode-lost.txt" \
+    "$mode-server-deaths.txt" "slots-$mode"
+done
 rm -f table.md
 say "conformance run in $out"
 

@@ -21,14 +21,15 @@ slot_server() {
   SLOT_PIDS+=("$!|$1|$2")
 }
 
-# wait_port NAME: the address NAME's server wrote once it accepted clients.
+# wait_port NAME: sets PORT to the address NAME's server wrote once it accepted clients.
+# Not for $(...): its failure must end the script, not a subshell.
 wait_port() {
   for _ in $(seq 300); do
     [ -s "$1.port" ] && break
     sleep 0.1
   done
   [ -s "$1.port" ] || { show_tail "$1.log"; fail "crserver $1 did not start"; }
-  cat "$1.port"
+  PORT=$(cat "$1.port")
 }
 
 # start_slots MODE COUNT DIR: COUNT slots of MODE (one: a server each; wall: four, a 2x2
@@ -51,21 +52,26 @@ start_slots() {
   for ((k = 0; k < count; k++)); do
     case $mode in
       one)
-        echo "pack.server=$(wait_port "$dir/s$k")" >"$dir/slot-$k.tmp"
+        wait_port "$dir/s$k"
+        echo "pack.server=$PORT" >"$dir/slot-$k.tmp"
         ;;
       wall)
         local servers=""
-        for ((i = 0; i < 4; i++)); do servers+="${servers:+,}$(wait_port "$dir/s$k-$i")"; done
+        for ((i = 0; i < 4; i++)); do
+          wait_port "$dir/s$k-$i"
+          servers+="${servers:+,}$PORT"
+        done
         printf 'tilesort.servers=%s\ntilesort.tiles=grid:2x2\n' "$servers" >"$dir/slot-$k.tmp"
         ;;
     esac
     mv "$dir/slot-$k.tmp" "$dir/slot-$k"
   done
+  # shellcheck disable=SC2034  # read by the scripts that source this file
   case $mode in
     one) SLOT_CHAIN=pack ;;
     wall) SLOT_CHAIN=tilesort ;;
   esac
-  say "$mode: $count slots in $dir ($(cat "$dir/slot-0" | tr '\n' ' '))"
+  say "$mode: $count slots in $dir ($(tr '\n' ' ' <"$dir/slot-0"))"
 }
 
 # watch_slots: a server that died (a client's stream crashed it) is written down in
@@ -98,8 +104,8 @@ watch_slots() {
     "$TESSERA_CRSERVER" --listen "$addr" --port-file "$name.port" >>"$name.log" 2>&1 \
       </dev/null {lockfd}<&- &
     it_pids+=("$!")
-    SLOT_PIDS[$i]="$!|$name|$file"
-    wait_port "$name" >/dev/null
+    SLOT_PIDS[i]="$!|$name|$file"
+    wait_port "$name"
     exec {lockfd}<&-
   done
 }

@@ -71,3 +71,7 @@ tessera_integration_test(volren_direct)
 tessera_integration_test(volren_wall)
 tessera_integration_test(wall_queries)
 tessera_integration_test(wall_barrier)
+# A fixed slice of the conformance run (tests/conformance/slice.txt) in three runs; it runs
+# two piglit tests at once itself, so it runs alone.
+tessera_integration_test(conformance_slice)
+set_tests_properties(integration.conformance_slice PROPERTIES TIMEOUT 3600 RUN_SERIAL TRUE)

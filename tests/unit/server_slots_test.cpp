@@ -106,6 +106,28 @@ TEST(ServerSlots, MissingOrEmptyDirectoryIsAnError) {
   EXPECT_NE(error.find("holds no slot-* file"), std::string::npos) << error;
 }
 
+// Runs FakerAddsTheFreeSlotsOptions's child half in a process of its own (this binary again):
+// the faker with CR_SERVER_SLOTS=dir makes one GLX call. Returns its exit status.
+int run_faker_child(const std::string& dir, const char* chain, const char* options,
+                    const std::string& stderr_path) {
+  pid_t pid = fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    setenv("TESSERA_SLOTS_CHILD", "1", 1);
+    setenv("CR_SPU_CHAIN", chain, 1);
+    setenv("CR_SPU_OPTIONS", options, 1);
+    setenv("CR_SPU_DIR", TESSERA_SPU_DIR, 1);
+    setenv("CR_SERVER_SLOTS", dir.c_str(), 1);
+    if (!freopen(stderr_path.c_str(), "w", stderr)) _exit(5);
+    execl("/proc/self/exe", "unit_tests", "--gtest_filter=ServerSlots.FakerAddsTheFreeSlotsOptions",
+          static_cast<char*>(nullptr));
+    _exit(2);
+  }
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
 // The faker in a process of its own (re-running this binary): its chain's options get the
 // items of the slot it takes. This process holds slot-0, so the child must take slot-1.
 TEST(ServerSlots, FakerAddsTheFreeSlotsOptions) {
@@ -124,26 +146,22 @@ TEST(ServerSlots, FakerAddsTheFreeSlotsOptions) {
   ServerSlot held;
   ASSERT_TRUE(tessera::take_server_slot(dir, &held, &error)) << error;
   ASSERT_EQ(held.path, dir + "/slot-0");
-
-  pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    setenv("TESSERA_SLOTS_CHILD", "1", 1);
-    setenv("CR_SPU_CHAIN", "print,null", 1);
-    setenv("CR_SPU_OPTIONS", "print.filter=glX*", 1);
-    setenv("CR_SPU_DIR", TESSERA_SPU_DIR, 1);
-    setenv("CR_SERVER_SLOTS", dir.c_str(), 1);
-    execl("/proc/self/exe", "unit_tests", "--gtest_filter=ServerSlots.FakerAddsTheFreeSlotsOptions",
-          static_cast<char*>(nullptr));
-    _exit(2);
-  }
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(run_faker_child(dir, "print,null", "print.filter=glX*", "/dev/null"), 0);
   EXPECT_FALSE(fs::exists(dir + "/slot0.log"));
   EXPECT_NE(slurp(dir + "/slot1.log").find("glXCreateContext"), std::string::npos);
   tessera::release_server_slot(&held);
+}
+
+// A slot's items go through the same checks as CR_SPU_OPTIONS: one naming an SPU the chain
+// lacks ends the program with the chain's message.
+TEST(ServerSlots, FakerChecksTheSlotsOptions) {
+  if (getenv("TESSERA_SLOTS_CHILD")) GTEST_SKIP();  // run by FakerAddsTheFreeSlotsOptions
+  std::string dir = make_dir("faker_bad", {{"slot-0", "nosuch.option=1"}});
+  std::string log = dir + "/stderr.log";
+  EXPECT_EQ(run_faker_child(dir, "null", "", log), 1);
+  EXPECT_NE(slurp(log).find("CR_SPU_OPTIONS item 'nosuch.option=1' names SPU 'nosuch'"),
+            std::string::npos)
+      << slurp(log);
 }
 
 }  // namespace

@@ -91,3 +91,7 @@ set_tests_properties(integration.piglit_stream integration.piglit_wall
                      integration.wall_programs integration.volren_wall integration.vtk
                      integration.gliv
                      PROPERTIES RESOURCE_LOCK both_cores)
+# A fixed slice of the conformance run (tests/conformance/slice.txt) in three runs; it runs
+# two piglit tests at once itself, so it runs alone.
+tessera_integration_test(conformance_slice)
+set_tests_properties(integration.conformance_slice PROPERTIES TIMEOUT 3600 RUN_SERIAL TRUE)

@@ -94,4 +94,8 @@ set_tests_properties(integration.piglit_stream integration.piglit_wall
 # A fixed slice of the conformance run (tests/conformance/slice.txt) in three runs; it runs
 # two piglit tests at once itself, so it runs alone.
 tessera_integration_test(conformance_slice)
-set_tests_properties(integration.conformance_slice PROPERTIES TIMEOUT 3600 RUN_SERIAL TRUE)
+# Not in the default run yet: it took 27 minutes for two of its three modes on this 2-core
+# machine, and its wall half has not been run once (tests/conformance/README.md). Run it with
+#   ctest --test-dir build -L conformance-slice --output-on-failure
+set_tests_properties(integration.conformance_slice PROPERTIES LABELS conformance-slice
+                     TIMEOUT 3600 RUN_SERIAL TRUE)

@@ -6,7 +6,7 @@ target_compile_definitions(unit_tests PRIVATE
   TESSERA_GL_XML="${KHRONOS_GL_XML}" TESSERA_GLX_XML="${KHRONOS_GLX_XML}"
   TESSERA_SPU_DIR="${TESSERA_SPU_DIR}" TESSERA_FAKER_PATH="$<TARGET_FILE:crfaker>"
   TESSERA_SYSTEM_GL="${TESSERA_SYSTEM_GL}")
-add_dependencies(unit_tests crfaker nullspu printspu passthroughspu)
+add_dependencies(unit_tests crfaker nullspu printspu passthroughspu packspu)
 gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
 
 # docs/commands.md must say what the code does: made again from a real pack SPU and compared.

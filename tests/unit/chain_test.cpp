@@ -118,6 +118,23 @@ TEST(Chain, PrintRefusesAnUnwritableFile) {
   EXPECT_NE(error.find("/nonexistent/dir/log"), std::string::npos) << error;
 }
 
+// A command the stream cannot carry is the program's GL error, not a silent no-op: pack (to
+// no server) refuses glClientWaitSync, and the next glGetError says GL_INVALID_OPERATION,
+// once, before anything else.
+TEST(Chain, RefusedCommandsAreTheProgramsGlError) {
+  std::string error;
+  auto chain = load("pack", "pack.server=null:", &error);
+  ASSERT_TRUE(chain) << error;
+  const tessera::DispatchTable& t = chain->head_for_thread();
+  ASSERT_TRUE(chain->spu(0).refuses(tessera::slot::glClientWaitSync));
+  EXPECT_FALSE(chain->spu(0).refuses(tessera::slot::glDrawArrays));
+  EXPECT_EQ(t.glGetError(), 0u);
+  t.glClientWaitSync(nullptr, 0, 0);
+  EXPECT_EQ(t.glGetError(), 0x0502u);
+  EXPECT_EQ(t.glGetError(), 0u);
+  chain->shutdown();
+}
+
 TEST(Options, TypesAreChecked) {
   const tessera::OptionSpec schema[] = {
       {"n", tessera::OptionType::kInt, "3", "a count"},

@@ -157,8 +157,10 @@ bool d_vertex_attrib_offset(Reader& r, const DispatchTable& t, ReplySink&) {
   return true;
 }
 
-// glVertexAttribIPointer (integer) and glVertexAttribLPointer (double) into the bound buffer.
-bool d_vertex_attrib_ipointer_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+// glVertexAttribIPointer (integer) and glVertexAttribLPointer (double) into the bound buffer:
+// the same operands, and `Pointer` names the slot.
+template <auto Pointer>
+bool d_vertex_attrib_typed_offset(Reader& r, const DispatchTable& t, ReplySink&) {
   GLuint index;
   GLint size;
   GLenum type;
@@ -169,22 +171,7 @@ bool d_vertex_attrib_ipointer_offset(Reader& r, const DispatchTable& t, ReplySin
   bool skip;
   if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset, &skip)) return false;
   if (skip) return true;
-  t.glVertexAttribIPointer(index, size, type, stride, as_pointer(offset));
-  return true;
-}
-
-bool d_vertex_attrib_lpointer_offset(Reader& r, const DispatchTable& t, ReplySink&) {
-  GLuint index;
-  GLint size;
-  GLenum type;
-  GLsizei stride;
-  GLintptr offset;
-  if (!r.get(index) || !r.get(size) || !r.get(type) || !r.get(stride) || !r.get(offset))
-    return false;
-  bool skip;
-  if (!offset_ok(r, t, kARRAY_BUFFER_BINDING, offset, &skip)) return false;
-  if (skip) return true;
-  t.glVertexAttribLPointer(index, size, type, stride, as_pointer(offset));
+  (t.*Pointer)(index, size, type, stride, as_pointer(offset));
   return true;
 }
 
@@ -312,8 +299,10 @@ void register_protocol_decoders(Unpacker& u) {
       u.set_decoder(i, &d_guarded_draw);
   }
   u.set_decoder(slot::crVertexAttribPointerOffset, &d_vertex_attrib_offset);
-  u.set_decoder(slot::crVertexAttribIPointerOffset, &d_vertex_attrib_ipointer_offset);
-  u.set_decoder(slot::crVertexAttribLPointerOffset, &d_vertex_attrib_lpointer_offset);
+  u.set_decoder(slot::crVertexAttribIPointerOffset,
+                &d_vertex_attrib_typed_offset<&DispatchTable::glVertexAttribIPointer>);
+  u.set_decoder(slot::crVertexAttribLPointerOffset,
+                &d_vertex_attrib_typed_offset<&DispatchTable::glVertexAttribLPointer>);
   u.set_decoder(slot::glGetError, &d_get_error);
   u.set_decoder(slot::crArrayPointerOffset, &d_array_offset);
   u.set_decoder(slot::crDrawElementsOffset, &d_draw_elements_offset);

@@ -1,8 +1,6 @@
 #include "render_mode.h"
 
 #include <algorithm>
-#include <cstring>
-#include <vector>
 
 namespace tessera::pack {
 namespace {
@@ -16,6 +14,9 @@ RenderModeClient* self(void* s) {
 }  // namespace
 
 GLenum RenderModeClient::mode() const {
+  // tilesort asks at every draw: with every context in GL_RENDER (nearly always) there is
+  // nothing to look up.
+  if (outside_render_ == 0) return kRENDER;
   auto it = by_context_.find(context_());
   return it == by_context_.end() ? kRENDER : it->second.mode;
 }
@@ -27,14 +28,15 @@ GLint RenderModeClient::render_mode(GLenum mode) {
   // GL refuses a bad mode, or a change inside glBegin/glEnd, and keeps the old one: ask.
   GLint now = GLint(kRENDER);
   out_->glGetIntegerv(kRENDER_MODE, &now);
+  if (leaving == kRENDER && GLenum(now) != kRENDER) ++outside_render_;
+  if (leaving != kRENDER && GLenum(now) == kRENDER) --outside_render_;
   st.mode = GLenum(now);
   if (result == 0 || leaving == st.mode) return result;
   // A negative result: the buffer overflowed, and GL filled all of it.
   if (leaving == kFEEDBACK && st.feedback && st.feedback_size > 0) {
     GLsizei n = result < 0 ? st.feedback_size : std::min(result, st.feedback_size);
-    std::vector<GLuint> words(std::size_t(n), 0);
-    out_->crGetRenderModeData(kFEEDBACK, n, words.data());
-    std::memcpy(st.feedback, words.data(), words.size() * 4);
+    // 32-bit words on the wire, written into the program's floats as they are.
+    out_->crGetRenderModeData(kFEEDBACK, n, reinterpret_cast<GLuint*>(st.feedback));
     if (fix_) fix_(st.feedback_type, st.feedback, n);
   }
   if (leaving == kSELECT && st.select && st.select_size > 0) {

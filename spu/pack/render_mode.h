@@ -46,6 +46,7 @@ class RenderModeClient {
   std::function<GLuint()> context_;
   FixFeedback fix_;
   std::map<GLuint, State> by_context_;
+  int outside_render_ = 0;  // contexts whose mode is GL_FEEDBACK or GL_SELECT
 };
 
 }  // namespace tessera::pack

@@ -97,7 +97,9 @@ def plan_command(c: apispec.Command, special: set[str], lens: dict | None = None
                 Operand("array" if p.is_const_pointer else "out", p, ELEM_SIZE[p.base], f"({override})"))
             continue
         if p.is_const_pointer:
-            if p.base in ("GLchar", "GLcharARB") and p.len in (None, f"COMPSIZE({p.name})"):
+            # A name with no length (glGetUniformBlockIndex says COMPSIZE()) is NUL-terminated.
+            if p.base in ("GLchar", "GLcharARB") and p.len in (None, f"COMPSIZE({p.name})",
+                                                              "COMPSIZE()"):
                 arrays.append(Operand("string", p, 1))
                 continue
             count = _count_expr(p, names)

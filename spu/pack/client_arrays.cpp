@@ -142,7 +142,7 @@ ClientArrays::Source ClientArrays::source() const {
   return client ? Source::kClient : buffers ? Source::kBuffers : Source::kNone;
 }
 
-void ClientArrays::upload_client_arrays(GLuint lo, GLuint hi) {
+void ClientArrays::upload_client_arrays(GLuint lo_vertex, GLuint hi_vertex, const Instancing* in) {
   // Names far above the ones the client hands out (counting up from 1).
   constexpr GLuint kScratchBase = 0xFFFF0000u;
   constexpr GLenum kSTREAM_DRAW = 0x88E0;
@@ -150,6 +150,13 @@ void ClientArrays::upload_client_arrays(GLuint lo, GLuint hi) {
   auto upload = [&](Array& a, std::size_t elem) -> bool {
     if (!a.enabled || a.buffer || !a.pointer) return false;
     if (!elem) return false;
+    // An instanced attribute advances once per `divisor` instances, not per vertex (a draw
+    // without instances reads its element 0).
+    GLuint lo = lo_vertex, hi = hi_vertex;
+    if (a.divisor) {
+      lo = hi = in ? in->baseinstance : 0;
+      if (in && in->instances > 1) hi += GLuint(in->instances - 1) / a.divisor;
+    }
     std::size_t stride = a.stride ? static_cast<std::size_t>(a.stride) : elem;
     std::size_t start = std::size_t(lo) * stride, end = std::size_t(hi) * stride + elem;
     packer::pack_glBindBuffer(*pk_, kARRAY_BUFFER, next++);
@@ -1031,6 +1038,8 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
   t.glDrawRangeElements = {[](void* s, GLenum mode, GLuint, GLuint, GLsizei count, GLenum type,
                               const void* idx) { self(s)->draw_indexed(mode, count, type, idx); },
                            this};
+  install_instanced(t);
+  install_queries(t);
 }
 
 }  // namespace tessera::pack

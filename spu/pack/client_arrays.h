@@ -40,6 +40,7 @@ class ClientArrays {
     // Generic attributes only: set by glVertexAttribIPointer (integers reach the shader as
     // integers) or glVertexAttribLPointer (doubles as doubles).
     enum class Kind { kFloat, kInteger, kDouble } kind = Kind::kFloat;
+    GLuint divisor = 0;  // glVertexAttribDivisor: one element per `divisor` instances
   };
   static constexpr int kTextureUnits = 8;
   static constexpr int kAttribs = 16;
@@ -51,12 +52,35 @@ class ClientArrays {
   bool refuse_mixed(const char* what);
   // Sends the enabled client arrays' elements lo..hi as scratch buffer objects and points the
   // server's arrays at them, so that a draw mixing them with buffer objects can run there.
-  void upload_client_arrays(GLuint lo, GLuint hi);
+  // Attributes with a divisor send the elements `in`'s instances read instead.
+  struct Instancing;
+  void upload_client_arrays(GLuint lo, GLuint hi, const Instancing* in = nullptr);
   // The smallest and largest index of a draw (fetched from the server when in a buffer).
   bool index_range(GLsizei count, GLenum type, const void* indices, GLuint* lo, GLuint* hi);
   void element(GLint i);
   void draw(GLenum mode, GLint first, GLsizei count);
   void draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices);
+  // The instanced and base-vertex draws (client_arrays_instanced.cpp): client arrays always
+  // go as scratch buffers, since no Begin/End expansion has instances. `forward` makes the
+  // program's own call when the arrays are all on the server already.
+  struct Instancing {
+    GLsizei instances = 1;
+    GLint basevertex = 0;
+    GLuint baseinstance = 0;
+  };
+  template <class F>
+  void draw_instanced(GLint first, GLsizei count, Instancing in, F&& forward);
+  void draw_indexed_instanced(GLenum mode, GLsizei count, GLenum type, const void* indices,
+                              Instancing in);
+  // Uploads the client arrays a draw of vertices lo..hi (before basevertex) and `in`'s
+  // instances reads.
+  void upload_for(GLuint lo, GLuint hi, Instancing in);
+  void install_instanced(DispatchTable& t);
+  // The array state glGet* and glGetVertexAttrib* name, answered from st_
+  // (client_arrays_queries.cpp): false for any other pname.
+  bool array_value(GLenum pname, GLint* out) const;
+  bool attrib_value(GLuint index, GLenum pname, GLint* out) const;
+  void install_queries(DispatchTable& t);
   void set(Array& a, GLint size, GLenum type, GLsizei stride, const void* p);
   void forget_buffers(GLsizei n, const GLuint* names);
   // One generic attribute's element as the immediate-mode call GL 2.1 defines for it.
@@ -72,7 +96,12 @@ class ClientArrays {
   // The vertex-array state GL_CLIENT_VERTEX_ARRAY_BIT names, kept whole so that the client
   // attribute stack saves and restores it as one (and glClientAttribDefaultEXT resets it).
   struct State {
-    Array vertex, normal, color, secondary, fog, edge, index;
+    Array vertex, normal, color, fog, edge, index;
+    Array secondary = [] {
+      Array a;
+      a.size = 3;  // GL's default GL_SECONDARY_COLOR_ARRAY_SIZE
+      return a;
+    }();
     std::array<Array, kTextureUnits> tex{};
     std::array<Array, kAttribs> attrib{};
     GLuint client_active = 0;

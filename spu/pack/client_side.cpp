@@ -3,6 +3,7 @@
 #include <cstring>
 #include <string>
 
+#include "client_queries.h"
 #include "tessera/packer/generated.h"
 
 namespace tessera::pack {
@@ -43,9 +44,12 @@ GLboolean unmap_buffer(ClientNames* n, GLenum target) {
   return 1;
 }
 
-void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* names) {
+void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* names,
+                         Refuser* errors) {
   names->target = target;
   names->out = &t;
+  names->sync_slots.install(t, names->syncs, &t, errors);
+  install_client_queries(t, &t);
   t.glMapBufferRange = {
       [](void* s, GLenum target, GLintptr offset, GLsizeiptr length, GLbitfield access) -> void* {
         return map_buffer_range(self(s), target, offset, length, access);
@@ -74,11 +78,15 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
                     return self(s)->counters->list.fetch_add(static_cast<GLuint>(n));
                   },
                   names};
+  names->server_gen_textures = t.glGenTextures;
+  names->server_gen_buffers = t.glGenBuffers;
   t.glGenTextures = {[](void* s, GLsizei n, GLuint* out) {
+                       if (self(s)->core) return self(s)->server_gen_textures(n, out);
                        for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->counters->texture++;
                      },
                      names};
   t.glGenBuffers = {[](void* s, GLsizei n, GLuint* out) {
+                      if (self(s)->core) return self(s)->server_gen_buffers(n, out);
                       for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->counters->buffer++;
                     },
                     names};

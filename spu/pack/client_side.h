@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "pack_functions.h"
+#include "sync_objects.h"
+#include "tessera/dispatch/tables.h"
 
 namespace tessera::pack {
 
@@ -31,9 +33,20 @@ struct ClientNames {
     std::vector<unsigned char> data;
   };
   std::map<GLenum, Mapping> mapped;  // by target
+  // The current context is a core profile, whose GL refuses names it did not make: there
+  // glGenTextures and glGenBuffers ask the server (through a wall, every server, which make
+  // the same names from the same calls).
+  bool core = false;
+  decltype(DispatchTable::glGenTextures) server_gen_textures{};
+  decltype(DispatchTable::glGenBuffers) server_gen_buffers{};
+  SyncObjects own_syncs;
+  SyncObjects* syncs = &own_syncs;  // or the program's, shared by its threads
+  SyncSlots sync_slots;
 };
 
-void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* names);
+// GL errors the application side finds itself go to `errors` (the SPU's, which its
+// glGetError reports first).
+void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* names, Refuser* errors);
 
 // A mapped range of the buffer bound to `target`, as client memory.
 void* map_buffer_range(ClientNames* names, GLenum target, GLintptr offset, GLsizeiptr length,

@@ -7,7 +7,8 @@ namespace {
 // GLX tokens (glx.h) answered here; the FBConfig ones are in fb_configs.cpp.
 constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E;
 constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
-              kGLX_CONTEXT_PROFILE_MASK = 0x9126;
+              kGLX_CONTEXT_PROFILE_MASK = 0x9126, kGLX_CONTEXT_FLAGS = 0x2094,
+              kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT = 0x2, kCORE_BIT = 0x1;
 }  // namespace
 
 void GlxFrontend::drawable_size(Display* d, GLXDrawable w, int* width, int* height) {
@@ -75,12 +76,19 @@ void GlxFrontend::install_glx(DispatchTable& t) {
       this};
   t.glXCreateContextAttribsARB = {
       [](void* s, Display*, GLXFBConfig c, GLXContext share, Bool, const int* a) -> GLXContext {
-        int major = 0, minor = 0, profile = 0;
+        int major = 0, minor = 0, profile = -1, flags = 0;
         for (; a && a[0]; a += 2) {
           if (a[0] == kGLX_CONTEXT_MAJOR) major = a[1];
           if (a[0] == kGLX_CONTEXT_MINOR) minor = a[1];
           if (a[0] == kGLX_CONTEXT_PROFILE_MASK) profile = a[1];
+          if (a[0] == kGLX_CONTEXT_FLAGS) flags = a[1];
         }
+        // GLX_ARB_create_context_profile: the default profile is core (for 3.2 and later,
+        // where profiles exist). A forward-compatible GL 3.1 has no ARB_compatibility: the
+        // core of its day, and what a core profile of 3.2 or later gives it on the server.
+        if (profile < 0) profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
+        if ((flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 && minor == 1)
+          profile = kCORE_BIT;
         return self(s)->create_context(self(s)->config_of(c), share, major, minor, profile);
       },
       this};

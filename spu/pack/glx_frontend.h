@@ -18,6 +18,14 @@ class GlxFrontend {
   // Overrides the GLX slots of `table`.
   void install_glx(DispatchTable& table);
 
+  // Whether a context of this version and profile (GLX_CONTEXT_PROFILE_MASK_ARB, as
+  // glXCreateContextAttribsARB here settles it) is a core profile: the server makes one
+  // (spu/render/backend.h, ContextRequest::core), whose GL refuses object names it did not
+  // make and every fixed-function call.
+  static bool core_profile(int major, int minor, int profile) {
+    return (profile & 1) && (major > 3 || (major == 3 && minor >= 1));
+  }
+
   static GLuint ctx_id(GLXContext c) {
     return static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(c));
   }

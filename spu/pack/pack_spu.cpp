@@ -18,6 +18,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -59,8 +60,10 @@ struct Shared {
   net::Message reply;
   GLuint next_ctx = 0, next_window = 0;
   NameCounters names;
+  SyncObjects syncs;
   std::map<GLXDrawable, ServerWindow> windows;
   std::map<GLuint, GLuint> context_visual;  // context id -> visual bits of its config
+  std::set<GLuint> core_contexts;
   SpuHost* host = nullptr;
   // The connection failed or the server gave the stream up: say so once, and tell the host.
   void lost(const std::string& why) {
@@ -142,7 +145,8 @@ class Worker : public PackTarget, public GlxFrontend {
                           },
                           this};
     names_.counters = &sh_.names;
-    install_client_side(table, this, &names_);
+    names_.syncs = &sh_.syncs;
+    install_client_side(table, this, &names_, &refuser_);
     table.glFlush = {[](void* s) {
                        packer::pack_glFlush(self(s)->packer_);
                        self(s)->packer_.flush();
@@ -163,6 +167,7 @@ class Worker : public PackTarget, public GlxFrontend {
       id = ++sh_.next_ctx;
       // The server's window takes the buffers of the first context made current in it.
       sh_.context_visual[id] = config.visual_bits();
+      if (core_profile(major, minor, profile)) sh_.core_contexts.insert(id);
     }
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -199,11 +204,13 @@ class Worker : public PackTarget, public GlxFrontend {
   void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c) override {
     if (!c) {
       bound_window = bound_read = bound_ctx = 0;
+      names_.core = false;
     } else {
       GLuint visual;
       {
         std::lock_guard lock(sh_.mu);
         visual = sh_.context_visual[ctx_id(c)];
+        names_.core = sh_.core_contexts.count(ctx_id(c)) != 0;
       }
       bound_window = window_for(d, draw, visual);
       bound_read = read == draw ? bound_window : window_for(d, read, visual);

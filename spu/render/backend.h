@@ -16,6 +16,14 @@ namespace tessera::render {
 struct ContextRequest {
   unsigned visual = 0;  // VisualBit
   int major = 1, minor = 0, profile = 0;
+  // The program asked for a core profile (GLX_CONTEXT_CORE_PROFILE_BIT_ARB) of GL 3.1 (the
+  // client sets it for a forward-compatible 3.1) or later: it gets one, with core GLSL and
+  // core errors, at the version core_version() says. Anything else gets the compatibility
+  // profile, which Mesa gives at the highest version it has.
+  bool core() const { return (profile & 1) && (major > 3 || (major == 3 && minor >= 1)); }
+  // Core profiles begin at 3.2; Mesa gives its highest for any version not above it.
+  int core_major() const { return major > 3 ? major : 3; }
+  int core_minor() const { return major > 3 || minor > 2 ? minor : 2; }
 };
 
 class BackendContext {

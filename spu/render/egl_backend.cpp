@@ -169,6 +169,9 @@ class EglContext : public BackendContext {
   ~EglContext() override;
   EglBackend& backend;
   EGLContext ctx;
+  // A core profile refuses names GL did not make; its views' objects are generated (the
+  // client's names come from the server there too, so they cannot meet).
+  bool core = false;
   std::unordered_map<std::uint64_t, View> views;  // by window serial
   // What framebuffer 0 means now (only touched by the thread that has it current).
   GLuint draw_fbo = 0, read_fbo = 0;
@@ -213,7 +216,7 @@ class EglBackend : public Backend {
     if (!create_image_ || !destroy_image_) return fail(error, "no eglCreateImageKHR");
     if (!load_gl()) return fail(error, "Mesa's EGL lacks a GL function the backend needs");
     std::string why;
-    root_ = new_context(EGL_NO_CONTEXT, 1, 0, &why);
+    root_ = new_context(EGL_NO_CONTEXT, 1, 0, false, &why);
     if (root_ == EGL_NO_CONTEXT) return fail(error, "no root context: " + why);
     description_ = "the egl backend (Mesa EGL " + std::to_string(major) + "." +
                    std::to_string(minor) + ", surfaceless)";
@@ -234,14 +237,16 @@ class EglBackend : public Backend {
     EGLContext shared = share ? static_cast<EglContext*>(share)->ctx : EGL_NO_CONTEXT;
     int major = req.major >= 1 ? req.major : 1;
     int minor = req.major >= 1 && req.minor >= 0 ? req.minor : 0;
-    EGLContext c = new_context(shared, major, minor, error);
+    if (req.core()) major = req.core_major(), minor = req.core_minor();
+    EGLContext c = new_context(shared, major, minor, req.core(), error);
     if (c == EGL_NO_CONTEXT && (major != 1 || minor != 0)) {
       log_warn("render: EGL has no GL " + std::to_string(major) + "." + std::to_string(minor) +
                " compatibility context; using the highest version it has");
-      c = new_context(shared, 1, 0, error);
+      c = new_context(shared, 1, 0, false, error);
     }
     if (c == EGL_NO_CONTEXT) return nullptr;
     auto ctx = std::make_unique<EglContext>(*this, c);
+    ctx->core = req.core();
     std::lock_guard lock(map_mu_);
     by_egl_[c] = ctx.get();
     return ctx;
@@ -450,17 +455,18 @@ class EglBackend : public Backend {
            load(g.Clear, "glClear") & load(g.Finish, "glFinish");
   }
 
-  EGLContext new_context(EGLContext share, int major, int minor, std::string* error) {
+  EGLContext new_context(EGLContext share, int major, int minor, bool core, std::string* error) {
     eglBindAPI(EGL_OPENGL_API);
-    // Always the compatibility profile: it runs core-profile programs too, and Mesa gives
-    // the highest version it has for any version asked that is not above it.
-    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
-                              major,
-                              EGL_CONTEXT_MINOR_VERSION,
-                              minor,
-                              EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                              EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
-                              EGL_NONE};
+    // The compatibility profile unless the program asked for core (ContextRequest::core);
+    // Mesa gives the highest version it has for any version asked not above it.
+    const EGLint attribs[] = {
+        EGL_CONTEXT_MAJOR_VERSION,
+        major,
+        EGL_CONTEXT_MINOR_VERSION,
+        minor,
+        EGL_CONTEXT_OPENGL_PROFILE_MASK,
+        core ? EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT : EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
+        EGL_NONE};
     EGLContext c = eglCreateContext(dpy_, EGL_NO_CONFIG_KHR, share, attribs);
     if (c == EGL_NO_CONTEXT) *error = "eglCreateContext failed (0x" + hex(eglGetError()) + ")";
     return c;
@@ -555,11 +561,18 @@ class EglBackend : public Backend {
   View* view(EglContext& c, EglWindow& w) {
     auto [it, fresh] = c.views.try_emplace(w.serial);
     View& v = it->second;
-    if (fresh) {
+    if (fresh && c.core) {
+      gl_.GenFramebuffers(1, &v.fbo);
+      gl_.GenRenderbuffers(1, &v.color);
+      gl_.GenTextures(1, &v.depth);
+      gl_.GenRenderbuffers(1, &v.front);
+    } else if (fresh) {
       v.fbo = next_name();
       v.color = next_name();
       v.depth = next_name();
       v.front = next_name();
+    }
+    if (fresh) {
       v.draw_buffer = v.read_buffer = w.visual & kVisualDouble ? kBACK : kFRONT;
       v.has_depth = w.visual & kVisualDepth;
       v.has_stencil = w.visual & kVisualStencil;

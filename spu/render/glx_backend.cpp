@@ -181,17 +181,19 @@ class GlxBackend : public Backend {
     GLXContext shared = share ? static_cast<GlxContext*>(share)->ctx : nullptr;
     int major = req.major >= 1 ? req.major : 1,
         minor = req.major >= 1 && req.minor >= 0 ? req.minor : 0;
+    if (req.core()) major = req.core_major(), minor = req.core_minor();
     GLXContext c = nullptr;
-    // Always the compatibility profile: it runs core-profile programs too, and Mesa gives the
-    // highest version it has for any version asked that is not above it.
+    // The compatibility profile unless the program asked for core (ContextRequest::core);
+    // Mesa gives the highest version it has for any version asked not above it.
     if (glx_.CreateContextAttribsARB) {
       auto attribs = [&](int ma, int mi) {
+        bool core = req.core() && (ma != 1 || mi != 0);
         return std::vector<int>{kCONTEXT_MAJOR_VERSION,
                                 ma,
                                 kCONTEXT_MINOR_VERSION,
                                 mi,
                                 kCONTEXT_PROFILE_MASK,
-                                kCONTEXT_COMPATIBILITY_PROFILE_BIT,
+                                core ? 1 : kCONTEXT_COMPATIBILITY_PROFILE_BIT,
                                 0};
       };
       c = glx_.CreateContextAttribsARB(dpy_, config, shared, True, attribs(major, minor).data());

@@ -177,8 +177,11 @@ class OsmesaBackend : public Backend {
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
                                                  std::string* error) override {
     OSMesaContext shared = share ? static_cast<OsmesaContext*>(share)->ctx : nullptr;
-    // Always the compatibility profile: it runs core-profile programs too, and Mesa gives
-    // the highest version it has (4.5) for any version asked that is not above it.
+    // Always the compatibility profile, which runs core-profile programs too, at the
+    // highest version Mesa has (4.5) for any version asked not above it. Not core even when
+    // asked: Mesa 22.3's OSMesa compiles core GLSL wrongly in a context made on another
+    // thread than the first, and a second such context crashes in glLinkProgram (crserver
+    // decodes each client on its own thread). The egl and glx backends honour core.
     auto attribs = [&](int major, int minor) {
       return std::vector<int>{OSMESA_FORMAT,
                               OSMESA_RGBA,

@@ -186,7 +186,7 @@ class TilesortSpu : public Spu,
     refuser_.raise_gl_errors();
     refuser_.fill(table);
     pack::install_generated(table, this);
-    pack::install_client_side(table, this, &names_);
+    pack::install_client_side(table, this, &names_, &refuser_);
     pack::install_pixel_commands(table, this, &pixels_);
     arrays_.install(table, &table, &packer_);
     install_glx(table);
@@ -1690,6 +1690,65 @@ class TilesortSpu : public Spu,
               type, ix, true);
         },
         this};
+    // Base vertices and base instances move the vertices away from what the bounds see: the
+    // draws go everywhere, as the instanced ones.
+    t.glDrawArraysInstancedBaseInstance = {
+        [](void* s, GLenum mode, GLint first, GLsizei count, GLsizei n, GLuint base) {
+          self(s)->array_draw(
+              [&] {
+                self(s)->next_.glDrawArraysInstancedBaseInstance(mode, first, count, n, base);
+              },
+              first, count, 0, nullptr, true);
+        },
+        this};
+    t.glDrawElementsBaseVertex = {
+        [](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix, GLint base) {
+          self(s)->array_draw(
+              [&] { self(s)->next_.glDrawElementsBaseVertex(mode, count, type, ix, base); }, 0,
+              count, type, ix, true);
+        },
+        this};
+    t.glDrawRangeElementsBaseVertex = {[](void* s, GLenum mode, GLuint lo, GLuint hi, GLsizei count,
+                                          GLenum type, const void* ix, GLint base) {
+                                         self(s)->array_draw(
+                                             [&] {
+                                               self(s)->next_.glDrawRangeElementsBaseVertex(
+                                                   mode, lo, hi, count, type, ix, base);
+                                             },
+                                             0, count, type, ix, true);
+                                       },
+                                       this};
+    t.glDrawElementsInstancedBaseVertex = {[](void* s, GLenum mode, GLsizei count, GLenum type,
+                                              const void* ix, GLsizei n, GLint base) {
+                                             self(s)->array_draw(
+                                                 [&] {
+                                                   self(s)->next_.glDrawElementsInstancedBaseVertex(
+                                                       mode, count, type, ix, n, base);
+                                                 },
+                                                 0, count, type, ix, true);
+                                           },
+                                           this};
+    t.glDrawElementsInstancedBaseInstance = {
+        [](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix, GLsizei n,
+           GLuint base) {
+          self(s)->array_draw(
+              [&] {
+                self(s)->next_.glDrawElementsInstancedBaseInstance(mode, count, type, ix, n, base);
+              },
+              0, count, type, ix, true);
+        },
+        this};
+    t.glDrawElementsInstancedBaseVertexBaseInstance = {
+        [](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix, GLsizei n,
+           GLint basevertex, GLuint baseinstance) {
+          self(s)->array_draw(
+              [&] {
+                self(s)->next_.glDrawElementsInstancedBaseVertexBaseInstance(
+                    mode, count, type, ix, n, basevertex, baseinstance);
+              },
+              0, count, type, ix, true);
+        },
+        this};
     // Array state, for bounds from buffer objects.
     t.glVertexPointer = {[](void* s, GLint size, GLenum type, GLsizei stride, const void* p) {
                            ContextState& c = self(s)->cs();
@@ -2777,7 +2836,7 @@ class TilesortSpu : public Spu,
     GLuint id = ++next_ctx_;
     contexts_[id].visual = config.visual_bits();
     // A core profile has no fixed-function caps: those queries are the server's to refuse.
-    contexts_[id].state.compat = major < 3 || (profile & 0x2) != 0;
+    contexts_[id].state.compat = !core_profile(major, minor, profile);
     flush_state();
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -2838,6 +2897,7 @@ class TilesortSpu : public Spu,
       flush_state();
       cur_ = &no_context_;
       current_ctx_ = 0;
+      names_.core = false;
       return;
     }
     Context& ctx = contexts_[ctx_id(c)];
@@ -2847,6 +2907,7 @@ class TilesortSpu : public Spu,
     flush_state();
     cur_ = &ctx.state;
     current_ctx_ = ctx_id(c);
+    names_.core = !ctx.state.compat;
     bool resized = w.width != app_w_ || w.height != app_h_;
     app_w_ = w.width;
     app_h_ = w.height;

@@ -69,12 +69,14 @@ tessera_integration_test(launch_ssh)
 tessera_integration_test(wall_programs)
 tessera_integration_test(piglit_stream)
 tessera_integration_test(piglit_wall)
+# GL 3.x piglit tests (data/piglit-modern.txt) through one server and through the wall.
+tessera_integration_test(piglit_modern)
 # crlaunch with the example configurations as they stand, for piglit, glmark2 and glretrace.
 tessera_integration_test(launch_programs_one launch_programs one-server)
 tessera_integration_test(launch_programs_wall launch_programs wall-2x2)
 # Four runs of the piglit list each (direct and through, both modes). They take 2-5 minutes;
 # the limit is for a hang only.
-tessera_it_timeout(2400 integration.piglit_stream integration.piglit_wall
+tessera_it_timeout(2400 integration.piglit_stream integration.piglit_wall integration.piglit_modern
                    integration.launch_programs_one integration.launch_programs_wall)
 tessera_it_timeout(1800 integration.wall_programs)
 tessera_integration_test(threads)
@@ -86,7 +88,7 @@ tessera_integration_test(vtk)
 tessera_integration_test(gliv)
 # The heaviest tests each keep both cores busy (a wall of four servers and a program, over
 # and over): one at a time, so that none of them runs on a machine the others have loaded.
-set_tests_properties(integration.piglit_stream integration.piglit_wall
+set_tests_properties(integration.piglit_stream integration.piglit_wall integration.piglit_modern
                      integration.launch_programs_one integration.launch_programs_wall
                      integration.wall_programs integration.volren_wall integration.vtk
                      integration.gliv

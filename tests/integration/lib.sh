@@ -291,29 +291,28 @@ wait_tiles() {
   return 1
 }
 
-# piglit_like_direct NAME WRAP...: runs the public piglit list (data/piglit-gl12-public.txt)
-# in both modes, -fbo and window (which reads back with glReadPixels and never swaps),
-# directly and with WRAP in front of every test; every test that passes directly must pass
-# through WRAP. Results are in NAME-{direct,through}-{fbo,window}.tsv.
+# piglit_like_direct NAME WRAP...: runs the public piglit list (data/piglit-gl12-public.txt,
+# or PIGLIT_LIST) in both modes, -fbo and window (which reads back with glReadPixels and never
+# swaps; PIGLIT_MODES picks), directly and with WRAP in front of every test; every test that
+# passes directly must pass through WRAP, and at least PIGLIT_MIN_PASS (40) pass directly.
+# Results are in NAME-{direct,through}-{fbo,window}.tsv.
 piglit_like_direct() {
-  local name=$1 mode nofbo bad total
+  local name=$1 mode nofbo bad total list=${PIGLIT_LIST:-$it_src_dir/data/piglit-gl12-public.txt}
   shift
   require_file /usr/lib/x86_64-linux-gnu/piglit/bin/shader_runner
   # TMO only catches a hang: a test is never judged by its speed. 30 s was hit once on a
   # fresh machine under full load (gl-1.0-blend-func -fbo through the wall, 25 s directly).
-  for mode in fbo window; do
+  for mode in ${PIGLIT_MODES:-fbo window}; do
     nofbo=0
     [ $mode = window ] && nofbo=1
     NOFBO=$nofbo TMO=300 LOGDIR=$PWD/$name-direct-$mode.logs GLWRAP="" \
-      bash "$it_src_dir/run-piglit-list.sh" "$it_src_dir/data/piglit-gl12-public.txt" \
-      >"$name-direct-$mode.tsv" 2>&1
+      bash "$it_src_dir/run-piglit-list.sh" "$list" >"$name-direct-$mode.tsv" 2>&1
     NOFBO=$nofbo TMO=300 LOGDIR=$PWD/$name-through-$mode.logs GLWRAP="$*" \
-      bash "$it_src_dir/run-piglit-list.sh" "$it_src_dir/data/piglit-gl12-public.txt" \
-      >"$name-through-$mode.tsv" 2>&1
+      bash "$it_src_dir/run-piglit-list.sh" "$list" >"$name-through-$mode.tsv" 2>&1
     say "piglit $mode direct: $(tail -n 1 "$name-direct-$mode.tsv")"
     say "piglit $mode through $name: $(tail -n 1 "$name-through-$mode.tsv")"
     total=$(grep -c '^pass' "$name-direct-$mode.tsv")
-    [ "$total" -ge 40 ] || soft_fail "piglit $mode: only $total tests pass directly"
+    [ "$total" -ge "${PIGLIT_MIN_PASS:-40}" ] || soft_fail "piglit $mode: only $total tests pass directly"
     # PIGLIT_EXPECTED: a list of tests known to fail this way, each with its reason (the
     # commands as in the list, compared without -fbo).
     local expected=/dev/null

@@ -119,18 +119,55 @@ TEST(Chain, PrintRefusesAnUnwritableFile) {
 }
 
 // A command the stream cannot carry is the program's GL error, not a silent no-op: pack (to
-// no server) refuses glClientWaitSync, and the next glGetError says GL_INVALID_OPERATION,
-// once, before anything else.
+// no server) refuses glDebugMessageInsert, and the next glGetError says
+// GL_INVALID_OPERATION, once, before anything else.
 TEST(Chain, RefusedCommandsAreTheProgramsGlError) {
   std::string error;
   auto chain = load("pack", "pack.server=null:", &error);
   ASSERT_TRUE(chain) << error;
   const tessera::DispatchTable& t = chain->head_for_thread();
-  ASSERT_TRUE(chain->spu(0).refuses(tessera::slot::glClientWaitSync));
+  ASSERT_TRUE(chain->spu(0).refuses(tessera::slot::glDebugMessageInsert));
   EXPECT_FALSE(chain->spu(0).refuses(tessera::slot::glDrawArrays));
   EXPECT_EQ(t.glGetError(), 0u);
-  t.glClientWaitSync(nullptr, 0, 0);
+  t.glDebugMessageInsert(0x8249, 0x824C, 1, 0x9146, -1, "x");
   EXPECT_EQ(t.glGetError(), 0x0502u);
+  EXPECT_EQ(t.glGetError(), 0u);
+  chain->shutdown();
+}
+
+// Sync objects are client handles (spu/pack/sync_objects.h): no server needed, their GL
+// errors found on the client, and a fence is signalled once a round trip has come back.
+TEST(Chain, SyncObjectsAreClientHandles) {
+  std::string error;
+  auto chain = load("pack", "pack.server=null:", &error);
+  ASSERT_TRUE(chain) << error;
+  const tessera::DispatchTable& t = chain->head_for_thread();
+  EXPECT_FALSE(chain->spu(0).refuses(tessera::slot::glFenceSync));
+  EXPECT_EQ(t.glFenceSync(0, 0), nullptr);  // not GL_SYNC_GPU_COMMANDS_COMPLETE
+  EXPECT_EQ(t.glGetError(), 0x0500u);
+  EXPECT_EQ(t.glFenceSync(0x9117, 1), nullptr);  // flags must be 0
+  EXPECT_EQ(t.glGetError(), 0x0501u);
+  GLsync a = t.glFenceSync(0x9117, 0), b = t.glFenceSync(0x9117, 0);
+  ASSERT_NE(a, nullptr);
+  EXPECT_NE(a, b);
+  EXPECT_TRUE(t.glIsSync(a));
+  GLint v = 0;
+  GLsizei n = -1;
+  t.glGetSynciv(a, 0x9112, 1, &n, &v);  // GL_OBJECT_TYPE
+  EXPECT_EQ(v, 0x9116);                 // GL_SYNC_FENCE
+  EXPECT_EQ(n, 1);
+  t.glGetSynciv(a, 0x9114, 1, nullptr, &v);  // GL_SYNC_STATUS: asks, then signalled
+  EXPECT_EQ(v, 0x9119);
+  EXPECT_EQ(t.glClientWaitSync(b, 0, 0), 0x911Au);  // GL_ALREADY_SIGNALED
+  EXPECT_EQ(t.glClientWaitSync(b, 2, 0), 0x911Du);  // an unknown flag: GL_WAIT_FAILED
+  EXPECT_EQ(t.glGetError(), 0x0501u);
+  t.glWaitSync(a, 0, 5);  // the timeout must be GL_TIMEOUT_IGNORED
+  EXPECT_EQ(t.glGetError(), 0x0501u);
+  t.glDeleteSync(a);
+  EXPECT_FALSE(t.glIsSync(a));
+  t.glDeleteSync(a);  // no longer a sync object
+  EXPECT_EQ(t.glGetError(), 0x0501u);
+  t.glDeleteSync(nullptr);  // ignored
   EXPECT_EQ(t.glGetError(), 0u);
   chain->shutdown();
 }

@@ -7,9 +7,14 @@
 #include <string_view>
 #include <vector>
 
+#include "joined_strings.h"
 #include "tessera/unpacker/unpacker.h"
 
 namespace tessera::unpacker {
+
+void register_program_decoders(Unpacker& u);
+void register_list_decoders(Unpacker& u);
+
 namespace {
 
 constexpr GLenum kARRAY_BUFFER_BINDING = 0x8894, kELEMENT_ARRAY_BUFFER_BINDING = 0x8895;
@@ -268,24 +273,75 @@ bool d_draw_elements_data(Reader& r, const DispatchTable& t, ReplySink&) {
   return true;
 }
 
+// The instanced and base-vertex draws: the least GL call that does what was asked, so that a
+// server without GL 4.2 still draws what needs only GL 3.2.
+void draw_elements_instanced(const DispatchTable& t, GLenum mode, GLsizei count, GLenum type,
+                             const void* indices, GLsizei instances, GLint basevertex,
+                             GLuint baseinstance) {
+  if (baseinstance)
+    return t.glDrawElementsInstancedBaseVertexBaseInstance(mode, count, type, indices, instances,
+                                                           basevertex, baseinstance);
+  if (basevertex)
+    return t.glDrawElementsInstancedBaseVertex(mode, count, type, indices, instances, basevertex);
+  t.glDrawElementsInstanced(mode, count, type, indices, instances);
+}
+
+bool d_draw_elements_instanced_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum mode, type;
+  GLsizei count, instances;
+  GLintptr offset;
+  GLint basevertex;
+  GLuint baseinstance;
+  if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(offset) || !r.get(instances) ||
+      !r.get(basevertex) || !r.get(baseinstance))
+    return false;
+  bool skip;
+  if (!offset_ok(r, t, kELEMENT_ARRAY_BUFFER_BINDING, offset, &skip)) return false;
+  if (skip || !arrays_from_buffers(r, t)) return true;
+  draw_elements_instanced(t, mode, count, type, as_pointer(offset), instances, basevertex,
+                          baseinstance);
+  return true;
+}
+
+bool d_draw_elements_instanced_data(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum mode, type;
+  GLsizei count, instances, bytes;
+  GLint basevertex;
+  GLuint baseinstance;
+  if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(instances) || !r.get(basevertex) ||
+      !r.get(baseinstance) || !r.get(bytes))
+    return false;
+  const void* indices = nullptr;
+  if (!r.array(indices, codec::elems(bytes), "indices")) return false;
+  if (count < 0 || !index_size(type) || instances < 0) {
+    draw_elements_instanced(t, mode, count, type, nullptr, instances, basevertex, baseinstance);
+    return true;
+  }
+  std::uint64_t need = codec::byte_count(codec::elems(count), index_size(type));
+  if (indices && need != codec::elems(bytes))
+    return r.fail("indices hold " + std::to_string(bytes) + " bytes, count and type say " +
+                  std::to_string(need));
+  if (!indices && count > 0)
+    return r.gl_error(kINVALID_OPERATION,
+                      "no indices (a NULL pointer) and no element buffer bound; the draw is "
+                      "skipped");
+  if (bound(t, kELEMENT_ARRAY_BUFFER_BINDING))
+    return r.gl_error(kINVALID_OPERATION,
+                      "indices were sent but an element buffer is bound on the server; the draw "
+                      "is skipped");
+  if (!arrays_from_buffers(r, t)) return true;
+  draw_elements_instanced(t, mode, count, type, indices, instances, basevertex, baseinstance);
+  return true;
+}
+
 bool d_shader_source(Reader& r, const DispatchTable& t, ReplySink&) {
   GLuint shader;
   GLsizei count, bytes;
   if (!r.get(shader) || !r.get(count) || !r.get(bytes)) return false;
   const GLchar* joined = nullptr;
   if (!r.array(joined, codec::elems(bytes), "joined")) return false;
-  if (count < 0 || count > 65536) return r.fail("string count " + std::to_string(count));
-  // `count` NUL-terminated strings, one after the other, and nothing else.
   std::vector<const GLchar*> strings;
-  strings.reserve(static_cast<std::size_t>(count));
-  GLsizei at = 0;
-  for (GLsizei i = 0; i < count; ++i) {
-    strings.push_back(joined + at);
-    while (at < bytes && joined[at]) ++at;
-    if (at >= bytes) return r.fail("string " + std::to_string(i) + " is not terminated");
-    ++at;
-  }
-  if (at != bytes) return r.fail("bytes left after the last string");
+  if (!split_strings(r, joined, bytes, count, &strings)) return false;
   t.glShaderSource(shader, count, strings.data(), nullptr);
   return true;
 }
@@ -307,7 +363,11 @@ void register_protocol_decoders(Unpacker& u) {
   u.set_decoder(slot::crArrayPointerOffset, &d_array_offset);
   u.set_decoder(slot::crDrawElementsOffset, &d_draw_elements_offset);
   u.set_decoder(slot::crDrawElementsData, &d_draw_elements_data);
+  u.set_decoder(slot::crDrawElementsInstancedOffset, &d_draw_elements_instanced_offset);
+  u.set_decoder(slot::crDrawElementsInstancedData, &d_draw_elements_instanced_data);
   u.set_decoder(slot::crShaderSource, &d_shader_source);
+  register_program_decoders(u);
+  register_list_decoders(u);
 }
 
 }  // namespace tessera::unpacker

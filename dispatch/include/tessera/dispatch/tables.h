@@ -29,6 +29,12 @@ class Refuser {
   static bool refuses(const DispatchTable& table, std::size_t slot);
   // The error a refused call raised since the last take, or 0.
   std::uint32_t take_gl_error() { return gl_error_.exchange(0); }
+  // A GL error the application side found itself (a call it answers without a server): as
+  // GL's error flag, the first one stays until glGetError takes it.
+  void raise(std::uint32_t error) {
+    std::uint32_t none = 0;
+    gl_error_.compare_exchange_strong(none, error);
+  }
 
   // A slot's instance pointer is its Entry, so one thunk per signature serves every slot.
   struct Entry {

@@ -83,4 +83,40 @@ constexpr std::uint64_t typed_values_bytes(std::int32_t count, std::uint32_t typ
   return call_lists_bytes(count, type);
 }
 
+// glClearBuffer{f,i,ui}v: four values for GL_COLOR, one for GL_DEPTH and GL_STENCIL; an
+// unknown buffer is GL's error and reads nothing.
+constexpr std::uint64_t clear_buffer_values(std::uint32_t buffer) {
+  if (buffer == 0x1800) return 4;                      // GL_COLOR
+  if (buffer == 0x1801 || buffer == 0x1802) return 1;  // GL_DEPTH, GL_STENCIL
+  return 0;
+}
+
+// Values per control point of an evaluator map target (GL_MAP1_* 0x0D90-0x0D98, GL_MAP2_*
+// 0x0DB0-0x0DB8); 0 for a target GL refuses.
+constexpr std::uint64_t map_components(std::uint32_t target) {
+  constexpr std::uint64_t kPerTarget[9] = {4, 1, 3, 1, 2, 3, 4, 3, 4};
+  if (target >= 0x0D90 && target <= 0x0D98) return kPerTarget[target - 0x0D90];
+  if (target >= 0x0DB0 && target <= 0x0DB8) return kPerTarget[target - 0x0DB0];
+  return 0;
+}
+
+// glMap1*: the values GL reads, the last point's components after order - 1 strides. What
+// GL refuses (a stride or order below 1, an unknown target) reads nothing.
+constexpr std::uint64_t map1_values(std::uint32_t target, std::int32_t stride, std::int32_t order) {
+  std::uint64_t k = map_components(target);
+  if (!k || stride < std::int64_t(k) || order < 1 || order > 1024) return 0;
+  return std::uint64_t(order - 1) * std::uint64_t(stride) + k;
+}
+
+// glMap2*: the last point of the uorder x vorder grid, each coordinate's stride apart.
+constexpr std::uint64_t map2_values(std::uint32_t target, std::int32_t ustride, std::int32_t uorder,
+                                    std::int32_t vstride, std::int32_t vorder) {
+  std::uint64_t k = map_components(target);
+  if (!k || ustride < std::int64_t(k) || vstride < std::int64_t(k) || uorder < 1 || vorder < 1 ||
+      uorder > 1024 || vorder > 1024)
+    return 0;
+  return std::uint64_t(uorder - 1) * std::uint64_t(ustride) +
+         std::uint64_t(vorder - 1) * std::uint64_t(vstride) + k;
+}
+
 }  // namespace tessera::codec

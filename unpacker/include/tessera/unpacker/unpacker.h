@@ -26,6 +26,11 @@ struct StreamErrors {
   std::vector<std::uint32_t> pending;  // GL error codes, oldest first, each code once
   std::vector<std::string> messages;   // why, for the server's log
   std::uint64_t raised = 0;            // how many, logged or not
+  // The display list this stream is compiling (list_decoders.cpp): its mode (0: none) and
+  // whether the list is inside a glBegin of its own.
+  std::uint32_t list_mode = 0;
+  bool list_in_begin = false;
+  bool reported_list_guard = false;
 };
 
 // Reads the operands of one command: [begin, end) is the command after its 8-byte header.

@@ -219,16 +219,21 @@ def gen_unpacker(api: apispec.Api, ps: list[Plan]) -> str:
             out.append(f"  if (!{o.param.name}.ok()) return false;")
         call_args = ", ".join(p.name if not any(o.param is p for o in pl.outputs) else f"{p.name}.data()"
                               for p in c.params)
+        if pl.outputs:
+            # GL leaves a query's outputs alone when the query raises an error (ErrorWatch).
+            out.append("  ErrorWatch watch_(r_, t_);")
         if c.returns:
             out.append(f"  const {c.ret} result_ = t_.{c.name}({call_args});")
         else:
             out.append(f"  t_.{c.name}({call_args});")
+        if pl.outputs:
+            out.append("  const bool failed_ = watch_.failed();")
         if c.sync:
             out.append("  ReplyWriter w_(reply_, request_id_);")
             if c.returns:
                 out.append("  w_.result(result_);")
             for o in pl.outputs:
-                out.append(f"  w_.output({o.param.name});")
+                out.append(f"  if (failed_) w_.no_output(); else w_.output({o.param.name});")
             out.append("  w_.send();")
         out.append("  return true;")
         out.append("}\n")

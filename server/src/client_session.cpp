@@ -136,9 +136,9 @@ bool ClientSession::run() {
     if (!turn && !(turn = scheduler_.take_turn(stream))) break;  // the server is stopping
     bool decoded = unpacker.decode(msg.bytes(), table.table(), replies, &error);
     if (auto& notes = unpacker.stream_errors().messages; !notes.empty()) {
-      // GL errors of the program's own making that GL did not raise itself: the program's
-      // glGetError sees them; the stream goes on.
-      for (const std::string& note : notes) log_warn(name_ + ": GL error: " + note);
+      // GL errors of the program's own making that GL did not raise itself (the program's
+      // glGetError sees them), and calls left out to keep the server alive; the stream goes on.
+      for (const std::string& note : notes) log_warn(name_ + ": " + note);
       notes.clear();
     }
     if (table.cancelled()) {

@@ -25,7 +25,8 @@ void note(Reader& r, GLuint list) {
   StreamErrors* e = r.stream_errors();
   if (e->reported_list_guard) return;
   e->reported_list_guard = true;
-  e->messages.push_back(std::string(r.name()) + ": list " + std::to_string(list) +
+  e->messages.push_back("left out of a display list: " + std::string(r.name()) + ": list " +
+                        std::to_string(list) +
                         " does not exist; calling it inside a glBegin of a list being compiled "
                         "crashes Mesa's display-list compiler, so the call is left out of the "
                         "list");

@@ -34,10 +34,15 @@ bool d_get_active_uniform_blockiv(Reader& r, const DispatchTable& t, ReplySink& 
     have = std::size_t(std::clamp<GLint>(n, 0, kMaxCount));
   }
   std::vector<GLint> values(std::max<std::size_t>(have, 1) + 4, 0);
+  ErrorWatch watch(r, t);
   t.glGetActiveUniformBlockiv(program, index, pname, values.data());
+  bool failed = watch.failed();
   std::copy_n(values.begin(), std::min(values.size(), std::size_t(count)), out.data());
   ReplyWriter w(reply, request_id);
-  w.output(out);
+  if (failed)
+    w.no_output();
+  else
+    w.output(out);
   w.send();
   return true;
 }
@@ -53,9 +58,14 @@ bool d_get_uniform_indices(Reader& r, const DispatchTable& t, ReplySink& reply) 
   if (!split_strings(r, joined, bytes, count, &names)) return false;
   Output<GLuint> out(r, codec::byte_count(codec::elems(count), 4), "indices");
   if (!out.ok()) return false;
+  ErrorWatch watch(r, t);
   t.glGetUniformIndices(program, count, names.data(), out.data());
+  bool failed = watch.failed();
   ReplyWriter w(reply, request_id);
-  w.output(out);
+  if (failed)
+    w.no_output();
+  else
+    w.output(out);
   w.send();
   return true;
 }
@@ -87,6 +97,7 @@ bool d_get_map_values(Reader& r, const DispatchTable& t, ReplySink& reply) {
     return r.fail("map value type " + std::to_string(type));
   Output<GLuint> out(r, codec::typed_values_bytes(count, type), "data");
   if (!out.ok()) return false;
+  ErrorWatch watch(r, t);
   GLint order[2] = {0, 0};
   t.glGetMapiv(target, 0x0A01 /* GL_ORDER */, order);
   std::size_t points =
@@ -96,9 +107,13 @@ bool d_get_map_values(Reader& r, const DispatchTable& t, ReplySink& reply) {
   if (type == 0x140A) t.glGetMapdv(target, query, values.data());
   if (type == 0x1406) t.glGetMapfv(target, query, reinterpret_cast<GLfloat*>(values.data()));
   if (type == 0x1404) t.glGetMapiv(target, query, reinterpret_cast<GLint*>(values.data()));
+  bool failed = watch.failed();
   std::memcpy(out.data(), values.data(), std::min(values.size() * 8, std::size_t(count) * elem));
   ReplyWriter w(reply, request_id);
-  w.output(out);
+  if (failed)
+    w.no_output();
+  else
+    w.output(out);
   w.send();
   return true;
 }

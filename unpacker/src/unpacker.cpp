@@ -17,9 +17,16 @@ bool Reader::gl_error(std::uint32_t code, const std::string& why) {
   // A program that repeats the call every frame must not fill the log: the first few of a
   // stream are logged, then one line says the rest are not.
   ++errors_->raised;
-  if (errors_->raised <= 16) errors_->messages.push_back(std::string(name_) + ": " + why);
+  if (errors_->raised <= 16)
+    errors_->messages.push_back("GL error: " + std::string(name_) + ": " + why);
   if (errors_->raised == 16) errors_->messages.push_back("further GL errors are not logged");
   return true;
+}
+
+void Reader::keep_gl_error(std::uint32_t code) {
+  if (!errors_) return;
+  if (std::find(errors_->pending.begin(), errors_->pending.end(), code) == errors_->pending.end())
+    errors_->pending.push_back(code);
 }
 
 void Reader::short_of(const char* what) {
@@ -77,6 +84,11 @@ void ReplyWriter::raw_output(const void* p, std::uint64_t bytes) {
   append(&bytes, 8);
   append(p, bytes);
   buf_.resize(codec::pad8(buf_.size()));
+}
+
+void ReplyWriter::no_output() {
+  std::uint64_t none = codec::kNullArray;
+  append(&none, 8);
 }
 
 void ReplyWriter::send() {

@@ -88,6 +88,8 @@ class Reader {
   // the stream goes on, and the program's glGetError sees `code`. Returns true.
   bool gl_error(std::uint32_t code, const std::string& why);
   StreamErrors* stream_errors() const { return errors_; }
+  // Keeps an error GL raised for the program's next glGetError (each code once, no log).
+  void keep_gl_error(std::uint32_t code);
   const std::string& error() const { return error_; }
   const char* name() const { return name_; }
 
@@ -120,6 +122,31 @@ class Reader {
   const char* name_;
   std::string error_;
   StreamErrors* errors_ = nullptr;
+};
+
+// Tells a query's own GL error from an earlier one: GL's error flag is taken before the call
+// (an earlier error stays the program's, for its next glGetError) and after it. GL writes
+// nothing into a query's outputs when the query raises an error, so neither does the reply:
+// the client's memory keeps what it held. Without per-stream errors (no place to keep the
+// flag) it watches nothing.
+class ErrorWatch {
+ public:
+  ErrorWatch(Reader& r, const DispatchTable& t) : r_(r), t_(t) {
+    if (r_.stream_errors()) keep(t_.glGetError());
+  }
+  bool failed() {
+    if (!r_.stream_errors()) return false;
+    std::uint32_t e = t_.glGetError();
+    keep(e);
+    return e != 0;
+  }
+
+ private:
+  void keep(std::uint32_t e) {
+    if (e) r_.keep_gl_error(e);
+  }
+  Reader& r_;
+  const DispatchTable& t_;
 };
 
 // Where replies to sync commands go (the client's connection, or a test).
@@ -167,6 +194,8 @@ class ReplyWriter {
     raw_output(o.data(), o.bytes());
   }
   void raw_output(const void* p, std::uint64_t bytes);
+  // An output GL did not write (the query raised an error): the client leaves its memory.
+  void no_output();
   void send();
 
  private:

@@ -20,56 +20,14 @@ void uniform_data(const DispatchTable* out, GLuint program, GLint location, GLen
 }
 }  // namespace
 
-constexpr GLbitfield kMapRead = 0x1, kMapWrite = 0x2, kInvalidateRange = 0x4,
-                     kInvalidateBuffer = 0x8;
-
-void* map_buffer_range(ClientNames* n, GLenum target, GLintptr offset, GLsizeiptr length,
-                       GLbitfield access) {
-  if (offset < 0 || length <= 0 || n->mapped.count(target)) return nullptr;  // GL's errors
-  ClientNames::Mapping& m = n->mapped[target];
-  m.offset = offset;
-  m.write = access & kMapWrite;
-  m.data.assign(std::size_t(length), 0);
-  if ((access & kMapRead) && !(access & (kInvalidateRange | kInvalidateBuffer)))
-    n->out->glGetBufferSubData(target, offset, length, m.data.data());
-  return m.data.data();
-}
-
-GLboolean unmap_buffer(ClientNames* n, GLenum target) {
-  auto it = n->mapped.find(target);
-  if (it == n->mapped.end()) return 0;
-  ClientNames::Mapping m = std::move(it->second);
-  n->mapped.erase(it);
-  if (m.write) n->out->glBufferSubData(target, m.offset, GLsizeiptr(m.data.size()), m.data.data());
-  return 1;
-}
-
 void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* names,
                          Refuser* errors) {
   names->target = target;
   names->out = &t;
+  names->errors = errors;
   names->sync_slots.install(t, names->syncs, &t, errors);
   install_client_queries(t, &t);
-  t.glMapBufferRange = {
-      [](void* s, GLenum target, GLintptr offset, GLsizeiptr length, GLbitfield access) -> void* {
-        return map_buffer_range(self(s), target, offset, length, access);
-      },
-      names};
-  auto map_whole = [](void* s, GLenum target, GLenum access) -> void* {
-    GLint size = 0;
-    self(s)->out->glGetBufferParameteriv(target, 0x8764, &size);  // GL_BUFFER_SIZE
-    GLbitfield bits = access == 0x88B8   ? kMapRead               // GL_READ_ONLY
-                      : access == 0x88B9 ? kMapWrite              // GL_WRITE_ONLY
-                                         : kMapRead | kMapWrite;  // GL_READ_WRITE
-    return map_buffer_range(self(s), target, 0, size, bits);
-  };
-  t.glMapBuffer = {map_whole, names};
-  t.glMapBufferARB = {map_whole, names};
-  auto unmap = [](void* s, GLenum target) -> GLboolean { return unmap_buffer(self(s), target); };
-  t.glUnmapBuffer = {unmap, names};
-  t.glUnmapBufferARB = {unmap, names};
-  // What was written goes back whole at unmap.
-  t.glFlushMappedBufferRange = {[](void*, GLenum, GLintptr, GLsizeiptr) {}, names};
+  install_mapped_buffers(t, names);
   // The client owns object names (DESIGN decision 7): no round trip, and every server of a
   // wall will use the same names. The compatibility profile accepts names it did not hand
   // out itself.

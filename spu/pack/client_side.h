@@ -23,16 +23,21 @@ struct ClientNames {
   PackTarget* target = nullptr;
   NameCounters own;
   NameCounters* counters = &own;  // or the program's, shared by its threads
-  // A mapped buffer is memory here: read from the server when mapped for reading, written
-  // back when unmapped after a mapping for writing. `out` is the table those round trips and
-  // writes go through (the SPU's own).
+  // A mapped buffer is memory here (mapped_buffers.cpp): read from the server when mapped
+  // for reading, written back when unmapped (or flushed) after a mapping for writing. `out`
+  // is the table those round trips and writes go through (the SPU's own).
   const DispatchTable* out = nullptr;
+  Refuser* errors = nullptr;  // GL errors found here
   struct Mapping {
     GLintptr offset = 0;
-    bool write = false;
-    std::vector<unsigned char> data;
+    GLsizeiptr length = 0;
+    GLbitfield access = 0;
+    void* pointer = nullptr;          // what the program writes to
+    std::vector<unsigned char> data;  // the storage behind `pointer` (empty: the SPU's own)
   };
   std::map<GLenum, Mapping> mapped;  // by target
+  decltype(DispatchTable::glGetBufferParameteriv) pass_get_buffer_iv{};
+  decltype(DispatchTable::glGetBufferParameteri64v) pass_get_buffer_i64v{};
   // The current context is a core profile, whose GL refuses names it did not make: there
   // glGenTextures and glGenBuffers ask the server (through a wall, every server, which make
   // the same names from the same calls).
@@ -48,9 +53,18 @@ struct ClientNames {
 // glGetError reports first).
 void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* names, Refuser* errors);
 
-// A mapped range of the buffer bound to `target`, as client memory.
+// GL's checks of glMapBufferRange's operands and of the target's mapping (GL 4.6, 6.3):
+// false once the error is raised. `size` is the buffer's size (<0: unknown, not checked).
+bool map_range_allowed(ClientNames* names, GLenum target, GLintptr offset, GLsizeiptr length,
+                       GLbitfield access, GLsizeiptr size);
+// A mapped range of the buffer bound to `target`, as client memory aligned as
+// GL_MIN_MAP_BUFFER_ALIGNMENT says; nullptr (and GL's error) where GL refuses.
 void* map_buffer_range(ClientNames* names, GLenum target, GLintptr offset, GLsizeiptr length,
                        GLbitfield access);
 GLboolean unmap_buffer(ClientNames* names, GLenum target);
+// The mapping state of glGetBufferParameter*v and glGetBufferPointerv (GL_BUFFER_MAPPED,
+// _ACCESS, _ACCESS_FLAGS, _MAP_LENGTH, _MAP_OFFSET, _MAP_POINTER): false for other pnames.
+bool mapping_value(const ClientNames* names, GLenum target, GLenum pname, GLint64* out);
+void install_mapped_buffers(DispatchTable& t, ClientNames* names);
 
 }  // namespace tessera::pack

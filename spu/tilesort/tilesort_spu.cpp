@@ -2127,9 +2127,16 @@ class TilesortSpu : public Spu,
                          },
                          this};
     t.glMapBuffer = {[](void* s, GLenum target, GLenum access) -> void* {
-                       if (!self(s)->buffer_data_.count(self(s)->bound_buffer(target)))
+                       auto it = self(s)->buffer_data_.find(self(s)->bound_buffer(target));
+                       // GL_READ_ONLY, GL_WRITE_ONLY, GL_READ_WRITE as glMapBufferRange bits;
+                       // the application side raises GL's error for anything else.
+                       GLbitfield bits = access == 0x88B8   ? 0x1
+                                         : access == 0x88B9 ? 0x2
+                                         : access == 0x88BA ? 0x3
+                                                            : 0;
+                       if (it == self(s)->buffer_data_.end() || it->second.empty() || !bits)
                          return self(s)->next_.glMapBuffer(target, access);
-                       return self(s)->map_buffer(target, 0, -1, 0x3);
+                       return self(s)->map_buffer(target, 0, GLsizeiptr(it->second.size()), bits);
                      },
                      this};
     t.glMapBufferRange = {
@@ -2203,18 +2210,25 @@ class TilesortSpu : public Spu,
     auto it = buffer_data_.find(name);
     if (!name || it == buffer_data_.end() || off < 0 || std::size_t(off) > it->second.size()) {
       // No copy here (a pixel buffer, say): read from server 0, written back to every server.
-      return pack::map_buffer_range(&names_, target, off, len < 0 ? 0 : len, access);
+      return pack::map_buffer_range(&names_, target, off, len, access);
     }
-    if (len < 0) len = GLsizeiptr(it->second.size()) - off;
-    if (std::size_t(off + len) > it->second.size()) return nullptr;
+    if (!pack::map_range_allowed(&names_, target, off, len, access, GLsizeiptr(it->second.size())))
+      return nullptr;
     mapped_[target] = {name, off, len};
-    return it->second.data() + off;
+    // Known to the application side too, which answers the mapping queries.
+    pack::ClientNames::Mapping& m = names_.mapped[target];
+    m.offset = off;
+    m.length = len;
+    m.access = access;
+    m.pointer = it->second.data() + off;
+    return m.pointer;
   }
   GLboolean unmap_buffer(GLenum target) {
     auto m = mapped_.find(target);
     if (m == mapped_.end()) return pack::unmap_buffer(&names_, target);
     auto [name, off, len] = m->second;
     mapped_.erase(m);
+    names_.mapped.erase(target);
     const std::byte* data = buffer_data_[name].data() + off;
     buffer_change(target, off, len, nullptr, false,
                   [&] { next_.glBufferSubData(target, off, len, data); });

@@ -596,6 +596,7 @@ void ClientArrays::draw(GLenum mode, GLint first, GLsizei count) {
   Source src = source();
   if (src == Source::kNone || src == Source::kBuffers)
     return next_.glDrawArrays(mode, first, count);
+  if (negative(count) || negative(first)) return;
   if (src == Source::kMixed || upload_instead()) {
     // The client arrays become buffer objects on the server for this draw.
     if (count <= 0 || first < 0) return next_.glDrawArrays(mode, first, count);
@@ -611,6 +612,7 @@ void ClientArrays::draw(GLenum mode, GLint first, GLsizei count) {
 void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices) {
   if (in_begin_) return next_.glDrawElements(mode, count, type, nullptr);
   Source src = source();
+  if ((src == Source::kClient || src == Source::kMixed) && negative(count)) return;
   std::size_t size = type_size(type);
   if (src == Source::kMixed ||
       (src == Source::kClient && (st_.element_buffer || upload_instead()))) {
@@ -941,12 +943,19 @@ void ClientArrays::install(DispatchTable& t, const DispatchTable* out, packer::P
   // One draw per range, each as its own glDrawArrays/glDrawElements (GL defines them so).
   t.glMultiDrawArrays = {
       [](void* s, GLenum mode, const GLint* first, const GLsizei* count, GLsizei n) {
+        if (self(s)->negative(n)) return;
+        // A negative count anywhere makes the whole call GL's error: nothing is drawn.
+        for (GLsizei i = 0; count && i < n; ++i)
+          if (self(s)->negative(count[i])) return;
         for (GLsizei i = 0; first && count && i < n; ++i)
           self(s)->out_->glDrawArrays(mode, first[i], count[i]);
       },
       this};
   t.glMultiDrawElements = {[](void* s, GLenum mode, const GLsizei* count, GLenum type,
                               const void* const* idx, GLsizei n) {
+                             if (self(s)->negative(n)) return;
+                             for (GLsizei i = 0; count && i < n; ++i)
+                               if (self(s)->negative(count[i])) return;
                              for (GLsizei i = 0; count && idx && i < n; ++i)
                                self(s)->out_->glDrawElements(mode, count[i], type, idx[i]);
                            },

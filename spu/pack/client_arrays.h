@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "tessera/dispatch/command_info.h"
+#include "tessera/dispatch/tables.h"
 #include "tessera/packer/packer.h"
 
 namespace tessera::pack {
@@ -27,6 +28,9 @@ class ClientArrays {
   // GL's own array path (pack: exactly what Mesa does, current values included), instead of
   // their Begin/End expansion (tilesort, which routes the expanded vertices by their bounds).
   void upload_client_draws(bool on) { upload_draws_ = on; }
+  // Where the GL errors found here go: a draw from client arrays with a negative count,
+  // first or draw count is GL's GL_INVALID_VALUE, and draws nothing.
+  void report_errors_to(Refuser* errors) { errors_ = errors; }
 
  private:
   struct Array {
@@ -123,6 +127,13 @@ class ClientArrays {
   State st_;              // the arrays as the program set them
   std::map<GLuint, State> vertex_arrays_;  // the arrays of the objects not bound now
   bool reported_ = false;
+  Refuser* errors_ = nullptr;
+  // GL_INVALID_VALUE for a negative count (true: the draw is GL's error and is dropped).
+  bool negative(std::int64_t v) const {
+    if (v >= 0) return false;
+    if (errors_) errors_->raise(0x0501);
+    return true;
+  }
   bool upload_draws_ = false;
   bool in_begin_ = false;  // between the program's glBegin and glEnd
   // A draw from client arrays that the expansion cannot express: GL's array path draws it

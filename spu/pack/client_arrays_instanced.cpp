@@ -30,11 +30,11 @@ void ClientArrays::upload_for(GLuint lo, GLuint hi, Instancing in) {
 template <class F>
 void ClientArrays::draw_instanced(GLint first, GLsizei count, Instancing in, F&& forward) {
   Source src = source();
-  // Inside glBegin/glEnd, with nothing to draw, or with GL's own error to raise, the call
-  // goes as it is: the server draws it, or says why not.
-  if (in_begin_ || src == Source::kNone || src == Source::kBuffers || count <= 0 || first < 0 ||
-      in.instances <= 0)
-    return forward();
+  // Inside glBegin/glEnd or from buffers only, the call goes as it is: the server draws it,
+  // or says why not. From client arrays, a negative count is GL's error here.
+  if (in_begin_ || src == Source::kNone || src == Source::kBuffers) return forward();
+  if (negative(count) || negative(first) || negative(in.instances)) return;
+  if (count == 0 || in.instances == 0) return;
   upload_for(GLuint(first), GLuint(first) + GLuint(count - 1), in);
   forward();
 }
@@ -46,6 +46,9 @@ void ClientArrays::draw_indexed_instanced(GLenum mode, GLsizei count, GLenum typ
                                                       in.basevertex, in.baseinstance);
   }
   Source src = source();
+  if ((src == Source::kClient || src == Source::kMixed) &&
+      (negative(count) || negative(in.instances)))
+    return;
   if ((src == Source::kClient || src == Source::kMixed) && count > 0 && in.instances > 0) {
     GLuint lo = 0, hi = 0;
     if (!index_range(count, type, indices, &lo, &hi)) return;

@@ -89,6 +89,8 @@ void GlxFrontend::install_glx(DispatchTable& t) {
         if (profile < 0) profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
         if ((flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 && minor == 1)
           profile = kCORE_BIT;
+        // The flags travel in the profile's high 16 bits (overlay.toml, crCreateContext).
+        profile = (profile & 0xFFFF) | int(unsigned(flags & 0xFFFF) << 16);
         return self(s)->create_context(self(s)->config_of(c), share, major, minor, profile);
       },
       this};

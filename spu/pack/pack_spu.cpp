@@ -95,6 +95,7 @@ class Worker : public PackTarget, public GlxFrontend {
     install_special();
     install_pixel_commands(table, this, &pixels_);
     arrays_.upload_client_draws(true);
+    arrays_.report_errors_to(&refuser_);
     arrays_.install(table, &table, &packer_);
     render_mode_.install(table, &table, [this] { return bound_ctx; });
     install_glx(table);

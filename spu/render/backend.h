@@ -21,6 +21,12 @@ struct ContextRequest {
   // core errors, at the version core_version() says. Anything else gets the compatibility
   // profile, which Mesa gives at the highest version it has.
   bool core() const { return (profile & 1) && (major > 3 || (major == 3 && minor >= 1)); }
+  // GLX_CONTEXT_FLAGS_ARB (debug 1, forward-compatible 2, robust access 4), carried in the
+  // profile's high 16 bits; forward-compatible only from GL 3.0, as GLX allows it.
+  int flags() const {
+    int f = (profile >> 16) & 0x7;
+    return major >= 3 ? f : f & ~2;
+  }
   // Core profiles begin at 3.2; Mesa gives its highest for any version not above it.
   int core_major() const { return major > 3 ? major : 3; }
   int core_minor() const { return major > 3 || minor > 2 ? minor : 2; }

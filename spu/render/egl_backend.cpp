@@ -216,7 +216,7 @@ class EglBackend : public Backend {
     if (!create_image_ || !destroy_image_) return fail(error, "no eglCreateImageKHR");
     if (!load_gl()) return fail(error, "Mesa's EGL lacks a GL function the backend needs");
     std::string why;
-    root_ = new_context(EGL_NO_CONTEXT, 1, 0, false, &why);
+    root_ = new_context(EGL_NO_CONTEXT, 1, 0, false, 0, &why);
     if (root_ == EGL_NO_CONTEXT) return fail(error, "no root context: " + why);
     description_ = "the egl backend (Mesa EGL " + std::to_string(major) + "." +
                    std::to_string(minor) + ", surfaceless)";
@@ -238,11 +238,11 @@ class EglBackend : public Backend {
     int major = req.major >= 1 ? req.major : 1;
     int minor = req.major >= 1 && req.minor >= 0 ? req.minor : 0;
     if (req.core()) major = req.core_major(), minor = req.core_minor();
-    EGLContext c = new_context(shared, major, minor, req.core(), error);
+    EGLContext c = new_context(shared, major, minor, req.core(), req.flags(), error);
     if (c == EGL_NO_CONTEXT && (major != 1 || minor != 0)) {
       log_warn("render: EGL has no GL " + std::to_string(major) + "." + std::to_string(minor) +
                " compatibility context; using the highest version it has");
-      c = new_context(shared, 1, 0, false, error);
+      c = new_context(shared, 1, 0, false, 0, error);
     }
     if (c == EGL_NO_CONTEXT) return nullptr;
     auto ctx = std::make_unique<EglContext>(*this, c);
@@ -455,10 +455,12 @@ class EglBackend : public Backend {
            load(g.Clear, "glClear") & load(g.Finish, "glFinish");
   }
 
-  EGLContext new_context(EGLContext share, int major, int minor, bool core, std::string* error) {
+  EGLContext new_context(EGLContext share, int major, int minor, bool core, int flags,
+                         std::string* error) {
     eglBindAPI(EGL_OPENGL_API);
     // The compatibility profile unless the program asked for core (ContextRequest::core);
-    // Mesa gives the highest version it has for any version asked not above it.
+    // Mesa gives the highest version it has for any version asked not above it. The flags
+    // (debug, forward-compatible, robust access) have GLX's bits.
     const EGLint attribs[] = {
         EGL_CONTEXT_MAJOR_VERSION,
         major,
@@ -466,6 +468,8 @@ class EglBackend : public Backend {
         minor,
         EGL_CONTEXT_OPENGL_PROFILE_MASK,
         core ? EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT : EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
+        EGL_CONTEXT_FLAGS_KHR,
+        flags,
         EGL_NONE};
     EGLContext c = eglCreateContext(dpy_, EGL_NO_CONFIG_KHR, share, attribs);
     if (c == EGL_NO_CONTEXT) *error = "eglCreateContext failed (0x" + hex(eglGetError()) + ")";

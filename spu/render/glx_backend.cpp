@@ -194,6 +194,8 @@ class GlxBackend : public Backend {
                                 mi,
                                 kCONTEXT_PROFILE_MASK,
                                 core ? 1 : kCONTEXT_COMPATIBILITY_PROFILE_BIT,
+                                0x2094,  // GLX_CONTEXT_FLAGS_ARB
+                                ma != 1 || mi != 0 ? req.flags() : 0,
                                 0};
       };
       c = glx_.CreateContextAttribsARB(dpy_, config, shared, True, attribs(major, minor).data());

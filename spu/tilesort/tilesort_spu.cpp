@@ -188,6 +188,7 @@ class TilesortSpu : public Spu,
     pack::install_generated(table, this);
     pack::install_client_side(table, this, &names_, &refuser_);
     pack::install_pixel_commands(table, this, &pixels_);
+    arrays_.report_errors_to(&refuser_);
     arrays_.install(table, &table, &packer_);
     install_glx(table);
     refuser_.alias_refused(table);
@@ -942,7 +943,9 @@ class TilesortSpu : public Spu,
                       c.pending_error = 0;
                       // A call refused here is the program's error too, before the servers'.
                       if (!e) e = self(s)->refuser_.take_gl_error();
-                      return e ? e : self(s)->next_.glGetError();
+                      if (e) return e;
+                      self(s)->definitions_to_query_server();
+                      return self(s)->next_.glGetError();
                     },
                     this};
     t.glEnable = {[](void* s, GLenum cap) {
@@ -1861,6 +1864,21 @@ class TilesortSpu : public Spu,
   void ensure_texture_everywhere(GLuint name) {
     for (std::size_t s = 0; s < links_.size(); ++s) ensure_texture(int(s), name);
   }
+  // A texture attached to a framebuffer object: it stays whole on every server.
+  void attach_texture(GLuint name) {
+    flush_state();
+    if (name) attached_.insert(name);
+    ensure_texture_everywhere(name);
+  }
+  // Before glGetError asks the server queries go to: the definitions kept back for later
+  // draws go there now, so that the errors they raise are the program's when it asks.
+  void definitions_to_query_server() {
+    if (recording_) return;
+    flush_state();
+    int s = sync_server_;
+    for (auto& [name, r] : textures_) ensure_texture(s, name);
+    for (auto& [name, r] : buffers_) ensure_buffer(s, name);
+  }
 
   // A command that defines part of the texture bound to `target`: kept with the texture, or
   // sent to every server when it cannot be replayed later (the default texture, a pixel
@@ -1885,7 +1903,9 @@ class TilesortSpu : public Spu,
     inner();
     packer_.flush();
     router_.record_into(nullptr);
-    // Servers that have the texture get this change with their next draw that uses it.
+    // Servers that have the texture get this change with their next draw that uses it; a
+    // texture a framebuffer object draws into or reads from must be whole everywhere now.
+    if (attached_.count(name)) ensure_texture_everywhere(name);
   }
 
   // Points an alias's slot at the handler of its core command (same C signature).
@@ -1924,6 +1944,7 @@ class TilesortSpu : public Spu,
                             TilesortSpu* ts = self(s);
                             for (GLsizei i = 0; names && i < n; ++i) {
                               ts->textures_.erase(names[i]);
+                              ts->attached_.erase(names[i]);
                               for (auto& h : ts->tex_have_) h.erase(names[i]);
                               for (auto& [k, v] : ts->cs().textures)
                                 if (v == names[i]) v = 0;
@@ -2049,8 +2070,7 @@ class TilesortSpu : public Spu,
     // on every server must hold it, so its definition goes everywhere first.
 #define TS_FB_TEXTURE(name, ...)                                                             \
   t.name = {[](void* s, GLenum a, GLenum b, GLenum c, GLuint tex, GLint level __VA_ARGS__) { \
-              self(s)->flush_state();                                                        \
-              self(s)->ensure_texture_everywhere(tex);                                       \
+              self(s)->attach_texture(tex);                                                  \
               self(s)->next_.name(a, b, c, tex, level TS_FB_REST);                           \
             },                                                                               \
             this};
@@ -2067,8 +2087,7 @@ class TilesortSpu : public Spu,
 #undef TS_FB_TEXTURE
 #define TS_FB_LAYER(name)                                                           \
   t.name = {[](void* s, GLenum a, GLenum b, GLuint tex, GLint level, GLint layer) { \
-              self(s)->flush_state();                                               \
-              self(s)->ensure_texture_everywhere(tex);                              \
+              self(s)->attach_texture(tex);                                         \
               self(s)->next_.name(a, b, tex, level, layer);                         \
             },                                                                      \
             this};
@@ -2076,8 +2095,7 @@ class TilesortSpu : public Spu,
     TS_FB_LAYER(glFramebufferTextureLayerEXT)
 #undef TS_FB_LAYER
     t.glFramebufferTexture = {[](void* s, GLenum a, GLenum b, GLuint tex, GLint level) {
-                                self(s)->flush_state();
-                                self(s)->ensure_texture_everywhere(tex);
+                                self(s)->attach_texture(tex);
                                 self(s)->next_.glFramebufferTexture(a, b, tex, level);
                               },
                               this};
@@ -3126,6 +3144,7 @@ class TilesortSpu : public Spu,
   };
   std::map<GLenum, Mapping> mapped_;
   std::vector<std::map<GLuint, std::uint64_t>> tex_have_, buf_have_;
+  std::set<GLuint> attached_;  // textures a framebuffer object uses (attach_texture)
   std::map<GLuint, ListRecord> lists_;
   std::vector<std::map<GLuint, std::uint64_t>> list_have_, stripped_have_;
   // For lists with window rectangles: the window_rects_key() they were sent with.

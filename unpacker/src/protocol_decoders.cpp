@@ -342,7 +342,10 @@ bool d_shader_source(Reader& r, const DispatchTable& t, ReplySink&) {
   if (!r.array(joined, codec::elems(bytes), "joined")) return false;
   std::vector<const GLchar*> strings;
   if (!split_strings(r, joined, bytes, count, &strings)) return false;
-  t.glShaderSource(shader, count, strings.data(), nullptr);
+  // No strings is not no array: GL refuses a NULL array (GL_INVALID_VALUE) even for a count
+  // of 0, which the program's own non-NULL array is not.
+  static const GLchar* const kNone[1] = {""};
+  t.glShaderSource(shader, count, strings.empty() ? kNone : strings.data(), nullptr);
   return true;
 }
 

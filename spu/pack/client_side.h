@@ -37,6 +37,8 @@ struct ClientNames {
   };
   std::map<GLenum, Mapping> mapped;  // by target
   decltype(DispatchTable::glGetBufferParameteriv) pass_get_buffer_iv{};
+  decltype(DispatchTable::glBufferData) pass_buffer_data{};
+  decltype(DispatchTable::glBufferSubData) pass_buffer_sub_data{};
   decltype(DispatchTable::glGetBufferParameteri64v) pass_get_buffer_i64v{};
   // The current context is a core profile, whose GL refuses names it did not make: there
   // glGenTextures and glGenBuffers ask the server (through a wall, every server, which make

@@ -112,7 +112,34 @@ bool mapping_value(const ClientNames* n, GLenum target, GLenum pname, GLint64* o
   return false;
 }
 
+// A message carries at most 256 MiB (net::ConnectionOptions::max_message_length): a larger
+// upload goes as storage without data and then pieces of this size, which GL defines to be
+// the same buffer contents.
+constexpr GLsizeiptr kUploadPiece = GLsizeiptr(32) << 20;
+
 void install_mapped_buffers(DispatchTable& t, ClientNames* names) {
+  names->pass_buffer_data = t.glBufferData;
+  names->pass_buffer_sub_data = t.glBufferSubData;
+  t.glBufferData = {[](void* s, GLenum target, GLsizeiptr size, const void* data, GLenum usage) {
+                      ClientNames* n = self(s);
+                      if (!data || size <= kUploadPiece)
+                        return n->pass_buffer_data(target, size, data, usage);
+                      n->pass_buffer_data(target, size, nullptr, usage);
+                      n->out->glBufferSubData(target, 0, size, data);
+                    },
+                    names};
+  t.glBufferSubData = {
+      [](void* s, GLenum target, GLintptr offset, GLsizeiptr size, const void* data) {
+        ClientNames* n = self(s);
+        if (!data || size <= kUploadPiece || offset < 0)
+          return n->pass_buffer_sub_data(target, offset, size, data);
+        const auto* p = static_cast<const unsigned char*>(data);
+        for (GLsizeiptr at = 0; at < size; at += kUploadPiece)
+          n->pass_buffer_sub_data(target, offset + at, std::min(kUploadPiece, size - at), p + at);
+      },
+      names};
+  t.glBufferDataARB = t.glBufferData;
+  t.glBufferSubDataARB = t.glBufferSubData;
   t.glMapBufferRange = {
       [](void* s, GLenum target, GLintptr offset, GLsizeiptr length, GLbitfield access) -> void* {
         return map_buffer_range(self(s), target, offset, length, access);

@@ -48,6 +48,9 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
                       for (GLsizei i = 0; i < n; ++i) out[i] = self(s)->counters->buffer++;
                     },
                     names};
+  // The extension names too: names from the server's own counter would meet the client's.
+  t.glGenBuffersARB = t.glGenBuffers;
+  t.glGenTexturesEXT = t.glGenTextures;
   // The strings go as one block of NUL-terminated strings (crShaderSource).
   t.glShaderSource = {[](void* s, GLuint shader, GLsizei count, const GLchar* const* strings,
                          const GLint* lengths) {

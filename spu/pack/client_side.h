@@ -29,13 +29,22 @@ struct ClientNames {
   const DispatchTable* out = nullptr;
   Refuser* errors = nullptr;  // GL errors found here
   struct Mapping {
+    GLuint buffer = 0;  // the buffer object mapped (a deleted one is unmapped with it)
     GLintptr offset = 0;
     GLsizeiptr length = 0;
     GLbitfield access = 0;
     void* pointer = nullptr;          // what the program writes to
     std::vector<unsigned char> data;  // the storage behind `pointer` (empty: the SPU's own)
   };
-  std::map<GLenum, Mapping> mapped;  // by target
+  std::map<GLenum, Mapping> mapped;  // of the buffer bound to each target now
+  std::map<GLuint, Mapping> parked;  // of buffers mapped and then unbound, by buffer
+  std::map<GLenum, GLuint> bound;    // the buffer bound to each target
+  decltype(DispatchTable::glBindBuffer) pass_bind_buffer{};
+  decltype(DispatchTable::glDeleteBuffers) pass_delete_buffers{};
+  decltype(DispatchTable::glBindBufferBase) pass_bind_buffer_base{};
+  decltype(DispatchTable::glBindBufferRange) pass_bind_buffer_range{};
+  // A buffer is bound to `target`: its mapping (if any) comes with it, another goes aside.
+  void rebind(GLenum target, GLuint buffer);
   decltype(DispatchTable::glGetBufferParameteriv) pass_get_buffer_iv{};
   decltype(DispatchTable::glBufferData) pass_buffer_data{};
   decltype(DispatchTable::glBufferSubData) pass_buffer_sub_data{};

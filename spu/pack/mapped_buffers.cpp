@@ -61,6 +61,7 @@ void* map_buffer_range(ClientNames* n, GLenum target, GLintptr offset, GLsizeipt
   if (size < 0) return nullptr;  // the server raised GL's error
   if (!map_range_allowed(n, target, offset, length, access, size)) return nullptr;
   ClientNames::Mapping& m = n->mapped[target];
+  m.buffer = n->bound[target];
   m.offset = offset;
   m.length = length;
   m.access = access;
@@ -69,7 +70,9 @@ void* map_buffer_range(ClientNames* n, GLenum target, GLintptr offset, GLsizeipt
   std::size_t skip =
       (std::size_t(offset) % kAlignment + kAlignment - base % kAlignment) % kAlignment;
   m.pointer = m.data.data() + skip;
-  if ((access & kMapRead) && !(access & (kInvalidateRange | kInvalidateBuffer)))
+  // Without invalidation the bytes the program does not write keep their values, and the
+  // whole range goes back at unmap: a write-only mapping reads them first too.
+  if (!(access & (kInvalidateRange | kInvalidateBuffer)))
     n->out->glGetBufferSubData(target, offset, length, m.pointer);
   return m.pointer;
 }
@@ -117,7 +120,58 @@ bool mapping_value(const ClientNames* n, GLenum target, GLenum pname, GLint64* o
 // the same buffer contents.
 constexpr GLsizeiptr kUploadPiece = GLsizeiptr(32) << 20;
 
+void ClientNames::rebind(GLenum target, GLuint buffer) {
+  GLuint& now = bound[target];
+  if (now == buffer) return;
+  if (auto it = mapped.find(target); it != mapped.end()) {
+    parked[it->second.buffer] = std::move(it->second);
+    mapped.erase(it);
+  }
+  now = buffer;
+  if (auto it = parked.find(buffer); buffer && it != parked.end()) {
+    mapped[target] = std::move(it->second);
+    parked.erase(it);
+  }
+}
+
 void install_mapped_buffers(DispatchTable& t, ClientNames* names) {
+  // Mappings belong to buffer objects: followed through bindings and deletions (a deleted
+  // buffer is unmapped, its data dropped, as GL does).
+  names->pass_bind_buffer = t.glBindBuffer;
+  t.glBindBuffer = {[](void* s, GLenum target, GLuint buffer) {
+                      self(s)->rebind(target, buffer);
+                      self(s)->pass_bind_buffer(target, buffer);
+                    },
+                    names};
+  t.glBindBufferARB = t.glBindBuffer;
+  names->pass_bind_buffer_base = t.glBindBufferBase;
+  t.glBindBufferBase = {[](void* s, GLenum target, GLuint index, GLuint buffer) {
+                          self(s)->rebind(target, buffer);
+                          self(s)->pass_bind_buffer_base(target, index, buffer);
+                        },
+                        names};
+  names->pass_bind_buffer_range = t.glBindBufferRange;
+  t.glBindBufferRange = {
+      [](void* s, GLenum target, GLuint index, GLuint buffer, GLintptr offset, GLsizeiptr size) {
+        self(s)->rebind(target, buffer);
+        self(s)->pass_bind_buffer_range(target, index, buffer, offset, size);
+      },
+      names};
+  names->pass_delete_buffers = t.glDeleteBuffers;
+  t.glDeleteBuffers = {[](void* s, GLsizei count, const GLuint* buffers) {
+                         ClientNames* n = self(s);
+                         for (GLsizei i = 0; buffers && i < count; ++i) {
+                           if (!buffers[i]) continue;
+                           n->parked.erase(buffers[i]);
+                           for (auto it = n->mapped.begin(); it != n->mapped.end();)
+                             it = it->second.buffer == buffers[i] ? n->mapped.erase(it) : ++it;
+                           for (auto& [target, b] : n->bound)
+                             if (b == buffers[i]) b = 0;
+                         }
+                         n->pass_delete_buffers(count, buffers);
+                       },
+                       names};
+  t.glDeleteBuffersARB = t.glDeleteBuffers;
   names->pass_buffer_data = t.glBufferData;
   names->pass_buffer_sub_data = t.glBufferSubData;
   t.glBufferData = {[](void* s, GLenum target, GLsizeiptr size, const void* data, GLenum usage) {
@@ -157,6 +211,7 @@ void install_mapped_buffers(DispatchTable& t, ClientNames* names) {
     // A buffer of no bytes maps (to a pointer GL does not let the program use).
     if (size == 0) {
       ClientNames::Mapping& m = self(s)->mapped[target];
+      m.buffer = self(s)->bound[target];
       m.access = bits;
       m.data.assign(kAlignment, 0);
       m.pointer = m.data.data();

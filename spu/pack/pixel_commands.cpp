@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 #include "tessera/log.h"
+#include "tessera/packer/generated.h"
 
 namespace tessera::pack {
 namespace {
@@ -406,6 +408,53 @@ void install_pixel_commands(DispatchTable& t, PackTarget* target, PixelState* st
                        self(s)->get_tex_image(target, level, format, type, p);
                      },
                      st};
+  // Pixel maps (overlay.toml, crGetPixelMapValues): a map's size is its own, and a bound
+  // pixel buffer makes the pointer an offset.
+  t.glGetPixelMapfv = {
+      [](void* s, GLenum map, GLfloat* v) { self(s)->get_pixel_map(map, 0x1406, v); }, st};
+  t.glGetPixelMapuiv = {
+      [](void* s, GLenum map, GLuint* v) { self(s)->get_pixel_map(map, 0x1405, v); }, st};
+  t.glGetPixelMapusv = {
+      [](void* s, GLenum map, GLushort* v) { self(s)->get_pixel_map(map, 0x1403, v); }, st};
+  t.glPixelMapfv = {[](void* s, GLenum map, GLsizei n, const GLfloat* v) {
+                      if (!self(s)->pixel_map_from_buffer(map, 0x1406, n, v))
+                        self(s)->next_.glPixelMapfv(map, n, v);
+                    },
+                    st};
+  t.glPixelMapuiv = {[](void* s, GLenum map, GLsizei n, const GLuint* v) {
+                       if (!self(s)->pixel_map_from_buffer(map, 0x1405, n, v))
+                         self(s)->next_.glPixelMapuiv(map, n, v);
+                     },
+                     st};
+  t.glPixelMapusv = {[](void* s, GLenum map, GLsizei n, const GLushort* v) {
+                       if (!self(s)->pixel_map_from_buffer(map, 0x1403, n, v))
+                         self(s)->next_.glPixelMapusv(map, n, v);
+                     },
+                     st};
+}
+
+void PixelState::get_pixel_map(GLenum map, GLenum type, void* values) {
+  if (pack_buffer) {
+    packer::pack_crGetPixelMapOffset(target_->packer(), map, type,
+                                     reinterpret_cast<GLintptr>(values));
+    return;
+  }
+  // GL_PIXEL_MAP_I_TO_I ... GL_PIXEL_MAP_A_TO_A and their sizes; another map is GL's error,
+  // which the server raises for a count of 0.
+  GLint size = 0;
+  if (map >= 0x0C70 && map <= 0x0C79) next_.glGetIntegerv(map + (0x0CB0 - 0x0C70), &size);
+  if (size < 0 || size > (1 << 16)) size = 0;
+  std::vector<GLuint> words(std::size_t(size) + 1, 0);
+  next_.crGetPixelMapValues(map, type, size, words.data());
+  if (values && size > 0)
+    std::memcpy(values, words.data(), std::size_t(size) * (type == 0x1403 ? 2 : 4));
+}
+
+bool PixelState::pixel_map_from_buffer(GLenum map, GLenum type, GLsizei size, const void* values) {
+  if (!unpack_buffer) return false;
+  packer::pack_crPixelMapOffset(target_->packer(), map, type, size,
+                                reinterpret_cast<GLintptr>(values));
+  return true;
 }
 
 }  // namespace tessera::pack

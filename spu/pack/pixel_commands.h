@@ -45,6 +45,9 @@ class PixelState {
   void read_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type, void* p);
   void get_polygon_stipple(GLubyte* mask);
   void get_tex_image(GLenum target, GLint level, GLenum format, GLenum type, void* p);
+  void get_pixel_map(GLenum map, GLenum type, void* values);
+  // glPixelMap*v with a pixel unpack buffer bound: the pointer is an offset into it (true).
+  bool pixel_map_from_buffer(GLenum map, GLenum type, GLsizei size, const void* values);
 };
 
 // Overrides the pixel-transfer, pixel-store and pixel-buffer slots of `table`.

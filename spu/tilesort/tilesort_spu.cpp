@@ -2235,6 +2235,7 @@ class TilesortSpu : public Spu,
     mapped_[target] = {name, off, len};
     // Known to the application side too, which answers the mapping queries.
     pack::ClientNames::Mapping& m = names_.mapped[target];
+    m.buffer = name;
     m.offset = off;
     m.length = len;
     m.access = access;

@@ -118,9 +118,99 @@ bool d_get_map_values(Reader& r, const DispatchTable& t, ReplySink& reply) {
   return true;
 }
 
+// Pixel maps: GL writes the map's whole size (GL_PIXEL_MAP_*_SIZE), whatever the peer asked.
+GLenum pixel_map_size_pname(GLenum map) {
+  return map >= 0x0C70 && map <= 0x0C79 ? map + (0x0CB0 - 0x0C70) : 0;
+}
+
+bool pixel_map_type_ok(Reader& r, GLenum type) {
+  if (type == 0x1406 || type == 0x1405 || type == 0x1403) return true;
+  return r.fail("pixel map value type " + std::to_string(type));
+}
+
+void get_pixel_map(const DispatchTable& t, GLenum map, GLenum type, void* into) {
+  if (type == 0x1406) t.glGetPixelMapfv(map, static_cast<GLfloat*>(into));
+  if (type == 0x1405) t.glGetPixelMapuiv(map, static_cast<GLuint*>(into));
+  if (type == 0x1403) t.glGetPixelMapusv(map, static_cast<GLushort*>(into));
+}
+
+bool d_get_pixel_map_values(Reader& r, const DispatchTable& t, ReplySink& reply) {
+  std::uint64_t request_id = 0;
+  GLenum map, type;
+  GLsizei count;
+  if (!r.get(request_id) || !r.get(map) || !r.get(type) || !r.get(count)) return false;
+  if (count < 0 || count > kMaxCount) return r.fail("value count " + std::to_string(count));
+  if (!pixel_map_type_ok(r, type)) return false;
+  Output<GLuint> out(r, codec::pixel_map_words(count, type) * 4, "data");
+  if (!out.ok()) return false;
+  ErrorWatch watch(r, t);
+  GLint size = 0;
+  if (GLenum pname = pixel_map_size_pname(map)) t.glGetIntegerv(pname, &size);
+  std::vector<GLuint> values(std::size_t(std::clamp<GLint>(size, 1, kMaxCount)) + 1, 0);
+  // GL would write into a bound pack buffer: the values are wanted here.
+  GLint pack = 0;
+  t.glGetIntegerv(0x88ED /* GL_PIXEL_PACK_BUFFER_BINDING */, &pack);
+  if (pack) t.glBindBuffer(0x88EB /* GL_PIXEL_PACK_BUFFER */, 0);
+  get_pixel_map(t, map, type, values.data());
+  if (pack) t.glBindBuffer(0x88EB, GLuint(pack));
+  bool failed = watch.failed();
+  std::size_t bytes = std::size_t(count) * (type == 0x1403 ? 2 : 4);
+  std::memcpy(out.data(), values.data(), std::min(bytes, values.size() * 4));
+  ReplyWriter w(reply, request_id);
+  if (failed)
+    w.no_output();
+  else
+    w.output(out);
+  w.send();
+  return true;
+}
+
+bool buffer_bound(const DispatchTable& t, GLenum binding) {
+  GLint b = 0;
+  t.glGetIntegerv(binding, &b);
+  return b != 0;
+}
+
+// Offsets into pixel buffers: only with one bound (as the other offset commands).
+bool d_get_pixel_map_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum map, type;
+  GLintptr offset;
+  if (!r.get(map) || !r.get(type) || !r.get(offset)) return false;
+  if (!pixel_map_type_ok(r, type)) return false;
+  if (offset < 0) return r.gl_error(0x0501, "negative buffer offset " + std::to_string(offset));
+  if (!buffer_bound(t, 0x88ED))
+    return r.gl_error(0x0502, "an offset was sent but no pixel pack buffer is bound");
+  get_pixel_map(t, map, type, reinterpret_cast<void*>(offset));
+  return true;
+}
+
+bool d_pixel_map_offset(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum map, type;
+  GLsizei size;
+  GLintptr offset;
+  if (!r.get(map) || !r.get(type) || !r.get(size) || !r.get(offset)) return false;
+  if (!pixel_map_type_ok(r, type)) return false;
+  if (offset < 0) return r.gl_error(0x0501, "negative buffer offset " + std::to_string(offset));
+  if (!buffer_bound(t, 0x88EF /* GL_PIXEL_UNPACK_BUFFER_BINDING */))
+    return r.gl_error(0x0502, "an offset was sent but no pixel unpack buffer is bound");
+  const void* p = reinterpret_cast<const void*>(offset);
+  if (type == 0x1406) t.glPixelMapfv(map, size, static_cast<const GLfloat*>(p));
+  if (type == 0x1405) t.glPixelMapuiv(map, size, static_cast<const GLuint*>(p));
+  if (type == 0x1403) t.glPixelMapusv(map, size, static_cast<const GLushort*>(p));
+  return true;
+}
+
 }  // namespace
 
 void register_program_decoders(Unpacker& u) {
+  u.set_decoder(slot::crGetPixelMapValues, &d_get_pixel_map_values);
+  u.set_decoder(slot::crGetPixelMapOffset, &d_get_pixel_map_offset);
+  u.set_decoder(slot::crPixelMapOffset, &d_pixel_map_offset);
+  // The generic forms could not say how many values GL writes: never GL's call with a
+  // pointer of the decoder's.
+  u.set_decoder(slot::glGetPixelMapfv, nullptr);
+  u.set_decoder(slot::glGetPixelMapuiv, nullptr);
+  u.set_decoder(slot::glGetPixelMapusv, nullptr);
   u.set_decoder(slot::crGetActiveUniformBlockiv, &d_get_active_uniform_blockiv);
   u.set_decoder(slot::crGetUniformIndices, &d_get_uniform_indices);
   u.set_decoder(slot::crTransformFeedbackVaryings, &d_transform_feedback_varyings);

@@ -91,6 +91,13 @@ constexpr std::uint64_t clear_buffer_values(std::uint32_t buffer) {
   return 0;
 }
 
+// crGetPixelMapValues: `count` values of `type` (GL_UNSIGNED_SHORT: 2 bytes, else 4) as
+// 32-bit words, rounded up.
+constexpr std::uint64_t pixel_map_words(std::int32_t count, std::uint32_t type) {
+  std::uint64_t n = elems(count);
+  return type == 0x1403 ? (n + 1) / 2 : n;
+}
+
 // Values per control point of an evaluator map target (GL_MAP1_* 0x0D90-0x0D98, GL_MAP2_*
 // 0x0DB0-0x0DB8); 0 for a target GL refuses.
 constexpr std::uint64_t map_components(std::uint32_t target) {

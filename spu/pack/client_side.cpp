@@ -52,18 +52,25 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
   t.glGenBuffersARB = t.glGenBuffers;
   t.glGenTexturesEXT = t.glGenTextures;
   // The strings go as one block of NUL-terminated strings (crShaderSource).
+  // GL reads the strings only for a shader that exists (it checks the name first), so they
+  // are read here only then: a program may pass anything with a name GL refuses. The server
+  // raises that error for a call with no strings.
   t.glShaderSource = {[](void* s, GLuint shader, GLsizei count, const GLchar* const* strings,
                          const GLint* lengths) {
+                        ClientNames* n = self(s);
                         std::string joined;
-                        for (GLsizei i = 0; strings && i < count; ++i) {
-                          if (!strings[i]) continue;
+                        if (count > 0 && !n->out->glIsShader(shader)) count = 0;
+                        if (count > 0 && !strings) return n->errors->raise(0x0501);
+                        for (GLsizei i = 0; i < count; ++i)
+                          if (!strings[i]) return n->errors->raise(0x0502);
+                        for (GLsizei i = 0; i < count; ++i) {
                           if (lengths && lengths[i] >= 0)
                             joined.append(strings[i], static_cast<std::size_t>(lengths[i]));
                           else
                             joined.append(strings[i]);
                           joined.push_back('\0');
                         }
-                        packer::pack_crShaderSource(self(s)->target->packer(), shader, count,
+                        packer::pack_crShaderSource(n->target->packer(), shader, count,
                                                     static_cast<GLsizei>(joined.size()),
                                                     joined.data());
                       },

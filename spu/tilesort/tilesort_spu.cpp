@@ -943,9 +943,7 @@ class TilesortSpu : public Spu,
                       c.pending_error = 0;
                       // A call refused here is the program's error too, before the servers'.
                       if (!e) e = self(s)->refuser_.take_gl_error();
-                      if (e) return e;
-                      self(s)->definitions_to_query_server();
-                      return self(s)->next_.glGetError();
+                      return e ? e : self(s)->next_.glGetError();
                     },
                     this};
     t.glEnable = {[](void* s, GLenum cap) {
@@ -1870,16 +1868,6 @@ class TilesortSpu : public Spu,
     if (name) attached_.insert(name);
     ensure_texture_everywhere(name);
   }
-  // Before glGetError asks the server queries go to: the definitions kept back for later
-  // draws go there now, so that the errors they raise are the program's when it asks.
-  void definitions_to_query_server() {
-    if (recording_) return;
-    flush_state();
-    int s = sync_server_;
-    for (auto& [name, r] : textures_) ensure_texture(s, name);
-    for (auto& [name, r] : buffers_) ensure_buffer(s, name);
-  }
-
   // A command that defines part of the texture bound to `target`: kept with the texture, or
   // sent to every server when it cannot be replayed later (the default texture, a pixel
   // buffer as its source).

@@ -244,17 +244,12 @@ std::uint64_t index_size(GLenum type) {
   return 0;
 }
 
-bool d_draw_elements_data(Reader& r, const DispatchTable& t, ReplySink&) {
-  GLenum mode, type;
-  GLsizei count, bytes;
-  if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(bytes)) return false;
-  const void* indices = nullptr;
-  if (!r.array(indices, codec::elems(bytes), "indices")) return false;
-  // A negative count or a bad type is GL's own error: GL raises it and reads nothing.
-  if (count < 0 || !index_size(type)) {
-    t.glDrawElements(mode, count, type, nullptr);
-    return true;
-  }
+// Indices sent with a draw (count >= 0, a known type): their size must be what count and type
+// say (else the stream is malformed: false). *skip says the draw is GL's error or reads
+// arrays the server does not have, and must not run.
+bool inline_indices_ok(Reader& r, const DispatchTable& t, GLsizei count, GLenum type, GLsizei bytes,
+                       const void* indices, bool* skip) {
+  *skip = true;
   std::uint64_t need = codec::byte_count(codec::elems(count), index_size(type));
   if (indices && need != codec::elems(bytes))
     return r.fail("indices hold " + std::to_string(bytes) + " bytes, count and type say " +
@@ -268,7 +263,24 @@ bool d_draw_elements_data(Reader& r, const DispatchTable& t, ReplySink&) {
     return r.gl_error(kINVALID_OPERATION,
                       "indices were sent but an element buffer is bound on the server; the draw "
                       "is skipped");
-  if (!arrays_from_buffers(r, t)) return true;
+  *skip = !arrays_from_buffers(r, t);
+  return true;
+}
+
+bool d_draw_elements_data(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum mode, type;
+  GLsizei count, bytes;
+  if (!r.get(mode) || !r.get(count) || !r.get(type) || !r.get(bytes)) return false;
+  const void* indices = nullptr;
+  if (!r.array(indices, codec::elems(bytes), "indices")) return false;
+  // A negative count or a bad type is GL's own error: GL raises it and reads nothing.
+  if (count < 0 || !index_size(type)) {
+    t.glDrawElements(mode, count, type, nullptr);
+    return true;
+  }
+  bool skip;
+  if (!inline_indices_ok(r, t, count, type, bytes, indices, &skip)) return false;
+  if (skip) return true;
   t.glDrawElements(mode, count, type, indices);
   return true;
 }
@@ -317,19 +329,9 @@ bool d_draw_elements_instanced_data(Reader& r, const DispatchTable& t, ReplySink
     draw_elements_instanced(t, mode, count, type, nullptr, instances, basevertex, baseinstance);
     return true;
   }
-  std::uint64_t need = codec::byte_count(codec::elems(count), index_size(type));
-  if (indices && need != codec::elems(bytes))
-    return r.fail("indices hold " + std::to_string(bytes) + " bytes, count and type say " +
-                  std::to_string(need));
-  if (!indices && count > 0)
-    return r.gl_error(kINVALID_OPERATION,
-                      "no indices (a NULL pointer) and no element buffer bound; the draw is "
-                      "skipped");
-  if (bound(t, kELEMENT_ARRAY_BUFFER_BINDING))
-    return r.gl_error(kINVALID_OPERATION,
-                      "indices were sent but an element buffer is bound on the server; the draw "
-                      "is skipped");
-  if (!arrays_from_buffers(r, t)) return true;
+  bool skip;
+  if (!inline_indices_ok(r, t, count, type, bytes, indices, &skip)) return false;
+  if (skip) return true;
   draw_elements_instanced(t, mode, count, type, indices, instances, basevertex, baseinstance);
   return true;
 }

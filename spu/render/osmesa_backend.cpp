@@ -532,6 +532,23 @@ class OsmesaBackend : public Backend {
         static_cast<T>(pname == GL_READ_BUFFER ? static_cast<GLint>(c->front->read_selected) : 0);
   }
 
+  // With the other colour buffer's FBO bound for reading, framebuffer 0 is still what the
+  // program reads: its attachment names (GL_FRONT_LEFT, GL_DEPTH, ...) are asked of
+  // framebuffer 0 itself, whose colour buffer (GL_BACK_LEFT to OSMesa) has the same format
+  // as the other one.
+  template <auto Member>
+  static void get_attachment(void* self, GLenum target, GLenum a, GLenum pname, GLint* params) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    OsmesaContext* c = b->current();
+    GLint read = 0;
+    if (c && target == GL_READ_FRAMEBUFFER) b->gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
+    if (read == 0 || !is_private_read(*c, static_cast<GLuint>(read)))
+      return (b->next_.*Member)(target, a, pname, params);
+    b->gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    (b->next_.*Member)(target, names_buffer(a) ? GL_BACK_LEFT : a, pname, params);
+    b->gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<GLuint>(read));
+  }
+
   std::string description_ = "the osmesa backend (Mesa OSMesa)";
   MesaNames names_;
   OwnGL gl_;
@@ -560,6 +577,10 @@ void OsmesaBackend::install(DispatchTable& t) {
   t.glBindFramebufferEXT = {&bind_framebuffer<&DispatchTable::glBindFramebufferEXT>, this};
   t.glDeleteFramebuffers = {&delete_framebuffers<&DispatchTable::glDeleteFramebuffers>, this};
   t.glDeleteFramebuffersEXT = {&delete_framebuffers<&DispatchTable::glDeleteFramebuffersEXT>, this};
+  t.glGetFramebufferAttachmentParameteriv = {
+      &get_attachment<&DispatchTable::glGetFramebufferAttachmentParameteriv>, this};
+  t.glGetFramebufferAttachmentParameterivEXT = {
+      &get_attachment<&DispatchTable::glGetFramebufferAttachmentParameterivEXT>, this};
   t.glGetBooleanv = {&get<GLboolean, &DispatchTable::glGetBooleanv>, this};
   t.glGetIntegerv = {&get<GLint, &DispatchTable::glGetIntegerv>, this};
   t.glGetInteger64v = {&get<GLint64, &DispatchTable::glGetInteger64v>, this};

@@ -2665,9 +2665,42 @@ class TilesortSpu : public Spu,
   }
 
   void read_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type, void* p) {
+    if (cur_ && cur_->read_fbo == 0 && pixels_.pack_buffer != 0 && w > 0 && h > 0 &&
+        read_into_pack_buffer(x, y, w, h, format, type, reinterpret_cast<std::uintptr_t>(p)))
+      return;
     if (!window_readable() || w <= 0 || h <= 0)
       return next_.glReadPixels(x, y, w, h, format, type, p);
     gather_read(x, y, w, h, format, type, p);
+  }
+
+  // The window read into a pixel pack buffer: each tile holds only its part, and any server
+  // may use the buffer next (a map reads server 0's copy, a texture upload reads each
+  // tile's), so the parts are gathered here and the image's bytes go to every server's
+  // buffer. The bytes the pack state skips keep their values: the span is read first.
+  // False when GL will refuse the read (the buffer too small, a format unknown here): the
+  // servers' glReadPixels then raises GL's error.
+  bool read_into_pack_buffer(GLint x, GLint y, GLsizei w, GLsizei h, GLenum format, GLenum type,
+                             std::uintptr_t offset) {
+    constexpr GLenum kPIXEL_PACK_BUFFER = 0x88EB, kBUFFER_SIZE = 0x8764;
+    std::optional<pixels::PixelGroup> g = pixels::pixel_group(format, type);
+    if (!g) return false;
+    pixels::Layout l = pixels::layout(*g, pixels_.pack, w, h, 1, 2);
+    if (l.extent == 0 || l.extent >= codec::kTooBig) return false;
+    GLint64 size = -1;
+    next_.glGetBufferParameteri64v(kPIXEL_PACK_BUFFER, kBUFFER_SIZE, &size);
+    if (size < 0 || offset > std::uint64_t(size) || l.extent > std::uint64_t(size) - offset)
+      return false;
+    std::vector<unsigned char> span(static_cast<std::size_t>(l.extent));
+    next_.glGetBufferSubData(kPIXEL_PACK_BUFFER, GLintptr(offset), GLsizeiptr(span.size()),
+                             span.data());
+    GLuint buffer = pixels_.pack_buffer;
+    pixels_.pack_buffer = 0;
+    gather_read(x, y, w, h, format, type, span.data());
+    pixels_.pack_buffer = buffer;
+    next_.glBufferSubData(kPIXEL_PACK_BUFFER, GLintptr(offset), GLsizeiptr(span.size()),
+                          span.data());
+    route_all(Traffic::kState);
+    return true;
   }
 
   // The window's pixels as tight RGBA floats (or depth), gathered.

@@ -610,7 +610,9 @@ void ClientArrays::draw(GLenum mode, GLint first, GLsizei count) {
 }
 
 void ClientArrays::draw_indexed(GLenum mode, GLsizei count, GLenum type, const void* indices) {
-  if (in_begin_) return next_.glDrawElements(mode, count, type, nullptr);
+  // The indices cannot travel as a pointer: a draw of none stands in, which GL refuses there
+  // the same way (and compiles into a list as that error).
+  if (in_begin_) return next_.glDrawArrays(mode, 0, count);
   Source src = source();
   if ((src == Source::kClient || src == Source::kMixed) && negative(count)) return;
   std::size_t size = type_size(type);

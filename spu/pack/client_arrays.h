@@ -24,6 +24,9 @@ class ClientArrays {
   // Overrides the array slots of `table`; `out` is the table ArrayElement expands into (the
   // pack SPU's own, so the expanded calls are encoded like any other).
   void install(DispatchTable& table, const DispatchTable* out, packer::Packer* pk);
+  // The table expansions and uploads go through from now on (a copy of the SPU's table
+  // without the layers that must see only the program's calls: BeginEndGuard).
+  void output_to(const DispatchTable* out) { out_ = out; }
   // Draws from client arrays go to the server as buffer objects of the used range, drawn by
   // GL's own array path (pack: exactly what Mesa does, current values included), instead of
   // their Begin/End expansion (tilesort, which routes the expanded vertices by their bounds).

@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "begin_end.h"
 #include "client_arrays.h"
 #include "client_side.h"
 #include "glx_frontend.h"
@@ -100,6 +101,9 @@ class Worker : public PackTarget, public GlxFrontend {
     render_mode_.install(table, &table, [this] { return bound_ctx; });
     install_glx(table);
     refuser_.alias_refused(table);
+    below_guard_ = table;
+    arrays_.output_to(&below_guard_);
+    begin_end_.install(table, &refuser_);
     // A refused call is the program's GL error, reported before the server's.
     get_error_ = table.glGetError;
     table.glGetError = {[](void* s) -> GLenum {
@@ -115,6 +119,7 @@ class Worker : public PackTarget, public GlxFrontend {
   GLuint bound_window = 0, bound_read = 0, bound_ctx = 0;
 
   void flush() { packer_.flush(); }
+  const DispatchTable& below_guard() const { return below_guard_; }
 
   std::uint64_t next_request_id() override { return ++sh_.request_id; }
 
@@ -244,6 +249,8 @@ class Worker : public PackTarget, public GlxFrontend {
   ClientNames names_;
   ClientArrays arrays_;
   RenderModeClient render_mode_;
+  BeginEndGuard begin_end_;
+  DispatchTable below_guard_{};
   PixelState pixels_;
   decltype(DispatchTable::glGetError) get_error_{};
   std::vector<std::byte> reply_copy_;
@@ -311,7 +318,10 @@ class PackSpu : public Spu {
   }
 
   const DispatchTable* thread_table() override { return &worker()->table; }
-  bool refuses(std::size_t slot) const override { return Refuser::refuses(first_->table, slot); }
+  // Below the begin/end guard, which wraps refused slots too.
+  bool refuses(std::size_t slot) const override {
+    return Refuser::refuses(first_->below_guard(), slot);
+  }
 
   // For perf: what went to the server and came back.
   void connections(std::vector<ConnectionCounters>* out) const override {

@@ -42,6 +42,17 @@ Stripper::Stripper() {
       }
     }
   }
+  const std::regex allowed(
+      "gl(Vertex[234][dfis]v?|Color[34](b|d|f|i|s|ub|ui|us)v?|"
+      "SecondaryColor3(b|d|f|i|s|ub|ui|us)v?(EXT)?|Normal3[bdfis]v?|TexCoord[1-4][dfis]v?|"
+      "MultiTexCoord[1-4][dfis]v?(ARB)?|FogCoord[df]v?(EXT)?|EdgeFlagv?|Index(d|f|i|s|ub)v?|"
+      "VertexAttrib[1-4](N?(b|d|f|i|s|ub|ui|us)|Nub)v?(ARB)?|EvalCoord[12][df]v?|"
+      "EvalPoint[12]|Material[fi]v?|CallLists?|ArrayElement(EXT)?)");
+  for (std::size_t slot = 0; slot < kCommandCount; ++slot)
+    if (std::regex_match(kCommands[slot].name, allowed))
+      allowed_in_begin_.insert(kCommands[slot].opcode);
+  begin_ = kCommands[find_command("glBegin")].opcode;
+  end_ = kCommands[find_command("glEnd")].opcode;
   call_list_ = kCommands[find_command("glCallList")].opcode;
   classes_[call_list_] = Info{kCallList, 0};
 }
@@ -104,6 +115,25 @@ std::vector<std::byte> Stripper::strip(std::span<const std::byte> in,
   }
   flush_pending();
   return out;
+}
+
+bool Stripper::refused_inside_begin(std::span<const std::byte> in) const {
+  bool inside = false;
+  std::size_t at = 0;
+  while (at + 8 <= in.size()) {
+    std::uint32_t opcode, len;
+    std::memcpy(&opcode, in.data() + at, 4);
+    std::memcpy(&len, in.data() + at + 4, 4);
+    if (len < 8 || at + len > in.size()) break;
+    if (opcode == end_)
+      inside = false;
+    else if (inside && !allowed_in_begin_.count(opcode))
+      return true;
+    else if (opcode == begin_)
+      inside = true;
+    at += len;
+  }
+  return false;
 }
 
 }  // namespace tessera::tilesort

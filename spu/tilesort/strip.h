@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <span>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 namespace tessera::tilesort {
@@ -21,6 +22,10 @@ class Stripper {
   std::vector<std::byte> strip(std::span<const std::byte> commands,
                                unsigned int (*stripped_name)(unsigned int list)) const;
   std::uint32_t call_list_opcode() const { return call_list_; }
+  // Whether encoded commands hold, between a glBegin and its glEnd, a command GL refuses
+  // there (GL 1.0, 2.6.3): GL raises GL_INVALID_OPERATION and ignores it, which a stripped
+  // form (no glBegin) would not.
+  bool refused_inside_begin(std::span<const std::byte> commands) const;
 
  private:
   enum Class : std::uint8_t { kKeep, kDrop, kAttribute, kAttributeByIndex, kCallList };
@@ -29,6 +34,8 @@ class Stripper {
     std::uint32_t group = 0;  // attributes that set the same current value share a group
   };
   std::unordered_map<std::uint32_t, Info> classes_;
+  std::unordered_set<std::uint32_t> allowed_in_begin_;
+  std::uint32_t begin_ = 0, end_ = 0;
   std::uint32_t call_list_ = 0;
 };
 

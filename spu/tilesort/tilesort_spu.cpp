@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "begin_end.h"
 #include "bounds.h"
 #include "client_arrays.h"
 #include "client_side.h"
@@ -209,6 +210,9 @@ class TilesortSpu : public Spu,
     // Last: what the slots above do stays, and the state is forgotten after them.
     forgets_.wrap(table, this);
     install_known();
+    below_guard_ = table;
+    arrays_.output_to(&below_guard_);
+    begin_end_.install(table, &refuser_);
   }
   ~TilesortSpu() override { shutdown(); }
 
@@ -1448,11 +1452,17 @@ class TilesortSpu : public Spu,
 
   // Sends what is in the packer (one draw) to `dest`, and its stripped form (the current
   // values it leaves behind) to the rest.
-  void route_block(const std::vector<bool>& dest, bool strip_others) {
+  void route_block(std::vector<bool> dest, bool strip_others) {
     block_.clear();
     router_.record_into(&block_);
     packer_.flush();
     router_.record_into(nullptr);
+    // A primitive holding what GL refuses inside it is GL's error on every server, and its
+    // refused commands change nothing anywhere.
+    if (strip_others && stripper_.refused_inside_begin(block_)) {
+      dest.assign(links_.size(), true);
+      strip_others = false;
+    }
     std::vector<std::byte> stripped;
     bool have_stripped = false;
     for (std::size_t s = 0; s < links_.size(); ++s) {
@@ -2437,9 +2447,15 @@ class TilesortSpu : public Spu,
       next_.glEndList();
       return;
     }
+    // Inside a glBegin that runs (GL_COMPILE_AND_EXECUTE) glEndList is GL's error and the
+    // list goes on; sent in its body, it would end the list where the servers compile it.
+    if (in_begin_ && list_mode_ == kGL_COMPILE_AND_EXECUTE) return refuser_.raise(0x0502);
     packer_.flush();
     router_.record_into(nullptr);
     recording_ = nullptr;
+    // A primitive in it that GL refuses (route_block) makes the list run in full everywhere.
+    if (stripper_.refused_inside_begin(cur_list_->body))
+      cur_list_->items.push_back(ListItem{ListItem::kUnknown, {}, {}, 0});
     cur_list_->stripped = stripper_.strip(cur_list_->body, &stripped_name);
     GLuint list = cur_list_name_;
     cur_list_ = nullptr;
@@ -2518,13 +2534,30 @@ class TilesortSpu : public Spu,
     emit_to(s, t, [&](packer::Packer& p) { packer::pack_glEndList(p); });
   }
 
+  // A list called between glBegin and glEnd adds to the primitive (its vertices, or GL's
+  // error when it holds what is not allowed there): the call stays in the primitive's
+  // block, which then goes to every tile, and every list is defined in full before it (the
+  // block is still in the packer, so the definitions go ahead of its glBegin).
+  template <class F>
+  void call_inside_primitive(F&& call) {
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      for (auto& [name, r] : lists_) ensure_list(int(s), name, true);
+      ensure_bound_objects(int(s));
+    }
+    prim_unknown_ = true;
+    call();
+  }
+
   void call_list(GLuint list) {
     if (recording_) {
+      // Called inside a primitive, the list's vertices are the primitive's: not bounded here.
+      if (in_begin_) prim_unknown_ = true;
       cur_list_->items.push_back(ListItem{ListItem::kCall, {}, {}, list});
       cur_list_->lists.insert(list);
       next_.glCallList(list);
       return;
     }
+    if (in_begin_) return call_inside_primitive([&] { next_.glCallList(list); });
     flush_state();
     place_raster_positions();
     called_many_.clear();
@@ -2555,6 +2588,7 @@ class TilesortSpu : public Spu,
 
   void call_lists(GLsizei n, GLenum type, const void* lists) {
     if (recording_) {
+      if (in_begin_) prim_unknown_ = true;
       // GL copies the names into the list; the base is added when the list runs.
       std::vector<GLuint> offsets;
       unsigned index = ListItem::kUnknownCalls;
@@ -2566,6 +2600,7 @@ class TilesortSpu : public Spu,
       next_.glCallLists(n, type, lists);
       return;
     }
+    if (in_begin_) return call_inside_primitive([&] { next_.glCallLists(n, type, lists); });
     place_raster_positions();
     // What the lists change (matrices, the state answered here) as they run, in order.
     std::vector<GLuint> names;
@@ -3188,6 +3223,8 @@ class TilesortSpu : public Spu,
   GLuint current_ctx_ = 0;  // the program's context id (0: none)
   SpuHost* host_ = nullptr;
   pack::RenderModeClient render_mode_;
+  pack::BeginEndGuard begin_end_;
+  DispatchTable below_guard_{};
   std::map<GLXDrawable, AppWindow> windows_;
   int app_w_ = 0, app_h_ = 0;
   std::uint64_t frames_ = 0;

@@ -4,7 +4,8 @@ find_package(GTest REQUIRED)
 add_executable(tilesort_tests tilesort_test.cpp ${CMAKE_SOURCE_DIR}/spu/tilesort/tiles.cpp
                               ${CMAKE_SOURCE_DIR}/spu/tilesort/known_state.cpp
                               ${CMAKE_SOURCE_DIR}/spu/tilesort/frag_coord.cpp
-                              ${CMAKE_SOURCE_DIR}/spu/tilesort/bounds.cpp)
+                              ${CMAKE_SOURCE_DIR}/spu/tilesort/bounds.cpp
+                              ${CMAKE_SOURCE_DIR}/spu/tilesort/strip.cpp)
 target_include_directories(tilesort_tests PRIVATE ${CMAKE_SOURCE_DIR}/spu/tilesort)
 target_link_libraries(tilesort_tests PRIVATE tessera_spu GTest::gtest_main)
 gtest_discover_tests(tilesort_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

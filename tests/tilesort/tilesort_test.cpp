@@ -1,10 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include "bounds.h"
 #include "frag_coord.h"
 #include "known_state.h"
+#include "strip.h"
+#include "tessera/dispatch/command_info.h"
 #include "tiles.h"
 
 namespace tessera::tilesort {
@@ -227,6 +231,36 @@ TEST(MatrixState, ForgottenTopsStayUnknownUntilLoadedAndTheModeUntilSet) {
   m.pop();  // back to the entry pushed before the forgetting: known again
   EXPECT_TRUE(m.known(MatrixState::kModelview));
   EXPECT_EQ(m.modelview()[12], 1.0);
+}
+
+// Commands as the packer encodes them: opcode, length, operands (here only 4-byte ones).
+std::vector<std::byte> encoded(const std::vector<std::pair<const char*, int>>& commands) {
+  std::vector<std::byte> out;
+  for (auto [name, operands] : commands) {
+    std::uint32_t head[2] = {kCommands[find_command(name)].opcode, std::uint32_t(8 + 4 * operands)};
+    std::size_t at = out.size();
+    out.resize(at + head[1]);
+    std::memcpy(out.data() + at, head, 8);
+  }
+  return out;
+}
+
+TEST(Stripper, FindsWhatGLRefusesInsideAPrimitive) {
+  Stripper s;
+  EXPECT_FALSE(s.refused_inside_begin(encoded({{"glBegin", 1},
+                                               {"glColor4f", 4},
+                                               {"glVertex3f", 3},
+                                               {"glMaterialf", 3},
+                                               {"glCallList", 1},
+                                               {"glCallLists", 3},
+                                               {"glArrayElement", 1},
+                                               {"glEnd", 0}})));
+  EXPECT_FALSE(s.refused_inside_begin(
+      encoded({{"glAlphaFunc", 2}, {"glBegin", 1}, {"glEnd", 0}, {"glClear", 1}})));
+  EXPECT_TRUE(s.refused_inside_begin(
+      encoded({{"glBegin", 1}, {"glVertex3f", 3}, {"glAlphaFunc", 2}, {"glEnd", 0}})));
+  EXPECT_TRUE(s.refused_inside_begin(encoded({{"glBegin", 1}, {"glBegin", 1}, {"glEnd", 0}})));
+  EXPECT_TRUE(s.refused_inside_begin(encoded({{"glBegin", 1}, {"glDrawArrays", 3}, {"glEnd", 0}})));
 }
 
 }  // namespace

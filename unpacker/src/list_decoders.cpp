@@ -12,6 +12,9 @@
 #include "tessera/unpacker/unpacker.h"
 
 namespace tessera::unpacker {
+
+bool arrays_in_buffers(const DispatchTable& t);  // protocol_decoders.cpp
+
 namespace {
 
 constexpr GLenum kCOMPILE = 0x1300, kCOMPILE_AND_EXECUTE = 0x1301, kLIST_BASE = 0x0B32;
@@ -56,14 +59,21 @@ bool d_end_list(Reader& r, const DispatchTable& t, ReplySink&) {
 bool d_begin(Reader& r, const DispatchTable& t, ReplySink&) {
   GLenum mode;
   if (!r.get(mode)) return false;
+  StreamErrors* e = r.stream_errors();
+  bool runs = e && e->list_mode != kCOMPILE && !e->in_begin;
+  if (runs && e->arrays_enabled) e->begin_arrays_ok = arrays_in_buffers(t);
   t.glBegin(mode);
-  if (StreamErrors* e = r.stream_errors(); e && e->list_mode) e->list_in_begin = true;
+  if (e && e->list_mode) e->list_in_begin = true;
+  if (runs) e->in_begin = true;
   return true;
 }
 
 bool d_end(Reader& r, const DispatchTable& t, ReplySink&) {
   t.glEnd();
-  if (StreamErrors* e = r.stream_errors()) e->list_in_begin = false;
+  if (StreamErrors* e = r.stream_errors()) {
+    e->list_in_begin = false;
+    if (e->list_mode != kCOMPILE) e->in_begin = false;
+  }
   return true;
 }
 

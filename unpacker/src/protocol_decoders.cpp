@@ -4,6 +4,7 @@
 // server's own memory at an address the peer chose.
 
 #include <algorithm>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -49,56 +50,72 @@ bool offset_ok(Reader& r, const DispatchTable& t, GLenum binding, GLintptr offse
 
 // Every enabled vertex array must come from a buffer object: an array in client memory has
 // no meaning on the server, and GL would read the server's memory at whatever address the
-// array holds (NULL, or a stale offset after its buffer was deleted).
-bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
+// array holds (NULL, or a stale offset after its buffer was deleted). The first array that
+// does not, or "" when all do.
+std::string array_outside_buffers(const DispatchTable& t) {
   struct Cap {
     GLenum cap, binding;
     const char* name;
   };
   static const Cap kCaps[] = {
-      {kVERTEX_ARRAY, 0x8896, "vertex"},
-      {kNORMAL_ARRAY, 0x8897, "normal"},
-      {kCOLOR_ARRAY, 0x8898, "color"},
-      {0x8077, 0x8899, "index"},
-      {0x8079, 0x889B, "edge flag"},
-      {kSECONDARY_COLOR_ARRAY, 0x889C, "secondary color"},
-      {kFOG_COORD_ARRAY, 0x889D, "fog coordinate"},
+      {kVERTEX_ARRAY, 0x8896, "the vertex array"},
+      {kNORMAL_ARRAY, 0x8897, "the normal array"},
+      {kCOLOR_ARRAY, 0x8898, "the color array"},
+      {0x8077, 0x8899, "the index array"},
+      {0x8079, 0x889B, "the edge flag array"},
+      {kSECONDARY_COLOR_ARRAY, 0x889C, "the secondary color array"},
+      {kFOG_COORD_ARRAY, 0x889D, "the fog coordinate array"},
   };
   auto get = [&](GLenum pname) {
     GLint v[4] = {0, 0, 0, 0};
     t.glGetIntegerv(pname, v);
     return v[0];
   };
-  // Not a malformed stream: GL would draw from client memory, which is not here. The draw is
-  // skipped as GL's error, and the program goes on.
-  auto refuse = [&](const std::string& what) {
-    r.gl_error(kINVALID_OPERATION,
-               what + " is enabled but not in a buffer object on the server; the draw is skipped");
-    return false;
-  };
   for (const Cap& c : kCaps) {
-    if (t.glIsEnabled(c.cap) && get(c.binding) == 0)
-      return refuse(std::string("the ") + c.name + " array");
+    if (t.glIsEnabled(c.cap) && get(c.binding) == 0) return c.name;
   }
   GLint units = std::min<GLint>(get(0x8871 /* MAX_TEXTURE_COORDS */), 32);
   GLint active = get(0x84E1 /* CLIENT_ACTIVE_TEXTURE */);
-  bool ok = true;
-  for (GLint u = 0; u < units && ok; ++u) {
+  std::string outside;
+  for (GLint u = 0; u < units && outside.empty(); ++u) {
     t.glClientActiveTexture(0x84C0 + u);
     if (t.glIsEnabled(0x8078) && get(0x889A) == 0)
-      ok = refuse("texture coordinate array " + std::to_string(u));
+      outside = "texture coordinate array " + std::to_string(u);
   }
   if (units > 0) t.glClientActiveTexture(static_cast<GLenum>(active));
-  if (!ok) return false;
+  if (!outside.empty()) return outside;
   GLint attribs = std::min<GLint>(get(0x8869 /* MAX_VERTEX_ATTRIBS */), 64);
   for (GLint i = 0; i < attribs; ++i) {
     GLint enabled = 0, buffer = 0;
     t.glGetVertexAttribiv(static_cast<GLuint>(i), 0x8622, &enabled);
     if (!enabled) continue;
     t.glGetVertexAttribiv(static_cast<GLuint>(i), 0x889F, &buffer);
-    if (!buffer) return refuse("vertex attribute array " + std::to_string(i));
+    if (!buffer) return "vertex attribute array " + std::to_string(i);
   }
-  return true;
+  return "";
+}
+
+// Not a malformed stream: GL would draw from client memory, which is not here. The draw is
+// skipped as GL's error, and the program goes on.
+bool refuse_draw(Reader& r, const std::string& what) {
+  r.gl_error(kINVALID_OPERATION,
+             what + " is enabled but not in a buffer object on the server; the draw is skipped");
+  return false;
+}
+
+bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
+  std::string outside = array_outside_buffers(t);
+  return outside.empty() || refuse_draw(r, outside);
+}
+
+// Inside glBegin/glEnd only glArrayElement reads the arrays (GL refuses the other draws there
+// before reading any), and GL cannot be asked: the answer is the one found at the glBegin.
+bool arrays_safe_in_begin(Reader& r, std::string_view name) {
+  const StreamErrors* e = r.stream_errors();
+  if (name.find("ArrayElement") == std::string_view::npos || !e->arrays_enabled ||
+      e->begin_arrays_ok)
+    return true;
+  return refuse_draw(r, "an array");
 }
 
 // Draws that read vertex arrays: the generated decoder runs only when the arrays are safe.
@@ -106,7 +123,9 @@ bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
 bool d_guarded_draw(Reader& r, const DispatchTable& t, ReplySink& reply) {
   int slot = find_command(r.name());
   if (slot < 0 || !kGeneratedDecoders[slot]) return false;
-  if (arrays_from_buffers(r, t)) return kGeneratedDecoders[slot](r, t, reply);
+  const StreamErrors* e = r.stream_errors();
+  bool safe = e && e->in_begin ? arrays_safe_in_begin(r, r.name()) : arrays_from_buffers(r, t);
+  if (safe) return kGeneratedDecoders[slot](r, t, reply);
   // The draw is skipped: decode it into a table that does nothing.
   static const DispatchTable kNothing = [] {
     DispatchTable n{};
@@ -351,7 +370,31 @@ bool d_shader_source(Reader& r, const DispatchTable& t, ReplySink&) {
   return true;
 }
 
+// Commands that may enable a vertex array: from then on the stream's glBegin asks about the
+// arrays (StreamErrors::in_begin).
+template <std::size_t Slot>
+bool d_enabling_arrays(Reader& r, const DispatchTable& t, ReplySink& reply) {
+  if (StreamErrors* e = r.stream_errors()) e->arrays_enabled = true;
+  return kGeneratedDecoders[Slot](r, t, reply);
+}
+
+// glEnable takes the array caps too (Mesa's compatibility profile); it is too common to mark
+// the stream for every cap.
+bool d_enable(Reader& r, const DispatchTable& t, ReplySink&) {
+  GLenum cap;
+  if (!r.get(cap)) return false;
+  bool array = (cap >= kVERTEX_ARRAY && cap <= kEDGE_FLAG_ARRAY) || cap == kFOG_COORD_ARRAY ||
+               cap == kSECONDARY_COLOR_ARRAY;
+  if (StreamErrors* e = r.stream_errors(); e && array) e->arrays_enabled = true;
+  t.glEnable(cap);
+  return true;
+}
+
 }  // namespace
+
+bool arrays_in_buffers(const DispatchTable& t) {
+  return array_outside_buffers(t).empty();
+}
 
 void register_protocol_decoders(Unpacker& u) {
   for (std::size_t i = 0; i < kCommandCount; ++i) {
@@ -365,6 +408,22 @@ void register_protocol_decoders(Unpacker& u) {
   u.set_decoder(slot::crVertexAttribLPointerOffset,
                 &d_vertex_attrib_typed_offset<&DispatchTable::glVertexAttribLPointer>);
   u.set_decoder(slot::glGetError, &d_get_error);
+  u.set_decoder(slot::glEnable, &d_enable);
+  u.set_decoder(slot::glEnableClientState, &d_enabling_arrays<slot::glEnableClientState>);
+  u.set_decoder(slot::glEnableClientStateiEXT, &d_enabling_arrays<slot::glEnableClientStateiEXT>);
+  u.set_decoder(slot::glEnableClientStateIndexedEXT,
+                &d_enabling_arrays<slot::glEnableClientStateIndexedEXT>);
+  u.set_decoder(slot::glEnableVertexAttribArray,
+                &d_enabling_arrays<slot::glEnableVertexAttribArray>);
+  u.set_decoder(slot::glEnableVertexAttribArrayARB,
+                &d_enabling_arrays<slot::glEnableVertexAttribArrayARB>);
+  u.set_decoder(slot::glEnableVertexArrayAttrib,
+                &d_enabling_arrays<slot::glEnableVertexArrayAttrib>);
+  u.set_decoder(slot::glEnableVertexArrayAttribEXT,
+                &d_enabling_arrays<slot::glEnableVertexArrayAttribEXT>);
+  u.set_decoder(slot::glEnableVertexArrayEXT, &d_enabling_arrays<slot::glEnableVertexArrayEXT>);
+  u.set_decoder(slot::glBindVertexArray, &d_enabling_arrays<slot::glBindVertexArray>);
+  u.set_decoder(slot::glPopClientAttrib, &d_enabling_arrays<slot::glPopClientAttrib>);
   u.set_decoder(slot::crArrayPointerOffset, &d_array_offset);
   u.set_decoder(slot::crDrawElementsOffset, &d_draw_elements_offset);
   u.set_decoder(slot::crDrawElementsData, &d_draw_elements_data);

@@ -31,6 +31,13 @@ struct StreamErrors {
   std::uint32_t list_mode = 0;
   bool list_in_begin = false;
   bool reported_list_guard = false;
+  // Between an executed glBegin and its glEnd (a glBegin compiled with GL_COMPILE does not
+  // run): GL's queries are errors there, so the draw guard cannot ask GL about the arrays
+  // (protocol_decoders.cpp). It asks at the glBegin instead, once this stream has enabled
+  // an array at all.
+  bool in_begin = false;
+  bool arrays_enabled = false;
+  bool begin_arrays_ok = true;
 };
 
 // Reads the operands of one command: [begin, end) is the command after its 8-byte header.

@@ -28,6 +28,7 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
   names->sync_slots.install(t, names->syncs, &t, errors);
   install_client_queries(t, &t);
   install_mapped_buffers(t, names);
+  install_debug_strings(t, names);
   // The client owns object names (DESIGN decision 7): no round trip, and every server of a
   // wall will use the same names. The compatibility profile accepts names it did not hand
   // out itself.
@@ -95,13 +96,9 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
                         uniform_data(self(s)->out, program, location, 0x140A, params, 8);
                       },
                       names};
-  // A callback is a pointer into this process: it stays here. The server's debug messages
-  // do not come back over the stream yet, so it is never called; glGetError still reports
-  // the server's errors.
-  auto keep_callback = [](void*, GLDEBUGPROC, const void*) {};
-  t.glDebugMessageCallback = {keep_callback, names};
-  t.glDebugMessageCallbackARB = {keep_callback, names};
-  t.glDebugMessageCallbackKHR = {keep_callback, names};
+  // A callback is a pointer into this process: it stays here, and the server's messages
+  // come to it (debug_strings.cpp).
+  install_debug_callback(t, names);
 }
 
 }  // namespace tessera::pack

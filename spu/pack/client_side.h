@@ -55,6 +55,16 @@ struct ClientNames {
   bool core = false;
   decltype(DispatchTable::glGenTextures) server_gen_textures{};
   decltype(DispatchTable::glGenBuffers) server_gen_buffers{};
+  // KHR_debug's strings with a length (debug_strings.cpp): the encoders they go on to.
+  decltype(DispatchTable::glObjectLabel) pass_object_label{};
+  decltype(DispatchTable::glDebugMessageInsert) pass_debug_message_insert{};
+  decltype(DispatchTable::glPushDebugGroup) pass_push_debug_group{};
+  // The program's debug callback, called with the server's messages (debug_strings.cpp).
+  GLDEBUGPROC debug_callback = nullptr;
+  const void* debug_user = nullptr;
+  bool delivering = false;  // inside a callback: its own GL calls deliver nothing more
+  decltype(DispatchTable::glGetError) pass_get_error{};
+  decltype(DispatchTable::glGetDebugMessageLog) pass_get_debug_log{};
   SyncObjects own_syncs;
   SyncObjects* syncs = &own_syncs;  // or the program's, shared by its threads
   SyncSlots sync_slots;
@@ -77,5 +87,9 @@ GLboolean unmap_buffer(ClientNames* names, GLenum target);
 // _ACCESS, _ACCESS_FLAGS, _MAP_LENGTH, _MAP_OFFSET, _MAP_POINTER): false for other pnames.
 bool mapping_value(const ClientNames* names, GLenum target, GLenum pname, GLint64* out);
 void install_mapped_buffers(DispatchTable& t, ClientNames* names);
+void install_debug_strings(DispatchTable& t, ClientNames* names);
+// The debug callback is kept here; the messages the server logged go to it, on the
+// program's thread, at its next glGetError or glGetDebugMessageLog.
+void install_debug_callback(DispatchTable& t, ClientNames* names);
 
 }  // namespace tessera::pack

@@ -1,5 +1,8 @@
 #include "sync_objects.h"
 
+#include <algorithm>
+#include <cstring>
+
 namespace tessera::pack {
 namespace {
 
@@ -37,6 +40,19 @@ void SyncSlots::install(DispatchTable& t, SyncObjects* objects, const DispatchTa
                       k->objects_->remove(k->caller_, sync);
                     },
                     this};
+  t.glObjectPtrLabel = {[](void* s, const void* ptr, GLsizei length, const GLchar* label) {
+                          auto* k = static_cast<SyncSlots*>(s);
+                          k->objects_->set_label(k->caller_, ptr, length, label);
+                        },
+                        this};
+  t.glGetObjectPtrLabel = {
+      [](void* s, const void* ptr, GLsizei size, GLsizei* length, GLchar* label) {
+        auto* k = static_cast<SyncSlots*>(s);
+        k->objects_->get_label(k->caller_, ptr, size, length, label);
+      },
+      this};
+  t.glObjectPtrLabelKHR = t.glObjectPtrLabel;
+  t.glGetObjectPtrLabelKHR = t.glGetObjectPtrLabel;
   t.glIsSync = {[](void* s, GLsync sync) -> GLboolean {
                   return static_cast<SyncSlots*>(s)->objects_->is(sync);
                 },
@@ -83,6 +99,49 @@ void SyncObjects::remove(const Caller& c, GLsync s) {
   if (!s) return;  // GL ignores the null sync
   std::lock_guard lock(mutex_);
   if (!fences_.erase(key(s))) c.errors->raise(kINVALID_VALUE);
+  labels_.erase(key(s));
+}
+
+// Mesa's GL_MAX_LABEL_LENGTH: a label of this many characters or more is GL_INVALID_VALUE.
+constexpr GLsizei kMaxLabelLength = 256;
+
+void SyncObjects::set_label(const Caller& c, const void* ptr, GLsizei length, const GLchar* label) {
+  GLsync s = static_cast<GLsync>(const_cast<void*>(ptr));
+  std::lock_guard lock(mutex_);
+  if (!live_locked(s)) return c.errors->raise(kINVALID_VALUE);
+  if (!label) {
+    labels_.erase(key(s));
+    return;
+  }
+  std::size_t n = length < 0 ? std::strlen(label) : std::size_t(length);
+  if (n >= std::size_t(kMaxLabelLength)) return c.errors->raise(kINVALID_VALUE);
+  if (n == 0)
+    labels_.erase(key(s));
+  else
+    labels_[key(s)].assign(label, n);
+}
+
+void SyncObjects::get_label(const Caller& c, const void* ptr, GLsizei size, GLsizei* length,
+                            GLchar* label) {
+  GLsync s = static_cast<GLsync>(const_cast<void*>(ptr));
+  std::lock_guard lock(mutex_);
+  if (!live_locked(s) || size < 0) return c.errors->raise(kINVALID_VALUE);
+  auto it = labels_.find(key(s));
+  const std::string none;
+  const std::string& text = it == labels_.end() ? none : it->second;
+  // Without a buffer the length of the whole label; with one, what fits and its NUL.
+  if (!label) {
+    if (length) *length = GLsizei(text.size());
+    return;
+  }
+  if (size == 0) {
+    if (length) *length = 0;
+    return;
+  }
+  std::size_t n = std::min(text.size(), std::size_t(size) - 1);
+  std::memcpy(label, text.data(), n);
+  label[n] = '\0';
+  if (length) *length = GLsizei(n);
 }
 
 GLboolean SyncObjects::is(GLsync s) {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <string>
 
 #include "tessera/dispatch/command_info.h"
 #include "tessera/dispatch/tables.h"
@@ -29,6 +30,10 @@ class SyncObjects {
   void remove(const Caller& c, GLsync s);
   GLboolean is(GLsync s);
   void get(const Caller& c, GLsync s, GLenum pname, GLsizei count, GLsizei* length, GLint* values);
+  // KHR_debug's labels of sync objects (glObjectPtrLabel, glGetObjectPtrLabel), kept here
+  // with the handles they name.
+  void set_label(const Caller& c, const void* ptr, GLsizei length, const GLchar* label);
+  void get_label(const Caller& c, const void* ptr, GLsizei size, GLsizei* length, GLchar* label);
 
  private:
   // Makes every fence made so far signalled: the server has done everything before them.
@@ -39,6 +44,7 @@ class SyncObjects {
   std::mutex mutex_;
   std::uintptr_t next_ = 1;
   std::map<std::uintptr_t, bool> fences_;  // handle -> signalled
+  std::map<std::uintptr_t, std::string> labels_;
 };
 
 // The sync-object slots of one dispatch table.

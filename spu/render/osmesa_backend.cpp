@@ -91,6 +91,7 @@ class OsmesaContext : public BackendContext {
   bool warned_read = false;
   std::uint64_t serial = 0;      // tells contexts apart for OsmesaWindow::bound_by
   bool double_buffered = false;  // the window bound for drawing is
+  bool debug = false;            // the program asked for a debug context
   std::unique_ptr<Front> front;  // made when the program first names GL_FRONT
   // Only the thread that has the context current touches what follows.
   GLuint read_fbo() const {
@@ -213,6 +214,7 @@ class OsmesaBackend : public Backend {
     }
     auto ctx = std::make_unique<OsmesaContext>(*this, c);
     ctx->serial = ++contexts_made_;
+    ctx->debug = req.flags() & 0x1;  // GLX_CONTEXT_DEBUG_BIT_ARB
     std::lock_guard lock(map_mu_);
     by_osmesa_[c] = ctx.get();
     return ctx;
@@ -267,6 +269,9 @@ class OsmesaBackend : public Backend {
     OSMesaPixelStore(OSMESA_Y_UP, 1);
     c.bound = w.pixels;
     c.double_buffered = w.visual & kVisualDouble;
+    // OSMesa makes no debug contexts; what a debug context adds is debug output enabled
+    // from the start (KHR_debug, 6.9), which GL lets any context enable.
+    if (first && c.debug) gl_.Enable(0x92E0 /* GL_DEBUG_OUTPUT */);
     if (first && c.double_buffered) {
       // A double-buffered GLX drawable starts with GL_BACK selected; Mesa maps it onto the
       // single OSMesa buffer, and programs that ask see what they expect.

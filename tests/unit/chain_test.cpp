@@ -126,10 +126,11 @@ TEST(Chain, RefusedCommandsAreTheProgramsGlError) {
   auto chain = load("pack", "pack.server=null:", &error);
   ASSERT_TRUE(chain) << error;
   const tessera::DispatchTable& t = chain->head_for_thread();
-  ASSERT_TRUE(chain->spu(0).refuses(tessera::slot::glDebugMessageInsert));
+  ASSERT_TRUE(chain->spu(0).refuses(tessera::slot::glDrawArraysIndirect));
   EXPECT_FALSE(chain->spu(0).refuses(tessera::slot::glDrawArrays));
+  EXPECT_FALSE(chain->spu(0).refuses(tessera::slot::glDebugMessageInsert));
   EXPECT_EQ(t.glGetError(), 0u);
-  t.glDebugMessageInsert(0x8249, 0x824C, 1, 0x9146, -1, "x");
+  t.glDrawArraysIndirect(0x0004, nullptr);
   EXPECT_EQ(t.glGetError(), 0x0502u);
   EXPECT_EQ(t.glGetError(), 0u);
   chain->shutdown();

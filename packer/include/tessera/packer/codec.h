@@ -27,6 +27,14 @@ constexpr std::uint64_t elems(T n) {
   }
 }
 
+// A string given with its length (KHR_debug's labels and messages): the client sends the
+// length it counted for a negative one (NUL-terminated), so a negative length on the wire
+// is malformed, never a string for GL to measure in the server's buffer.
+template <class T>
+constexpr std::uint64_t counted_chars(T n) {
+  return n < 0 ? kTooBig : static_cast<std::uint64_t>(n);
+}
+
 constexpr std::uint64_t byte_count(std::uint64_t count, std::uint64_t elem) {
   if (elem != 0 && count > kMaxArrayBytes / elem) return kTooBig;
   return count * elem;

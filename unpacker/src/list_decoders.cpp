@@ -77,9 +77,17 @@ bool d_end(Reader& r, const DispatchTable& t, ReplySink&) {
   return true;
 }
 
+// A list may hold glEnd (or glBegin): after it runs, whether a primitive goes on is not
+// known, and the draw guard asks GL again (an error inside a primitive, but never a draw
+// from arrays it did not check).
+void forget_primitive(Reader& r) {
+  if (StreamErrors* e = r.stream_errors(); e && e->list_mode != kCOMPILE) e->in_begin = false;
+}
+
 bool d_call_list(Reader& r, const DispatchTable& t, ReplySink&) {
   GLuint list;
   if (!r.get(list)) return false;
+  forget_primitive(r);
   if (guarded(r) && !t.glIsList(list)) {
     note(r, list);
     return true;
@@ -94,6 +102,7 @@ bool d_call_lists(Reader& r, const DispatchTable& t, ReplySink&) {
   if (!r.get(n) || !r.get(type)) return false;
   const void* lists = nullptr;
   if (!r.array(lists, codec::call_lists_bytes(n, type), "lists")) return false;
+  forget_primitive(r);
   if (!guarded(r) || n <= 0 || !lists) {
     t.glCallLists(n, type, lists);
     return true;

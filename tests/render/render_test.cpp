@@ -769,6 +769,12 @@ TEST_P(Render, FrontAndBackAreTwoBuffers) {
   EXPECT_EQ(static_cast<GLenum>(v), kGL_BACK);
   t.glGetIntegerv(kGL_READ_FRAMEBUFFER_BINDING, &v);
   EXPECT_EQ(v, 0);
+  // Framebuffer 0's attachments answer while the front is read (piglit asks before it reads).
+  v = 0;
+  t.glGetFramebufferAttachmentParameteriv(0x8CA8 /* GL_READ_FRAMEBUFFER */, 0x0400 /* FRONT_LEFT */,
+                                          0x8212 /* GL_FRAMEBUFFER_ATTACHMENT_RED_SIZE */, &v);
+  EXPECT_EQ(v, 8);
+  EXPECT_EQ(t.glGetError(), 0u);
   // Binding framebuffer 0 again still reads the front.
   t.glBindFramebuffer(kGL_FRAMEBUFFER, 0);
   EXPECT_TRUE(near(pixel(t, 5, 5), {0, 255, 0, 255}));

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <new>
 #include <optional>
 #include <set>
 #include <string>
@@ -45,6 +46,21 @@ using packer::ReplyReader;
 
 // GL tokens used here.
 constexpr GLenum kGL_COMPILE_AND_EXECUTE = 0x1301, kGL_COMPILE = 0x1300;
+
+// The copy of a buffer object kept here is what a mapping of it points into: aligned as
+// GL_MIN_MAP_BUFFER_ALIGNMENT (64 on Mesa) says a mapping's pointer minus its offset is.
+template <class T>
+struct MapAligned {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  MapAligned() = default;
+  template <class U>
+  MapAligned(const MapAligned<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  bool operator==(const MapAligned&) const { return true; }
+};
+using BufferCopy = std::vector<std::byte, MapAligned<std::byte>>;
 constexpr GLenum kGL_VIEWPORT = 0x0BA2, kGL_SCISSOR_BOX = 0x0C10;
 constexpr GLenum kGL_TEXTURE0 = 0x84C0;
 constexpr GLenum kGL_ARRAY_BUFFER = 0x8892, kGL_ELEMENT_ARRAY_BUFFER = 0x8893;
@@ -1549,7 +1565,7 @@ class TilesortSpu : public Spu,
     ContextState& c = cs();
     auto it = buffer_data_.find(c.vertex.buffer);
     if (it == buffer_data_.end() || count <= 0) return false;
-    const std::vector<std::byte>& data = it->second;
+    const BufferCopy& data = it->second;
     int comp = c.vertex.type == kGL_FLOAT ? 4 : c.vertex.type == 0x140A ? 8 : 0;  // GL_DOUBLE
     if (!comp || c.vertex.size < 2) return false;
     std::size_t stride =
@@ -2196,7 +2212,7 @@ class TilesortSpu : public Spu,
                   : target == kGL_ELEMENT_ARRAY_BUFFER ? cur_->element_buffer
                                                        : 0;
     if (name && size >= 0) {
-      std::vector<std::byte>& copy = buffer_data_[name];
+      BufferCopy& copy = buffer_data_[name];
       if (full) copy.assign(std::size_t(size), std::byte{0});
       if (data && std::size_t(off) + std::size_t(size) <= copy.size())
         std::memcpy(copy.data() + off, data, std::size_t(size));
@@ -3193,7 +3209,7 @@ class TilesortSpu : public Spu,
   // Retained objects and what each server has of them.
   std::uint64_t seq_ = 0;
   std::map<GLuint, Retained> textures_, buffers_;
-  std::map<GLuint, std::vector<std::byte>> buffer_data_;
+  std::map<GLuint, BufferCopy> buffer_data_;
   struct Mapping {
     GLuint name;
     GLintptr offset;

@@ -17,6 +17,19 @@ constexpr GLenum kUNIFORM_BLOCK_ACTIVE_UNIFORMS = 0x8A42,
                  kUNIFORM_BLOCK_ACTIVE_UNIFORM_INDICES = 0x8A43;
 constexpr GLsizei kMaxCount = 1 << 20;
 
+// The reply of a query: its values, or none when GL raised an error (GL then writes nothing,
+// and neither does the client).
+template <class T>
+bool reply_with(ReplySink& reply, std::uint64_t request_id, bool failed, Output<T>& out) {
+  ReplyWriter w(reply, request_id);
+  if (failed)
+    w.no_output();
+  else
+    w.output(out);
+  w.send();
+  return true;
+}
+
 bool d_get_active_uniform_blockiv(Reader& r, const DispatchTable& t, ReplySink& reply) {
   std::uint64_t request_id = 0;
   GLuint program, index;
@@ -38,13 +51,7 @@ bool d_get_active_uniform_blockiv(Reader& r, const DispatchTable& t, ReplySink& 
   t.glGetActiveUniformBlockiv(program, index, pname, values.data());
   bool failed = watch.failed();
   std::copy_n(values.begin(), std::min(values.size(), std::size_t(count)), out.data());
-  ReplyWriter w(reply, request_id);
-  if (failed)
-    w.no_output();
-  else
-    w.output(out);
-  w.send();
-  return true;
+  return reply_with(reply, request_id, failed, out);
 }
 
 bool d_get_uniform_indices(Reader& r, const DispatchTable& t, ReplySink& reply) {
@@ -61,13 +68,7 @@ bool d_get_uniform_indices(Reader& r, const DispatchTable& t, ReplySink& reply) 
   ErrorWatch watch(r, t);
   t.glGetUniformIndices(program, count, names.data(), out.data());
   bool failed = watch.failed();
-  ReplyWriter w(reply, request_id);
-  if (failed)
-    w.no_output();
-  else
-    w.output(out);
-  w.send();
-  return true;
+  return reply_with(reply, request_id, failed, out);
 }
 
 bool d_transform_feedback_varyings(Reader& r, const DispatchTable& t, ReplySink&) {
@@ -109,13 +110,7 @@ bool d_get_map_values(Reader& r, const DispatchTable& t, ReplySink& reply) {
   if (type == 0x1404) t.glGetMapiv(target, query, reinterpret_cast<GLint*>(values.data()));
   bool failed = watch.failed();
   std::memcpy(out.data(), values.data(), std::min(values.size() * 8, std::size_t(count) * elem));
-  ReplyWriter w(reply, request_id);
-  if (failed)
-    w.no_output();
-  else
-    w.output(out);
-  w.send();
-  return true;
+  return reply_with(reply, request_id, failed, out);
 }
 
 // Pixel maps: GL writes the map's whole size (GL_PIXEL_MAP_*_SIZE), whatever the peer asked.
@@ -156,13 +151,7 @@ bool d_get_pixel_map_values(Reader& r, const DispatchTable& t, ReplySink& reply)
   bool failed = watch.failed();
   std::size_t bytes = std::size_t(count) * (type == 0x1403 ? 2 : 4);
   std::memcpy(out.data(), values.data(), std::min(bytes, values.size() * 4));
-  ReplyWriter w(reply, request_id);
-  if (failed)
-    w.no_output();
-  else
-    w.output(out);
-  w.send();
-  return true;
+  return reply_with(reply, request_id, failed, out);
 }
 
 bool buffer_bound(const DispatchTable& t, GLenum binding) {

@@ -1467,15 +1467,16 @@ class TilesortSpu : public Spu,
   }
 
   // Sends what is in the packer (one draw) to `dest`, and its stripped form (the current
-  // values it leaves behind) to the rest.
-  void route_block(std::vector<bool> dest, bool strip_others) {
+  // values it leaves behind) to the rest. `check_refused`: the draw may hold commands GL
+  // refuses inside a primitive (see end()).
+  void route_block(std::vector<bool> dest, bool strip_others, bool check_refused = false) {
     block_.clear();
     router_.record_into(&block_);
     packer_.flush();
     router_.record_into(nullptr);
     // A primitive holding what GL refuses inside it is GL's error on every server, and its
     // refused commands change nothing anywhere.
-    if (strip_others && stripper_.refused_inside_begin(block_)) {
+    if (check_refused && stripper_.refused_inside_begin(block_)) {
       dest.assign(links_.size(), true);
       strip_others = false;
     }
@@ -1518,7 +1519,10 @@ class TilesortSpu : public Spu,
     WindowBox wb = cur_->bbox_set ? window_box(cur_->bbox)
                    : unknown      ? override_box()
                                   : window_box(prim_box_);
-    route_block(destinations(wb), true);
+    // What GL refuses inside a primitive the begin/end guard refused before it came here,
+    // unless a list called inside the primitive left the guard not knowing whether the
+    // primitive went on (call_inside_primitive): only then is the block read for it.
+    route_block(destinations(wb), true, prim_unknown_);
   }
 
   // A draw from arrays. Client arrays are expanded into Begin/End by ClientArrays, which

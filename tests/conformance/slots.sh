@@ -14,9 +14,13 @@ TESSERA_CRSERVER=${TESSERA_CRSERVER:-$TESSERA_BUILD_DIR/bin/crserver}
 SLOT_PIDS=()
 
 # slot_server NAME SLOTFILE: a crserver on a free loopback port, writing no frames, logging
-# to NAME.log, serving the slot described in SLOTFILE.
+# to NAME.log, serving the slot described in SLOTFILE. CONFORM_SERVER_OPTIONS, when set, is
+# the servers' --options (e.g. render.backend=egl).
 slot_server() {
-  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" >"$1.log" 2>&1 </dev/null &
+  local options=()
+  [ -z "${CONFORM_SERVER_OPTIONS:-}" ] || options=(--options "$CONFORM_SERVER_OPTIONS")
+  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" "${options[@]}" \
+    >"$1.log" 2>&1 </dev/null &
   it_pids+=("$!")
   SLOT_PIDS+=("$!|$1|$2")
 }

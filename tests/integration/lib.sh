@@ -221,12 +221,13 @@ same_image() {
   return 0
 }
 
-# start_server NAME: a crserver on a free loopback port (the system picks it) writing
-# frames to NAME/, stopped with the test; sets ADDR to its address.
+# start_server NAME [OPTIONS]: a crserver on a free loopback port (the system picks it)
+# writing frames to NAME/, with more SPU options if given (e.g. render.backend=egl), stopped
+# with the test; sets ADDR to its address.
 start_server() {
   mkdir -p "$1"
   "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
-    --options "render.frame_dir=$PWD/$1" >"$1.log" 2>&1 </dev/null &
+    --options "render.frame_dir=$PWD/$1${2:+;$2}" >"$1.log" 2>&1 </dev/null &
   it_pids+=("$!")
   for _ in $(seq 500); do
     [ -s "$1.port" ] && break
@@ -254,16 +255,16 @@ expect_frame() {
   fi
 }
 
-# start_wall NAME N: N crservers on free loopback ports, all writing their tiles' frames to
-# NAME/ (tile frames are named by tile: frame-tile<T>-NNNNNN.png); sets SERVERS to their
-# addresses, comma-separated, in order.
+# start_wall NAME N [OPTIONS]: N crservers on free loopback ports, all writing their tiles'
+# frames to NAME/ (tile frames are named by tile: frame-tile<T>-NNNNNN.png), with more SPU
+# options if given; sets SERVERS to their addresses, comma-separated, in order.
 start_wall() {
-  local name=$1 n=$2 i
+  local name=$1 n=$2 extra=${3:+;$3} i
   mkdir -p "$name"
   SERVERS=""
   for ((i = 0; i < n; i++)); do
     "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$name.s$i.port" \
-      --options "render.frame_dir=$PWD/$name" >"$name.s$i.log" 2>&1 </dev/null &
+      --options "render.frame_dir=$PWD/$name$extra" >"$name.s$i.log" 2>&1 </dev/null &
     it_pids+=("$!")
   done
   for ((i = 0; i < n; i++)); do

@@ -4,6 +4,7 @@
 // server's own memory at an address the peer chose.
 
 #include <algorithm>
+#include <cstdio>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -52,7 +53,7 @@ bool offset_ok(Reader& r, const DispatchTable& t, GLenum binding, GLintptr offse
 // no meaning on the server, and GL would read the server's memory at whatever address the
 // array holds (NULL, or a stale offset after its buffer was deleted). The first array that
 // does not, or "" when all do.
-std::string array_outside_buffers(const DispatchTable& t) {
+std::string array_outside_buffers(const DispatchTable& t, bool core) {
   struct Cap {
     GLenum cap, binding;
     const char* name;
@@ -71,11 +72,14 @@ std::string array_outside_buffers(const DispatchTable& t) {
     t.glGetIntegerv(pname, v);
     return v[0];
   };
-  for (const Cap& c : kCaps) {
-    if (t.glIsEnabled(c.cap) && get(c.binding) == 0) return c.name;
+  GLint units = 0;
+  if (!core) {
+    for (const Cap& c : kCaps) {
+      if (t.glIsEnabled(c.cap) && get(c.binding) == 0) return c.name;
+    }
+    units = std::min<GLint>(get(0x8871 /* MAX_TEXTURE_COORDS */), 32);
   }
-  GLint units = std::min<GLint>(get(0x8871 /* MAX_TEXTURE_COORDS */), 32);
-  GLint active = get(0x84E1 /* CLIENT_ACTIVE_TEXTURE */);
+  GLint active = units > 0 ? get(0x84E1 /* CLIENT_ACTIVE_TEXTURE */) : 0;
   std::string outside;
   for (GLint u = 0; u < units && outside.empty(); ++u) {
     t.glClientActiveTexture(0x84C0 + u);
@@ -95,6 +99,25 @@ std::string array_outside_buffers(const DispatchTable& t) {
   return "";
 }
 
+// A core profile context (GL 3.2 and later can say; Mesa's GL_VERSION names the profile
+// before that, and earlier contexts are all compatibility).
+bool is_core_profile(const DispatchTable& t) {
+  const auto* version = reinterpret_cast<const char*>(t.glGetString(0x1F02 /* VERSION */));
+  int major = 0, minor = 0;
+  if (!version || std::sscanf(version, "%d.%d", &major, &minor) != 2) return false;
+  if (major < 3 || (major == 3 && minor < 2)) return false;
+  GLint mask = 0;
+  t.glGetIntegerv(0x9126 /* CONTEXT_PROFILE_MASK */, &mask);
+  return mask & 0x1 /* CONTEXT_CORE_PROFILE_BIT */;
+}
+
+bool stream_is_core(Reader& r, const DispatchTable& t) {
+  StreamErrors* e = r.stream_errors();
+  if (!e) return is_core_profile(t);
+  if (e->core_profile < 0) e->core_profile = is_core_profile(t) ? 1 : 0;
+  return e->core_profile == 1;
+}
+
 // Not a malformed stream: GL would draw from client memory, which is not here. The draw is
 // skipped as GL's error, and the program goes on.
 bool refuse_draw(Reader& r, const std::string& what) {
@@ -104,7 +127,7 @@ bool refuse_draw(Reader& r, const std::string& what) {
 }
 
 bool arrays_from_buffers(Reader& r, const DispatchTable& t) {
-  std::string outside = array_outside_buffers(t);
+  std::string outside = array_outside_buffers(t, stream_is_core(r, t));
   return outside.empty() || refuse_draw(r, outside);
 }
 
@@ -393,7 +416,13 @@ bool d_enable(Reader& r, const DispatchTable& t, ReplySink&) {
 }  // namespace
 
 bool arrays_in_buffers(const DispatchTable& t) {
-  return array_outside_buffers(t).empty();
+  return array_outside_buffers(t, false).empty();
+}
+
+// The current context changes: whether it is a core profile is asked again at the next draw.
+bool d_make_current(Reader& r, const DispatchTable& t, ReplySink& reply) {
+  if (StreamErrors* e = r.stream_errors()) e->core_profile = -1;
+  return kGeneratedDecoders[slot::crMakeCurrent](r, t, reply);
 }
 
 void register_protocol_decoders(Unpacker& u) {
@@ -430,6 +459,7 @@ void register_protocol_decoders(Unpacker& u) {
   u.set_decoder(slot::crDrawElementsInstancedOffset, &d_draw_elements_instanced_offset);
   u.set_decoder(slot::crDrawElementsInstancedData, &d_draw_elements_instanced_data);
   u.set_decoder(slot::crShaderSource, &d_shader_source);
+  u.set_decoder(slot::crMakeCurrent, &d_make_current);
   register_program_decoders(u);
   register_list_decoders(u);
 }

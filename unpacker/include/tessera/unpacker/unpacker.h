@@ -38,6 +38,11 @@ struct StreamErrors {
   bool in_begin = false;
   bool arrays_enabled = false;
   bool begin_arrays_ok = true;
+  // Whether the stream's current context is a core profile, whose draws read generic
+  // attributes only (GL refuses the fixed-function array queries there with
+  // GL_INVALID_ENUM, which the program would then see): -1 until the first draw after
+  // crMakeCurrent asks GL.
+  int core_profile = -1;
 };
 
 // Reads the operands of one command: [begin, end) is the command after its 8-byte header.

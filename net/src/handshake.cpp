@@ -193,6 +193,11 @@ Buffer encode_welcome(const ServerInfo& info) {
   put_string(w, WelcomeKey::kVersion, info.version);
   put_string(w, WelcomeKey::kShadingLanguageVersion, info.shading_language_version);
   put_string(w, WelcomeKey::kExtensions, info.extensions);
+  if (!info.core_version.empty()) {
+    put_string(w, WelcomeKey::kCoreVersion, info.core_version);
+    put_string(w, WelcomeKey::kCoreShadingLanguageVersion, info.core_shading_language_version);
+    put_string(w, WelcomeKey::kCoreExtensions, info.core_extensions);
+  }
   w.u32(static_cast<std::uint32_t>(WelcomeKey::kLimits));
   w.u32(static_cast<std::uint32_t>(4 + 8 * info.limits.size()));
   w.u32(static_cast<std::uint32_t>(info.limits.size()));
@@ -234,6 +239,15 @@ Result<ServerInfo> decode_welcome(std::span<const std::byte> payload) {
         break;
       case WelcomeKey::kExtensions:
         info.extensions = as_string(value);
+        break;
+      case WelcomeKey::kCoreVersion:
+        info.core_version = as_string(value);
+        break;
+      case WelcomeKey::kCoreShadingLanguageVersion:
+        info.core_shading_language_version = as_string(value);
+        break;
+      case WelcomeKey::kCoreExtensions:
+        info.core_extensions = as_string(value);
         break;
       case WelcomeKey::kLimits: {
         Reader limits(value);

@@ -49,8 +49,28 @@ bool probe_server_info(const ChainConfig& config, net::ServerInfo* info, std::st
     t.glGetIntegerv(pname, v);
     info->limits.emplace_back(pname, v[0]);
   }
+  // A core profile's answers differ (no GL_ARB_compatibility, the version string says
+  // "Core Profile"), when the backend makes core contexts at all: a program that asked for
+  // one must see them, or it takes its context for a compatibility one.
+  constexpr GLuint kCoreCtx = kCtx - 1;
+  t.crCreateContext(kCoreCtx, 0, 1 | 2 | 4 | 8, 3, 2, 1 /* core */);
+  t.crMakeCurrent(kWin, kWin, kCoreCtx);
+  std::string core_version = str(0x1F02);
+  if (!core_version.empty() && core_version != info->version) {
+    info->core_version = core_version;
+    info->core_shading_language_version = str(0x8B8C);
+    GLint count = 0;
+    t.glGetIntegerv(0x821D /* NUM_EXTENSIONS */, &count);
+    for (GLint i = 0; i < count; ++i) {
+      const GLubyte* e = t.glGetStringi(0x1F03, static_cast<GLuint>(i));
+      if (!e) continue;
+      if (!info->core_extensions.empty()) info->core_extensions += ' ';
+      info->core_extensions += reinterpret_cast<const char*>(e);
+    }
+  }
   t.crMakeCurrent(0, 0, 0);
   t.crWindowDestroy(kWin);
+  t.crDestroyContext(kCoreCtx);
   t.crDestroyContext(kCtx);
   chain->shutdown();
   if (info->renderer.empty()) {

@@ -55,6 +55,7 @@ struct Shared {
   bool broken = false;
   net::ServerInfo info;
   std::vector<std::string> extensions;
+  std::vector<std::string> core_extensions;  // empty: a core context answers as the others
   bool swap_sync = true;
   const Worker* last_sender = nullptr;
   std::atomic<std::uint64_t> request_id{0};
@@ -145,7 +146,9 @@ class Worker : public PackTarget, public GlxFrontend {
     table.glGetString = {
         [](void* s, GLenum name) -> const GLubyte* { return self(s)->get_string(name); }, this};
     table.glGetStringi = {[](void* s, GLenum name, GLuint i) -> const GLubyte* {
-                            auto& ext = self(s)->sh_.extensions;
+                            const Shared& sh = self(s)->sh_;
+                            bool core = self(s)->names_.core && !sh.info.core_version.empty();
+                            auto& ext = core ? sh.core_extensions : sh.extensions;
                             if (name != 0x1F03 || i >= ext.size()) return nullptr;
                             return reinterpret_cast<const GLubyte*>(ext[i].c_str());
                           },
@@ -161,7 +164,7 @@ class Worker : public PackTarget, public GlxFrontend {
   }
 
   const GLubyte* get_string(GLenum name) {
-    const std::string* s = server_string(sh_.info, name);
+    const std::string* s = server_string(sh_.info, name, names_.core);
     return s ? reinterpret_cast<const GLubyte*>(s->c_str()) : nullptr;
   }
 
@@ -299,6 +302,7 @@ class PackSpu : public Spu {
     sh_.info = std::move(stream.info);
     sh_.swap_sync = swap_sync;
     sh_.extensions = split(sh_.info.extensions, ' ');
+    sh_.core_extensions = split(sh_.info.core_extensions, ' ');
     first_ = std::make_unique<Worker>(sh_);
     table = first_->table;
     route_glx_by_thread();

@@ -7,7 +7,17 @@
 
 namespace tessera::pack {
 
-const std::string* server_string(const net::ServerInfo& i, unsigned int name) {
+const std::string* server_string(const net::ServerInfo& i, unsigned int name, bool core) {
+  if (core && !i.core_version.empty()) {
+    switch (name) {
+      case 0x1F02:  // GL_VERSION
+        return &i.core_version;
+      case 0x1F03:  // GL_EXTENSIONS
+        return nullptr;
+      case 0x8B8C:  // GL_SHADING_LANGUAGE_VERSION
+        return &i.core_shading_language_version;
+    }
+  }
   switch (name) {
     case 0x1F00:  // GL_VENDOR
       return &i.vendor;

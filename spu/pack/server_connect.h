@@ -18,8 +18,9 @@ struct ServerStream {
 };
 
 // glGetString's answer from the server's handshake (vendor, renderer, version, extensions,
-// shading language version), or nullptr for another name.
-const std::string* server_string(const net::ServerInfo& info, unsigned int name);
+// shading language version), or nullptr for another name. `core`: for a core-profile
+// context, which has no GL_EXTENSIONS string (glGetStringi only).
+const std::string* server_string(const net::ServerInfo& info, unsigned int name, bool core = false);
 
 // `compress`: auto (only off this machine), on, off. On failure returns false and says why,
 // naming the address.

@@ -374,17 +374,36 @@ class TilesortSpu : public Spu,
     }
     extensions_ = common;
     info_.extensions = join(common, " ");
+    // A core context's list, when every server's core contexts answer otherwise.
+    core_extensions_.clear();
+    bool core = !info_.core_version.empty();
+    for (const net::ServerInfo& i : infos_) core = core && !i.core_version.empty();
+    if (!core) {
+      info_.core_version.clear();
+    } else {
+      core_extensions_ = split(info_.core_extensions, ' ');
+      for (std::size_t s = 1; s < infos_.size(); ++s) {
+        std::vector<std::string> theirs = split(infos_[s].core_extensions, ' ');
+        std::erase_if(core_extensions_, [&](const std::string& e) {
+          return std::find(theirs.begin(), theirs.end(), e) == theirs.end();
+        });
+      }
+      info_.core_extensions = join(core_extensions_, " ");
+    }
     program_uniform_ =
         std::find(common.begin(), common.end(), "GL_ARB_separate_shader_objects") != common.end();
   }
   void install_strings() {
     table.glGetString = {[](void* s, GLenum name) -> const GLubyte* {
-                           const std::string* v = pack::server_string(self(s)->info_, name);
+                           const std::string* v =
+                               pack::server_string(self(s)->info_, name, self(s)->names_.core);
                            return v ? reinterpret_cast<const GLubyte*>(v->c_str()) : nullptr;
                          },
                          this};
     table.glGetStringi = {[](void* s, GLenum name, GLuint i) -> const GLubyte* {
-                            auto& ext = self(s)->extensions_;
+                            bool core =
+                                self(s)->names_.core && !self(s)->info_.core_version.empty();
+                            auto& ext = core ? self(s)->core_extensions_ : self(s)->extensions_;
                             if (name != 0x1F03 || i >= ext.size()) return nullptr;
                             return reinterpret_cast<const GLubyte*>(ext[i].c_str());
                           },
@@ -3170,6 +3189,7 @@ class TilesortSpu : public Spu,
   std::vector<net::Message> replies_;
   net::ServerInfo info_;
   std::vector<std::string> extensions_;
+  std::vector<std::string> core_extensions_;
   std::size_t server_count_ = 0;
   bool grid_ = false, broadcast_ = false, pipelined_ = false;
   bool done_ = false;

@@ -20,7 +20,7 @@ piglit_like_direct one env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=pack \
   "CR_SPU_OPTIONS=pack.server=$ADDR"
 piglit_like_direct wall env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=tilesort \
   "CR_SPU_OPTIONS=tilesort.servers=$SERVERS;tilesort.tiles=grid:2x2"
-export PIGLIT_LIST=$it_src_dir/data/piglit-core.txt PIGLIT_MIN_PASS=15
+export PIGLIT_LIST=$it_src_dir/data/piglit-core.txt PIGLIT_MIN_PASS=22
 piglit_like_direct core-one env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=pack \
   "CR_SPU_OPTIONS=pack.server=$CORE_ADDR"
 piglit_like_direct core-wall env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=tilesort \

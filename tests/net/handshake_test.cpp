@@ -296,6 +296,16 @@ TEST(HandshakeCodec, WelcomeRoundTripAndErrors) {
   ASSERT_TRUE(back) << back.error();
   EXPECT_EQ(*back, info);
 
+  // A server whose core contexts answer otherwise says what they answer.
+  ServerInfo core = info;
+  core.core_version = "4.5 (Core Profile) Mesa 22.3.6";
+  core.core_shading_language_version = "4.50";
+  core.core_extensions = "GL_ARB_debug_output GL_ARB_shader_storage_buffer_object";
+  auto core_back = decode_welcome(encode_welcome(core).span());
+  ASSERT_TRUE(core_back) << core_back.error();
+  EXPECT_EQ(*core_back, core);
+  EXPECT_LT(b.size(), encode_welcome(core).size());
+
   // A key this client does not know is skipped.
   std::vector<std::byte> extra(b.span().begin(), b.span().end());
   for (std::uint32_t x : {99u, 3u}) {

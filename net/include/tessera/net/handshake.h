@@ -30,6 +30,11 @@ enum class WelcomeKey : std::uint32_t {
   kExtensions = 5,
   kLimits = 6,
   kCompression = 7,
+  // What a core-profile context of the server answers, when that differs from the
+  // compatibility context's entries above (a server whose backend makes core contexts).
+  kCoreVersion = 8,
+  kCoreShadingLanguageVersion = 9,
+  kCoreExtensions = 10,
 };
 
 struct ServerInfo {
@@ -37,7 +42,12 @@ struct ServerInfo {
   std::string renderer;
   std::string version;
   std::string shading_language_version;
-  std::string extensions;                                      // space-separated
+  std::string extensions;  // space-separated
+  // A core-profile context's version, GLSL version and extensions; empty when the server's
+  // core contexts answer as the entries above (its backend makes compatibility contexts).
+  std::string core_version;
+  std::string core_shading_language_version;
+  std::string core_extensions;                                 // space-separated
   std::vector<std::pair<std::uint32_t, std::int32_t>> limits;  // pname, value
   // Given to server_handshake: whether this server accepts compression when a client asks.
   // Returned by client_handshake: whether it was agreed.

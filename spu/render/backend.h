@@ -95,6 +95,8 @@ class MesaNames {
 
 std::unique_ptr<Backend> make_osmesa_backend(std::string* error);
 std::unique_ptr<Backend> make_egl_backend(std::string* error);
+// osmesa for compatibility contexts, egl for core-profile ones (auto_backend.cpp).
+std::unique_ptr<Backend> make_auto_backend(std::string* error);
 // `display`: an X display name; empty means $DISPLAY.
 std::unique_ptr<Backend> make_glx_backend(const std::string& display, std::string* error);
 

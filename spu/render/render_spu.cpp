@@ -156,12 +156,14 @@ class RenderSpuImpl final : public RenderSpu {
  private:
   struct Context {
     GLuint id = 0;
-    std::unique_ptr<BackendContext> impl;
     // What GL was given by glSelectBuffer and glFeedbackBuffer (or crSelectBuffer and
     // crFeedbackBuffer): it writes there at later calls (the name stack, glRenderMode), as
     // long as the context lives; the client reads it back with crGetRenderModeData.
     std::vector<GLuint> select;
     std::vector<GLfloat> feedback;
+    // After the buffers, so destroyed before them: destroying a context flushes what it
+    // still holds, which in feedback or selection mode writes into them.
+    std::unique_ptr<BackendContext> impl;
     bool ever_current = false;
     std::thread::id current_on{};  // the default id means "not current anywhere"
   };
@@ -524,9 +526,10 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
     log_warn("render: display '" + display + "' is only used by backend glx; backend " + backend +
              " draws without one");
   std::string why;
-  std::unique_ptr<Backend> b = backend == "egl"   ? make_egl_backend(&why)
-                               : backend == "glx" ? make_glx_backend(display, &why)
-                                                  : make_osmesa_backend(&why);
+  std::unique_ptr<Backend> b = backend == "egl"      ? make_egl_backend(&why)
+                               : backend == "glx"    ? make_glx_backend(display, &why)
+                               : backend == "osmesa" ? make_osmesa_backend(&why)
+                                                     : make_auto_backend(&why);
   if (!b) {
     *error = "render: backend " + backend + ": " + why;
     return nullptr;
@@ -535,10 +538,11 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
 }
 
 const OptionSpec kOptions[] = {
-    {"backend", OptionType::kEnum, "osmesa",
-     "GL implementation: osmesa (Mesa off-screen), egl (Mesa EGL, surfaceless) or glx (an X "
-     "window per window, drawn by the system libGL)",
-     "osmesa|egl|glx"},
+    {"backend", OptionType::kEnum, "auto",
+     "GL implementation: auto (osmesa for compatibility contexts, egl for core-profile ones), "
+     "osmesa (Mesa off-screen), egl (Mesa EGL, surfaceless) or glx (an X window per window, "
+     "drawn by the system libGL)",
+     "auto|osmesa|egl|glx"},
     {"display", OptionType::kString, "", "backend glx: the X display; empty: $DISPLAY"},
     {"frame_dir", OptionType::kString, "",
      "folder for one PNG per shown frame, <prefix>-w<window>-<swap>.png, or "

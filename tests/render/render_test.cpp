@@ -672,8 +672,8 @@ TEST(RenderGlx, ABadDisplayIsNamed) {
 }
 
 TEST_P(Render, ContextsShareTheWindowTheyDrawTo) {
-  if (GetParam() == "osmesa")
-    GTEST_SKIP() << "OSMesa keeps the pixels with the context, not the window";
+  if (GetParam() == "osmesa" || GetParam() == "auto")
+    GTEST_SKIP() << "OSMesa (auto's compatibility contexts) keeps the pixels with the context";
   auto chain = load();
   ASSERT_TRUE(chain);
   const tessera::DispatchTable& t = chain->head();
@@ -858,7 +858,63 @@ TEST_P(Render, SwapCopiesBackToFront) {
   EXPECT_EQ(t.glGetError(), 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Render, ::testing::Values("osmesa", "egl", "glx"),
+// The auto backend: a core-profile and a compatibility context, each made by its own
+// implementation, take turns on one thread, drawing into windows of their own; each one's
+// GL is its own, and one is destroyed while the other is current.
+TEST(RenderAuto, CoreAndCompatibilityContextsTakeTurns) {
+  TestHost host;
+  std::string error;
+  auto chain =
+      tessera::Chain::load({{"render", {{"backend", "auto"}}}}, TESSERA_SPU_DIR, host, &error);
+  ASSERT_TRUE(chain) << error;
+  const tessera::DispatchTable& t = chain->head();
+  auto version = [&] {
+    const auto* v = reinterpret_cast<const char*>(t.glGetString(kGL_VERSION));
+    return std::string(v ? v : "");
+  };
+  auto read = [&](int x, int y) {
+    unsigned char p[4] = {1, 2, 3, 4};
+    t.glReadPixels(x, y, 1, 1, kGL_RGBA, kGL_UNSIGNED_BYTE, p);
+    return Rgba{p[0], p[1], p[2], p[3]};
+  };
+  const GLuint visual = kVisualDouble | kVisualDepth;
+  for (int round = 0; round < 2; ++round) {
+    const GLuint compat = 1 + 10 * round, core = 2 + 10 * round;
+    t.crCreateContext(compat, 0, visual, 2, 1, 0);
+    t.crCreateContext(core, 0, visual, 3, 2, 1);
+    t.crWindowCreate(compat, visual, 32, 32);
+    t.crWindowCreate(core, visual, 32, 32);
+    t.crMakeCurrent(compat, compat, compat);
+    EXPECT_NE(version().find("Compatibility"), std::string::npos) << version();
+    t.glClearColor(1, 0, 0, 1);
+    t.glClear(kGL_COLOR_BUFFER_BIT);
+    t.crMakeCurrent(core, core, core);
+    EXPECT_NE(version().find("Core"), std::string::npos) << version();
+    t.glClearColor(0, 0, 1, 1);
+    t.glClear(kGL_COLOR_BUFFER_BIT);
+    EXPECT_TRUE(near(read(5, 5), {0, 0, 255, 255}));
+    t.crMakeCurrent(compat, compat, compat);
+    EXPECT_TRUE(near(read(5, 5), {255, 0, 0, 255}));
+    // glBegin exists in the compatibility context only.
+    t.glBegin(kGL_TRIANGLES);
+    t.glEnd();
+    EXPECT_EQ(t.glGetError(), 0u);
+    t.crSwapBuffers(compat, 0);
+    t.crMakeCurrent(core, core, core);
+    t.crSwapBuffers(core, 0);
+    t.crDestroyContext(compat);  // while the core context is current here
+    t.crWindowDestroy(compat);
+    EXPECT_TRUE(near(read(5, 5), {0, 0, 255, 255}));
+    EXPECT_EQ(t.glGetError(), 0u);
+    t.crMakeCurrent(0, 0, 0);
+    t.crDestroyContext(core);
+    t.crWindowDestroy(core);
+  }
+  auto& render = static_cast<RenderSpu&>(chain->spu(0));
+  EXPECT_STREQ(render.backend_name(), "auto");
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, Render, ::testing::Values("auto", "osmesa", "egl", "glx"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

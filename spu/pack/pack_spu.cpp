@@ -170,6 +170,7 @@ class Worker : public PackTarget, public GlxFrontend {
 
   GLXContext create_context(const FbConfig& config, GLXContext share, int major, int minor,
                             int profile) override {
+    if (!server_makes(sh_.info, major, minor, core_profile(major, minor, profile))) return nullptr;
     GLuint id;
     {
       std::lock_guard lock(sh_.mu);

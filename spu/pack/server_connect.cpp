@@ -1,6 +1,7 @@
 #include "server_connect.h"
 
 #include <chrono>
+#include <cstdio>
 
 #include "tessera/net/address.h"
 #include "tessera/net/transport.h"
@@ -31,6 +32,13 @@ const std::string* server_string(const net::ServerInfo& i, unsigned int name, bo
       return &i.shading_language_version;
   }
   return nullptr;
+}
+
+bool server_makes(const net::ServerInfo& info, int major, int minor, bool core) {
+  const std::string& v = core && !info.core_version.empty() ? info.core_version : info.version;
+  int has_major = 0, has_minor = 0;
+  if (std::sscanf(v.c_str(), "%d.%d", &has_major, &has_minor) != 2) return true;
+  return major < has_major || (major == has_major && minor <= has_minor);
 }
 
 bool open_server_stream(const std::string& where, const std::string& secret_file,

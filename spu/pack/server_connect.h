@@ -22,6 +22,12 @@ struct ServerStream {
 // context, which has no GL_EXTENSIONS string (glGetStringi only).
 const std::string* server_string(const net::ServerInfo& info, unsigned int name, bool core = false);
 
+// Whether the server makes a context of GL major.minor (`core`: a core profile), as its
+// handshake's version strings say: none above the highest it has (GLX_ARB_create_context:
+// glXCreateContextAttribsARB then fails, and programs such as glxinfo try a lower one).
+// A version string that does not parse allows any.
+bool server_makes(const net::ServerInfo& info, int major, int minor, bool core);
+
 // `compress`: auto (only off this machine), on, off. On failure returns false and says why,
 // naming the address.
 bool open_server_stream(const std::string& where, const std::string& secret_file,

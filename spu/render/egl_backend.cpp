@@ -239,7 +239,11 @@ class EglBackend : public Backend {
     int minor = req.major >= 1 && req.minor >= 0 ? req.minor : 0;
     if (req.core()) major = req.core_major(), minor = req.core_minor();
     EGLContext c = new_context(shared, major, minor, req.core(), req.flags(), error);
-    if (c == EGL_NO_CONTEXT && (major != 1 || minor != 0)) {
+    if (c == EGL_NO_CONTEXT && req.core() && (major != 3 || minor != 2)) {
+      log_warn("render: EGL has no GL " + std::to_string(major) + "." + std::to_string(minor) +
+               " core profile context; using the highest version it has");
+      c = new_context(shared, 3, 2, true, req.flags(), error);
+    } else if (c == EGL_NO_CONTEXT && !req.core() && (major != 1 || minor != 0)) {
       log_warn("render: EGL has no GL " + std::to_string(major) + "." + std::to_string(minor) +
                " compatibility context; using the highest version it has");
       c = new_context(shared, 1, 0, false, 0, error);

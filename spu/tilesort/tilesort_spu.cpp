@@ -2961,6 +2961,8 @@ class TilesortSpu : public Spu,
 
   GLXContext create_context(const pack::FbConfig& config, GLXContext share, int major, int minor,
                             int profile) override {
+    if (!pack::server_makes(info_, major, minor, core_profile(major, minor, profile)))
+      return nullptr;
     GLuint id = ++next_ctx_;
     contexts_[id].visual = config.visual_bits();
     // A core profile has no fixed-function caps: those queries are the server's to refuse.

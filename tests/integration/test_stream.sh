@@ -30,6 +30,11 @@ check_exit $? ok "glxinfo through the stream" || show_tail glxinfo.err
 check_faker_stderr glxinfo.err
 grep -qF "$direct_renderer" glxinfo.out ||
   soft_fail "glxinfo through the stream does not show the server's renderer ($direct_renderer)"
+# glxinfo asks for core profiles from GL 4.6 down: the versions the server lacks are refused,
+# and the one it makes is a core profile, as directly.
+direct_core=$(glxinfo -B | grep 'OpenGL core profile version string')
+grep -qF "$direct_core" glxinfo.out ||
+  soft_fail "glxinfo through the stream does not show the core profile ($direct_core)"
 
 start_server gears
 faked pack "pack.server=$ADDR"

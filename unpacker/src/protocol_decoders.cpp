@@ -99,8 +99,8 @@ std::string array_outside_buffers(const DispatchTable& t, bool core) {
   return "";
 }
 
-// A core profile context (GL 3.2 and later can say; Mesa's GL_VERSION names the profile
-// before that, and earlier contexts are all compatibility).
+// Whether the current context is a core profile: only GL 3.2 and later have profiles
+// (GL_CONTEXT_PROFILE_MASK, an error to ask before); earlier contexts are compatibility ones.
 bool is_core_profile(const DispatchTable& t) {
   const auto* version = reinterpret_cast<const char*>(t.glGetString(0x1F02 /* VERSION */));
   int major = 0, minor = 0;

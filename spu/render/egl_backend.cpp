@@ -239,14 +239,14 @@ class EglBackend : public Backend {
     int minor = req.major >= 1 && req.minor >= 0 ? req.minor : 0;
     if (req.core()) major = req.core_major(), minor = req.core_minor();
     EGLContext c = new_context(shared, major, minor, req.core(), req.flags(), error);
-    if (c == EGL_NO_CONTEXT && req.core() && (major != 3 || minor != 2)) {
+    // The lowest version of the profile asked for, which Mesa answers with its highest.
+    const int low_major = req.core() ? 3 : 1, low_minor = req.core() ? 2 : 0;
+    if (c == EGL_NO_CONTEXT && (major != low_major || minor != low_minor)) {
       log_warn("render: EGL has no GL " + std::to_string(major) + "." + std::to_string(minor) +
-               " core profile context; using the highest version it has");
-      c = new_context(shared, 3, 2, true, req.flags(), error);
-    } else if (c == EGL_NO_CONTEXT && !req.core() && (major != 1 || minor != 0)) {
-      log_warn("render: EGL has no GL " + std::to_string(major) + "." + std::to_string(minor) +
-               " compatibility context; using the highest version it has");
-      c = new_context(shared, 1, 0, false, 0, error);
+               (req.core() ? " core profile" : " compatibility") +
+               " context; using the highest version it has");
+      c = new_context(shared, low_major, low_minor, req.core(), req.core() ? req.flags() : 0,
+                      error);
     }
     if (c == EGL_NO_CONTEXT) return nullptr;
     auto ctx = std::make_unique<EglContext>(*this, c);

@@ -46,21 +46,6 @@ using packer::ReplyReader;
 
 // GL tokens used here.
 constexpr GLenum kGL_COMPILE_AND_EXECUTE = 0x1301, kGL_COMPILE = 0x1300;
-
-// The copy of a buffer object kept here is what a mapping of it points into: aligned as
-// GL_MIN_MAP_BUFFER_ALIGNMENT (64 on Mesa) says a mapping's pointer minus its offset is.
-template <class T>
-struct MapAligned {
-  using value_type = T;
-  static constexpr std::align_val_t kAlign{64};
-  MapAligned() = default;
-  template <class U>
-  MapAligned(const MapAligned<U>&) {}
-  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
-  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
-  bool operator==(const MapAligned&) const { return true; }
-};
-using BufferCopy = std::vector<std::byte, MapAligned<std::byte>>;
 constexpr GLenum kGL_VIEWPORT = 0x0BA2, kGL_SCISSOR_BOX = 0x0C10;
 constexpr GLenum kGL_TEXTURE0 = 0x84C0;
 constexpr GLenum kGL_ARRAY_BUFFER = 0x8892, kGL_ELEMENT_ARRAY_BUFFER = 0x8893;
@@ -77,6 +62,21 @@ constexpr GLenum kGL_MURAL_SIZE_CR = 0x8AF5, kGL_NUM_SERVERS_CR = 0x8AF6, kGL_NU
 constexpr GLenum kGL_FLOAT = 0x1406, kGL_RGBA = 0x1908, kGL_COLOR = 0x1800;
 // Lists' stripped forms live this far above the program's own names.
 constexpr GLuint kStrippedBase = 0x40000000u;
+
+// The copy of a buffer object kept here is what a mapping of it points into: aligned as
+// GL_MIN_MAP_BUFFER_ALIGNMENT (64 on Mesa) says a mapping's pointer minus its offset is.
+template <class T>
+struct MapAligned {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  MapAligned() = default;
+  template <class U>
+  MapAligned(const MapAligned<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  bool operator==(const MapAligned&) const { return true; }
+};
+using BufferCopy = std::vector<std::byte, MapAligned<std::byte>>;
 
 GLuint stripped_name(GLuint list) {
   return list + kStrippedBase;
@@ -364,34 +364,32 @@ class TilesortSpu : public Spu,
   // ---- strings and limits: the intersection over the servers ----
   void merge_info() {
     info_ = infos_.empty() ? net::ServerInfo{} : infos_[0];
-    std::vector<std::string> common = split(info_.extensions, ' ');
-    for (std::size_t s = 1; s < infos_.size(); ++s) {
-      std::vector<std::string> theirs = split(infos_[s].extensions, ' ');
-      std::vector<std::string> keep;
-      for (const std::string& e : common)
-        if (std::find(theirs.begin(), theirs.end(), e) != theirs.end()) keep.push_back(e);
-      common = std::move(keep);
-    }
-    extensions_ = common;
-    info_.extensions = join(common, " ");
+    extensions_ = common_extensions(&net::ServerInfo::extensions);
+    info_.extensions = join(extensions_, " ");
     // A core context's list, when every server's core contexts answer otherwise.
-    core_extensions_.clear();
-    bool core = !info_.core_version.empty();
+    bool core = !infos_.empty();
     for (const net::ServerInfo& i : infos_) core = core && !i.core_version.empty();
-    if (!core) {
-      info_.core_version.clear();
-    } else {
-      core_extensions_ = split(info_.core_extensions, ' ');
-      for (std::size_t s = 1; s < infos_.size(); ++s) {
-        std::vector<std::string> theirs = split(infos_[s].core_extensions, ' ');
-        std::erase_if(core_extensions_, [&](const std::string& e) {
-          return std::find(theirs.begin(), theirs.end(), e) == theirs.end();
-        });
-      }
+    core_extensions_.clear();
+    if (core) {
+      core_extensions_ = common_extensions(&net::ServerInfo::core_extensions);
       info_.core_extensions = join(core_extensions_, " ");
+    } else {
+      info_.core_version.clear();
     }
-    program_uniform_ =
-        std::find(common.begin(), common.end(), "GL_ARB_separate_shader_objects") != common.end();
+    program_uniform_ = std::find(extensions_.begin(), extensions_.end(),
+                                 "GL_ARB_separate_shader_objects") != extensions_.end();
+  }
+  // The extensions every server names in `list`, in the first server's order.
+  std::vector<std::string> common_extensions(std::string net::ServerInfo::*list) const {
+    if (infos_.empty()) return {};
+    std::vector<std::string> common = split(infos_[0].*list, ' ');
+    for (std::size_t s = 1; s < infos_.size(); ++s) {
+      std::vector<std::string> theirs = split(infos_[s].*list, ' ');
+      std::erase_if(common, [&](const std::string& e) {
+        return std::find(theirs.begin(), theirs.end(), e) == theirs.end();
+      });
+    }
+    return common;
   }
   void install_strings() {
     table.glGetString = {[](void* s, GLenum name) -> const GLubyte* {

@@ -22,23 +22,30 @@ constexpr int kWINDOW_BIT = 1, kPIXMAP_BIT = 2, kPBUFFER_BIT = 4, kRGBA_BIT = 1;
 FbConfigs::FbConfigs() {
   // Ordered from the smallest to the richest: what glXChooseFBConfig returns first is the
   // closest to a minimal request.
+  // GLX sorts fewer samples first, so the multisample configs come after all the others.
   int i = 0;
-  for (int dbl = 0; dbl < 2; ++dbl)
-    for (int stencil : {0, 8})
-      for (int depth : {0, 24})
-        for (int alpha : {0, 8}) {
-          FbConfig& c = configs_[i];
-          c.id = ++i;
-          c.double_buffer = dbl;
-          c.alpha = alpha;
-          c.depth = depth;
-          c.stencil = stencil;
-        }
+  for (int samples : {0, kMultisampleSamples})
+    for (int dbl = 0; dbl < 2; ++dbl)
+      for (int stencil : {0, 8})
+        for (int depth : {0, 24})
+          for (int alpha : {0, 8}) {
+            FbConfig& c = configs_[i];
+            c.id = ++i;
+            c.double_buffer = dbl;
+            c.alpha = alpha;
+            c.depth = depth;
+            c.stencil = stencil;
+            c.samples = samples;
+          }
 }
 
 GLuint FbConfig::visual_bits() const {
-  return (double_buffer ? 1u : 0u) | (depth ? 2u : 0u) | (stencil ? 4u : 0u) | (alpha ? 8u : 0u) |
-         16u /* accum: GL 1.x programs expect one */;
+  GLuint bits =
+      (double_buffer ? 1u : 0u) | (depth ? 2u : 0u) | (stencil ? 4u : 0u) | (alpha ? 8u : 0u);
+  // Accumulation buffers, which GL 1.x programs expect, exist only in single-sample windows
+  // (the server draws multisample windows with EGL, whose framebuffers have none).
+  if (!samples) return bits | 16u;
+  return bits | 32u | static_cast<GLuint>(samples) << 8;
 }
 
 int FbConfig::attrib(int name, int visual_id) const {
@@ -65,7 +72,11 @@ int FbConfig::attrib(int name, int visual_id) const {
     case kACCUM_RED + 1:
     case kACCUM_RED + 2:
     case kACCUM_ALPHA:
-      return 16;
+      return samples ? 0 : 16;
+    case kSAMPLE_BUFFERS:
+      return samples ? 1 : 0;
+    case kSAMPLES:
+      return samples;
     case kFBCONFIG_ID:
       return id;
     case kVISUAL_ID:
@@ -80,7 +91,7 @@ int FbConfig::attrib(int name, int visual_id) const {
     case kTRANSPARENT_TYPE:
       return kNONE;
   }
-  return 0;  // level, stereo, aux buffers, samples: none
+  return 0;  // level, stereo, aux buffers: none
 }
 
 GLXFBConfig* FbConfigs::choose(const int* attribs, int* n) const {

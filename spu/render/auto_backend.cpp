@@ -1,7 +1,8 @@
 // The auto backend: each context is made by the backend that can make what the program asked
 // for. A compatibility context (what GLX gives by default, and the only kind with
 // accumulation buffers here) is OSMesa's; a core-profile context is EGL's, since Mesa 22.3's
-// OSMesa cannot make working core contexts off the process's first thread.
+// OSMesa cannot make working core contexts off the process's first thread, and so is a
+// context of a multisample visual, since OSMesa has no multisample buffers.
 //
 // Both are Mesa and share one libglapi: every GL function of either is a glapi entry point
 // that dispatches to whichever Mesa context is current on the calling thread, so one table of
@@ -19,6 +20,7 @@
 #include <string>
 
 #include "backend.h"
+#include "render_spu.h"
 #include "tessera/command_list.h"
 #include "tessera/dispatch/command_info.h"
 
@@ -125,16 +127,17 @@ class AutoBackend : public Backend {
 
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
                                                  std::string* error) override {
-    Kind k = req.core() ? kEgl : kOsmesa;
+    Kind k = req.core() || (req.visual & kVisualMultisample) ? kEgl : kOsmesa;
     BackendContext* inner_share = nullptr;
     if (share) {
       auto* s = static_cast<AutoContext*>(share);
       if (s->kind != k) {
-        *error = std::string("a ") + (k == kEgl ? "core-profile" : "compatibility") +
+        const char* egl_kind = "core-profile or multisample";
+        *error = std::string("a ") + (k == kEgl ? egl_kind : "compatibility") +
                  " context cannot share objects with a " +
-                 (k == kEgl ? "compatibility" : "core-profile") +
+                 (k == kEgl ? "compatibility" : egl_kind) +
                  " one here: the auto backend makes them with different implementations "
-                 "(osmesa and egl); render.backend=egl makes both kinds with one";
+                 "(osmesa and egl); render.backend=egl makes every kind with one";
         return nullptr;
       }
       inner_share = s->inner.get();
@@ -242,7 +245,8 @@ class AutoBackend : public Backend {
   }
 
   std::unique_ptr<Backend> osmesa_, egl_;
-  std::string description_ = "the auto backend (osmesa, and egl for core profiles)";
+  std::string description_ =
+      "the auto backend (osmesa, and egl for core profiles and multisample visuals)";
   std::vector<std::shared_ptr<void>> entries_;
 };
 

@@ -24,11 +24,14 @@
 // selects.
 // Known gaps: EXT_direct_state_access commands and glGetFramebufferParameteriv are not
 // translated; a program that attaches images to framebuffer 0 (an error in GL) changes the
-// window's FBO; accumulation and multisample visuals are not offered.
+// window's FBO; accumulation visuals are not offered.
+// A multisample window's FBO has multisample renderbuffers of the context's own in place of
+// the images, which hold the resolved picture (egl_multisample.h).
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 
+#include <algorithm>
 #include <cstring>
 #include <mutex>
 #include <unordered_map>
@@ -36,32 +39,15 @@
 #include <vector>
 
 #include "backend.h"
+#include "egl_gl.h"
+#include "egl_multisample.h"
 #include "render_spu.h"
 #include "tessera/log.h"
 
 namespace tessera::render {
 namespace {
 
-// GL enums used here (this file includes no GL header; the generated types are the ones).
-constexpr GLenum kFRAMEBUFFER = 0x8D40, kDRAW_FRAMEBUFFER = 0x8CA9, kREAD_FRAMEBUFFER = 0x8CA8;
-constexpr GLenum kDRAW_FRAMEBUFFER_BINDING = 0x8CA6, kREAD_FRAMEBUFFER_BINDING = 0x8CAA;
-constexpr GLenum kRENDERBUFFER = 0x8D41, kRENDERBUFFER_BINDING = 0x8CA7;
-constexpr GLenum kTEXTURE_2D = 0x0DE1, kTEXTURE_BINDING_2D = 0x8069;
-constexpr GLenum kCOLOR_ATTACHMENT0 = 0x8CE0, kCOLOR_ATTACHMENT1 = 0x8CE1,
-                 kDEPTH_ATTACHMENT = 0x8D00, kSTENCIL_ATTACHMENT = 0x8D20;
-constexpr GLenum kRGBA8 = 0x8058, kDEPTH24_STENCIL8 = 0x88F0, kDEPTH_STENCIL = 0x84F9,
-                 kUNSIGNED_INT_24_8 = 0x84FA, kRGBA = 0x1908, kUNSIGNED_BYTE = 0x1401;
-constexpr GLenum kNONE = 0, kFRONT_LEFT = 0x0400, kBACK_LEFT = 0x0402, kFRONT = 0x0404,
-                 kBACK = 0x0405, kLEFT = 0x0406, kFRONT_AND_BACK = 0x0408;
-constexpr GLenum kDRAW_BUFFER = 0x0C01, kREAD_BUFFER = 0x0C02, kDRAW_BUFFER0 = 0x8825;
-constexpr GLenum kCOLOR = 0x1800, kDEPTH = 0x1801, kSTENCIL = 0x1802;
-constexpr GLenum kFRAMEBUFFER_ATTACHMENT_OBJECT_TYPE = 0x8CD0,
-                 kFRAMEBUFFER_ATTACHMENT_OBJECT_NAME = 0x8CD1, kFRAMEBUFFER_DEFAULT = 0x8218;
-constexpr GLenum kTEXTURE_MIN_FILTER = 0x2801, kNEAREST = 0x2600;
-constexpr GLenum kFRAMEBUFFER_COMPLETE = 0x8CD5;
-constexpr GLenum kCOLOR_BUFFER_BIT = 0x4000, kDEPTH_BUFFER_BIT = 0x0100,
-                 kSTENCIL_BUFFER_BIT = 0x0400;
-constexpr int kMaxDrawBuffers = 16;
+using namespace egl;
 
 // Names of the backend's objects in client contexts count down from here.
 constexpr GLuint kPrivateTop = 0xFFFFFFF0u, kPrivateBottom = 0xC0000000u;
@@ -103,39 +89,6 @@ GLenum attachment(GLenum a, bool front) {
   return a;
 }
 
-// The GL functions the backend calls itself (in the root context or a client's).
-struct OwnGL {
-  void (*GetIntegerv)(GLenum, GLint*);
-  void (*BindFramebuffer)(GLenum, GLuint);
-  void (*GenFramebuffers)(GLsizei, GLuint*);
-  void (*DeleteFramebuffers)(GLsizei, const GLuint*);
-  void (*FramebufferRenderbuffer)(GLenum, GLenum, GLenum, GLuint);
-  void (*FramebufferTexture2D)(GLenum, GLenum, GLenum, GLuint, GLint);
-  GLenum (*CheckFramebufferStatus)(GLenum);
-  void (*BindRenderbuffer)(GLenum, GLuint);
-  void (*GenRenderbuffers)(GLsizei, GLuint*);
-  void (*DeleteRenderbuffers)(GLsizei, const GLuint*);
-  void (*RenderbufferStorage)(GLenum, GLenum, GLsizei, GLsizei);
-  void (*BindTexture)(GLenum, GLuint);
-  void (*GenTextures)(GLsizei, GLuint*);
-  void (*DeleteTextures)(GLsizei, const GLuint*);
-  void (*TexParameteri)(GLenum, GLenum, GLint);
-  void (*TexImage2D)(GLenum, GLint, GLint, GLsizei, GLsizei, GLint, GLenum, GLenum, const void*);
-  void (*EGLImageTargetRenderbufferStorageOES)(GLenum, GLeglImageOES);
-  void (*EGLImageTargetTexture2DOES)(GLenum, GLeglImageOES);
-  void (*ReadPixels)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void*);
-  void (*ReadBuffer)(GLenum);
-  void (*DrawBuffer)(GLenum);
-  void (*DrawBuffers)(GLsizei, const GLenum*);
-  void (*BlitFramebuffer)(GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLbitfield,
-                          GLenum);
-  void (*Viewport)(GLint, GLint, GLsizei, GLsizei);
-  void (*Scissor)(GLint, GLint, GLsizei, GLsizei);
-  void (*ClearColor)(GLfloat, GLfloat, GLfloat, GLfloat);
-  void (*Clear)(GLbitfield);
-  void (*Finish)();
-};
-
 class EglBackend;
 
 // One size of a window's storage, made in the root context.
@@ -153,6 +106,7 @@ class EglWindow : public BackendWindow {
   std::uint64_t serial = 0;
   std::uint64_t generation = 0;  // of `store`; clients import again when it changes
   Store store;
+  ContentVersion content = std::make_shared<std::atomic<std::uint64_t>>(0);
 };
 
 // A window as one client context sees it: its FBO and the imported images.
@@ -161,6 +115,8 @@ struct View {
   std::uint64_t generation = ~std::uint64_t{0};
   GLenum draw_buffer = kBACK, read_buffer = kBACK;  // what the program selected
   bool has_depth = false, has_stencil = false, has_front = false;
+  int samples = 0;  // a multisample window's: then `fbo` has ms's renderbuffers
+  MultisampleView ms;
 };
 
 class EglContext : public BackendContext {
@@ -218,6 +174,10 @@ class EglBackend : public Backend {
     std::string why;
     root_ = new_context(EGL_NO_CONTEXT, 1, 0, false, 0, &why);
     if (root_ == EGL_NO_CONTEXT) return fail(error, "no root context: " + why);
+    {
+      Root root(*this);
+      if (root.ok()) gl_.GetIntegerv(kMAX_SAMPLES, &max_samples_);
+    }
     description_ = "the egl backend (Mesa EGL " + std::to_string(major) + "." +
                    std::to_string(minor) + ", surfaceless)";
     return true;
@@ -258,10 +218,8 @@ class EglBackend : public Backend {
 
   std::unique_ptr<BackendWindow> create_window(unsigned visual, int width, int height,
                                                std::string* error) override {
-    if (visual & (kVisualAccum | kVisualMultisample))
-      log_warn(
-          "render: the egl backend has no accumulation or multisample buffers; the window "
-          "gets neither");
+    if (visual & kVisualAccum)
+      log_warn("render: the egl backend has no accumulation buffers; the window gets none");
     auto w = std::make_unique<EglWindow>(*this);
     w->visual = visual;
     if (!make_store(visual, width, height, &w->store, error)) return nullptr;
@@ -291,10 +249,13 @@ class EglBackend : public Backend {
     auto& draw = static_cast<EglWindow&>(draw_window);
     auto& read = static_cast<EglWindow&>(read_window);
     eglBindAPI(EGL_OPENGL_API);
-    // llvmpipe rasterizes each context on threads of its own: what the outgoing context drew
-    // into a window must be complete before another context draws into or reads it.
-    if (EglContext* prev = ours(eglGetCurrentContext()); prev && prev != &c)
-      if (prev->draw_serial == draw.serial || prev->draw_serial == read.serial) gl_.Finish();
+    if (EglContext* prev = ours(eglGetCurrentContext())) {
+      if (prev != &c || prev->draw_serial != draw.serial) resolve_drawn(*prev);
+      // llvmpipe rasterizes each context on threads of its own: what the outgoing context
+      // drew into a window must be complete before another context draws into or reads it.
+      if (prev != &c && (prev->draw_serial == draw.serial || prev->draw_serial == read.serial))
+        gl_.Finish();
+    }
     EGLContext before = eglGetCurrentContext();
     if (!eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, c.ctx))
       return fail(error, "eglMakeCurrent failed (0x" + hex(eglGetError()) + ")");
@@ -305,6 +266,8 @@ class EglBackend : public Backend {
       eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, before);  // the binding stays as it was
       return fail(error, "the window's FBO is not complete in this context");
     }
+    for (View* v : {dv, rv})
+      if (v->samples && v->ms.content != v->ms.window->load()) load_samples(gl_, v->ms);
     // Framebuffer 0 (or the FBO standing in for the previous window) moves to this window;
     // an FBO of the program's own stays bound.
     GLint bound = 0;
@@ -328,6 +291,7 @@ class EglBackend : public Backend {
     auto& c = static_cast<EglContext&>(current);
     eglBindAPI(EGL_OPENGL_API);
     if (eglGetCurrentContext() != c.ctx) return;
+    resolve_drawn(c);
     gl_.Finish();  // the window may be drawn next by a context on another thread
     eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   }
@@ -336,11 +300,17 @@ class EglBackend : public Backend {
             std::string* error) override {
     auto& w = static_cast<EglWindow&>(window);
     eglBindAPI(EGL_OPENGL_API);
+    View* samples = nullptr;  // the current context's view, when its window is multisample
     if (current) {
-      if (eglGetCurrentContext() != static_cast<EglContext*>(current)->ctx)
+      auto* c = static_cast<EglContext*>(current);
+      if (eglGetCurrentContext() != c->ctx)
         return fail(error,
                     "its context is no longer current on this thread (another render SPU bound "
                     "one)");
+      if (auto it = c->views.find(w.serial); it != c->views.end() && it->second.samples) {
+        samples = &it->second;
+        resolve_samples(gl_, samples->ms);
+      }
       gl_.Finish();
     }
     std::vector<unsigned char> rows;
@@ -367,6 +337,10 @@ class EglBackend : public Backend {
       gl_.ReadPixels(0, 0, w.width, w.height, kRGBA, kUNSIGNED_BYTE, rows.data());
       // Other contexts read the front through images of their own.
       if (w.store.front) gl_.Finish();
+    }
+    if (w.store.front) {
+      w.content->fetch_add(1);
+      if (samples) load_samples(gl_, samples->ms, true);
     }
     const std::size_t stride = std::size_t(w.width) * 4;
     for (int y = 0; y < w.height; ++y)
@@ -447,6 +421,7 @@ class EglBackend : public Backend {
            load(g.GenRenderbuffers, "glGenRenderbuffers") &
            load(g.DeleteRenderbuffers, "glDeleteRenderbuffers") &
            load(g.RenderbufferStorage, "glRenderbufferStorage") &
+           load(g.RenderbufferStorageMultisample, "glRenderbufferStorageMultisample") &
            load(g.BindTexture, "glBindTexture") & load(g.GenTextures, "glGenTextures") &
            load(g.DeleteTextures, "glDeleteTextures") & load(g.TexParameteri, "glTexParameteri") &
            load(g.TexImage2D, "glTexImage2D") &
@@ -456,7 +431,9 @@ class EglBackend : public Backend {
            load(g.DrawBuffer, "glDrawBuffer") & load(g.DrawBuffers, "glDrawBuffers") &
            load(g.BlitFramebuffer, "glBlitFramebuffer") & load(g.Viewport, "glViewport") &
            load(g.Scissor, "glScissor") & load(g.ClearColor, "glClearColor") &
-           load(g.Clear, "glClear") & load(g.Finish, "glFinish");
+           load(g.Clear, "glClear") & load(g.Finish, "glFinish") &
+           load(g.IsEnabled, "glIsEnabled") & load(g.Enablei, "glEnablei") &
+           load(g.Disablei, "glDisablei");
   }
 
   EGLContext new_context(EGLContext share, int major, int minor, bool core, int flags,
@@ -569,18 +546,32 @@ class EglBackend : public Backend {
   View* view(EglContext& c, EglWindow& w) {
     auto [it, fresh] = c.views.try_emplace(w.serial);
     View& v = it->second;
-    if (fresh && c.core) {
-      gl_.GenFramebuffers(1, &v.fbo);
-      gl_.GenRenderbuffers(1, &v.color);
-      gl_.GenTextures(1, &v.depth);
-      gl_.GenRenderbuffers(1, &v.front);
-    } else if (fresh) {
-      v.fbo = next_name();
-      v.color = next_name();
-      v.depth = next_name();
-      v.front = next_name();
-    }
     if (fresh) {
+      // The window's storage has a front and a depth/stencil buffer as make_store gives them.
+      const bool double_buffered = w.visual & kVisualDouble,
+                 ds = w.visual & (kVisualDepth | kVisualStencil);
+      v.samples = std::min(visual_samples(w.visual), static_cast<int>(max_samples_));
+      MultisampleView& ms = v.ms;
+      if (c.core) {
+        gl_.GenFramebuffers(1, &v.fbo);
+        gl_.GenRenderbuffers(1, &v.color);
+        gl_.GenTextures(1, &v.depth);
+        gl_.GenRenderbuffers(1, &v.front);
+        if (v.samples) {
+          gl_.GenRenderbuffers(1, &ms.color);
+          if (double_buffered) gl_.GenRenderbuffers(1, &ms.front);
+          if (ds) gl_.GenRenderbuffers(1, &ms.depth);
+          for (GLuint* fb : {&ms.samples_fbo, &ms.images_fbo}) gl_.GenFramebuffers(1, fb);
+        }
+      } else {
+        for (GLuint* n : {&v.fbo, &v.color, &v.depth, &v.front}) *n = next_name();
+        if (v.samples) {
+          for (GLuint* n : {&ms.color, &ms.samples_fbo, &ms.images_fbo}) *n = next_name();
+          if (double_buffered) ms.front = next_name();
+          if (ds) ms.depth = next_name();
+        }
+      }
+      ms.window = w.content;
       v.draw_buffer = v.read_buffer = w.visual & kVisualDouble ? kBACK : kFRONT;
       v.has_depth = w.visual & kVisualDepth;
       v.has_stencil = w.visual & kVisualStencil;
@@ -593,23 +584,32 @@ class EglBackend : public Backend {
     gl_.GetIntegerv(kDRAW_FRAMEBUFFER_BINDING, &draw);
     gl_.BindRenderbuffer(kRENDERBUFFER, v.color);
     gl_.EGLImageTargetRenderbufferStorageOES(kRENDERBUFFER, w.store.color_image);
-    gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, v.fbo);
-    gl_.FramebufferRenderbuffer(kDRAW_FRAMEBUFFER, kCOLOR_ATTACHMENT0, kRENDERBUFFER, v.color);
     v.has_front = w.store.front_image != EGL_NO_IMAGE_KHR;
     if (v.has_front) {
       gl_.BindRenderbuffer(kRENDERBUFFER, v.front);
       gl_.EGLImageTargetRenderbufferStorageOES(kRENDERBUFFER, w.store.front_image);
-      gl_.FramebufferRenderbuffer(kDRAW_FRAMEBUFFER, kCOLOR_ATTACHMENT1, kRENDERBUFFER, v.front);
     }
-    if (w.store.depth_image != EGL_NO_IMAGE_KHR) {
+    const bool has_ds = w.store.depth_image != EGL_NO_IMAGE_KHR;
+    if (has_ds) {
       gl_.BindTexture(kTEXTURE_2D, v.depth);
       gl_.EGLImageTargetTexture2DOES(kTEXTURE_2D, w.store.depth_image);
-      if (v.has_depth)
-        gl_.FramebufferTexture2D(kDRAW_FRAMEBUFFER, kDEPTH_ATTACHMENT, kTEXTURE_2D, v.depth, 0);
-      if (v.has_stencil)
-        gl_.FramebufferTexture2D(kDRAW_FRAMEBUFFER, kSTENCIL_ATTACHMENT, kTEXTURE_2D, v.depth, 0);
     }
-    bool complete = gl_.CheckFramebufferStatus(kDRAW_FRAMEBUFFER) == kFRAMEBUFFER_COMPLETE;
+    bool complete;
+    if (v.samples) {
+      const ViewImages images{v.color, v.has_front ? v.front : 0, has_ds ? v.depth : 0};
+      complete = attach(gl_, v.ms, images, v.fbo, v.samples, w.width, w.height, v.has_depth,
+                        v.has_stencil);
+    } else {
+      gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, v.fbo);
+      gl_.FramebufferRenderbuffer(kDRAW_FRAMEBUFFER, kCOLOR_ATTACHMENT0, kRENDERBUFFER, v.color);
+      if (v.has_front)
+        gl_.FramebufferRenderbuffer(kDRAW_FRAMEBUFFER, kCOLOR_ATTACHMENT1, kRENDERBUFFER, v.front);
+      if (has_ds && v.has_depth)
+        gl_.FramebufferTexture2D(kDRAW_FRAMEBUFFER, kDEPTH_ATTACHMENT, kTEXTURE_2D, v.depth, 0);
+      if (has_ds && v.has_stencil)
+        gl_.FramebufferTexture2D(kDRAW_FRAMEBUFFER, kSTENCIL_ATTACHMENT, kTEXTURE_2D, v.depth, 0);
+      complete = gl_.CheckFramebufferStatus(kDRAW_FRAMEBUFFER) == kFRAMEBUFFER_COMPLETE;
+    }
     gl_.BindRenderbuffer(kRENDERBUFFER, static_cast<GLuint>(rb));
     gl_.BindTexture(kTEXTURE_2D, static_cast<GLuint>(tex));
     gl_.BindFramebuffer(kDRAW_FRAMEBUFFER, static_cast<GLuint>(draw));
@@ -623,6 +623,17 @@ class EglBackend : public Backend {
     gl_.DeleteRenderbuffers(1, &v.color);
     gl_.DeleteRenderbuffers(1, &v.front);
     gl_.DeleteTextures(1, &v.depth);
+    if (!v.samples) return;
+    for (GLuint rb : {v.ms.color, v.ms.front, v.ms.depth})
+      if (rb) gl_.DeleteRenderbuffers(1, &rb);
+    gl_.DeleteFramebuffers(1, &v.ms.samples_fbo);
+    gl_.DeleteFramebuffers(1, &v.ms.images_fbo);
+  }
+  // What the current context `c` drew into its draw window goes to the window's images.
+  void resolve_drawn(EglContext& c) {
+    auto it = c.views.find(c.draw_serial);
+    if (it != c.views.end() && it->second.samples && live_.count(c.draw_serial))
+      resolve_samples(gl_, it->second.ms);
   }
   // Views of destroyed windows, deleted while their context is current.
   void forget_dead_views(EglContext& c) {
@@ -809,6 +820,29 @@ class EglBackend : public Backend {
         cur.named(fb), window ? attachment(a, v && v->has_front) : a, pname, params);
     if (window) fix_attachment_answer(pname, params);
   }
+  // Commands that read framebuffer 0 read a multisample window's images, resolved first: GL
+  // refuses to read a multisample FBO, where it resolves a multisample window.
+  template <auto Member, class S>
+  struct FromImages;
+  template <auto Member, class R, class... A>
+  struct FromImages<Member, Slot<R, A...>> {
+    static R call(void* self, A... a) {
+      Current cur(self);
+      View* v = cur.bound(kREAD_FRAMEBUFFER);
+      if (!v || !v->samples) return (cur.b->next_.*Member)(a...);
+      const OwnGL& gl = cur.b->gl_;
+      resolve_samples(gl, v->ms);
+      gl.BindFramebuffer(kREAD_FRAMEBUFFER, v->ms.images_fbo);
+      gl.ReadBuffer(read_color_buffer(v->read_buffer, v->has_front));
+      struct Rebind {
+        const OwnGL& gl;
+        GLuint fbo;
+        ~Rebind() { gl.BindFramebuffer(kREAD_FRAMEBUFFER, fbo); }
+      } rebind{gl, v->fbo};
+      return (cur.b->next_.*Member)(a...);
+    }
+  };
+
   // Attachment lists of glInvalidate*: GL_COLOR/GL_DEPTH/GL_STENCIL become the FBO's.
   static bool map_attachments(GLsizei n, const GLenum* in, std::vector<GLenum>* out,
                               bool front = false) {
@@ -862,7 +896,8 @@ class EglBackend : public Backend {
   std::uint64_t last_serial_ = 0;
   std::unordered_set<std::uint64_t> live_;  // serials of windows that exist
   GLuint next_private_ = kPrivateTop;
-  std::mutex map_mu_;  // by_egl_ is read by the translations, outside the SPU's lock
+  GLint max_samples_ = 0;  // GL_MAX_SAMPLES
+  std::mutex map_mu_;      // by_egl_ is read by the translations, outside the SPU's lock
   std::unordered_map<EGLContext, EglContext*> by_egl_;
 };
 
@@ -898,6 +933,38 @@ void EglBackend::install(DispatchTable& t) {
   t.glGetFramebufferAttachmentParameterivEXT = {
       &get_attachment<&DispatchTable::glGetFramebufferAttachmentParameterivEXT>, this};
   t.glGetNamedFramebufferAttachmentParameteriv = {&get_named_attachment, this};
+#define TESSERA_FROM_IMAGES(name) \
+  t.name = {&FromImages<&DispatchTable::name, decltype(t.name)>::call, this};
+  TESSERA_FROM_IMAGES(glReadPixels)
+  TESSERA_FROM_IMAGES(glReadnPixels)
+  TESSERA_FROM_IMAGES(glReadnPixelsARB)
+  TESSERA_FROM_IMAGES(glReadnPixelsEXT)
+  TESSERA_FROM_IMAGES(glReadnPixelsKHR)
+  TESSERA_FROM_IMAGES(glCopyPixels)
+  TESSERA_FROM_IMAGES(glCopyTexImage1D)
+  TESSERA_FROM_IMAGES(glCopyTexImage1DEXT)
+  TESSERA_FROM_IMAGES(glCopyTexImage2D)
+  TESSERA_FROM_IMAGES(glCopyTexImage2DEXT)
+  TESSERA_FROM_IMAGES(glCopyTexSubImage1D)
+  TESSERA_FROM_IMAGES(glCopyTexSubImage1DEXT)
+  TESSERA_FROM_IMAGES(glCopyTexSubImage2D)
+  TESSERA_FROM_IMAGES(glCopyTexSubImage2DEXT)
+  TESSERA_FROM_IMAGES(glCopyTexSubImage3D)
+  TESSERA_FROM_IMAGES(glCopyTexSubImage3DEXT)
+  TESSERA_FROM_IMAGES(glCopyTextureSubImage1D)
+  TESSERA_FROM_IMAGES(glCopyTextureSubImage2D)
+  TESSERA_FROM_IMAGES(glCopyTextureSubImage3D)
+  TESSERA_FROM_IMAGES(glCopyTextureImage1DEXT)
+  TESSERA_FROM_IMAGES(glCopyTextureImage2DEXT)
+  TESSERA_FROM_IMAGES(glCopyTextureSubImage1DEXT)
+  TESSERA_FROM_IMAGES(glCopyTextureSubImage2DEXT)
+  TESSERA_FROM_IMAGES(glCopyTextureSubImage3DEXT)
+  TESSERA_FROM_IMAGES(glCopyMultiTexImage1DEXT)
+  TESSERA_FROM_IMAGES(glCopyMultiTexImage2DEXT)
+  TESSERA_FROM_IMAGES(glCopyMultiTexSubImage1DEXT)
+  TESSERA_FROM_IMAGES(glCopyMultiTexSubImage2DEXT)
+  TESSERA_FROM_IMAGES(glCopyMultiTexSubImage3DEXT)
+#undef TESSERA_FROM_IMAGES
   t.glInvalidateFramebuffer = {&invalidate, this};
   t.glInvalidateSubFramebuffer = {&invalidate_sub, this};
   t.glInvalidateNamedFramebufferData = {&invalidate_named, this};

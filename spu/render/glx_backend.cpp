@@ -378,7 +378,7 @@ class GlxBackend : public Backend {
                            GLX_SAMPLE_BUFFERS,
                            visual & kVisualMultisample ? 1 : 0,
                            GLX_SAMPLES,
-                           visual & kVisualMultisample ? 4 : 0,
+                           visual_samples(visual),
                            None};
     int n = 0;
     GLXFBConfig* list = glx_.ChooseFBConfig(dpy_, DefaultScreen(dpy_), attribs, &n);
@@ -387,7 +387,7 @@ class GlxBackend : public Backend {
       char bits[16];
       std::snprintf(bits, sizeof bits, "0x%x", visual);
       *error = std::string("the X display has no FBConfig for visual bits ") + bits +
-               " (double 1, depth 2, stencil 4, alpha 8, accum 16, multisample 32)";
+               " (double 1, depth 2, stencil 4, alpha 8, accum 16, multisample 32, samples << 8)";
       return nullptr;
     }
     // GLX sorts the deepest buffers first; the same sizes as the other backends give are

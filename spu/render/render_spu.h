@@ -23,8 +23,13 @@ enum VisualBit : unsigned {
   kVisualStencil = 4,
   kVisualAlpha = 8,
   kVisualAccum = 16,
-  kVisualMultisample = 32,
+  kVisualMultisample = 32,  // with the sample count in bits 8-15 (0 there means 4)
 };
+inline int visual_samples(unsigned visual) {
+  if (!(visual & kVisualMultisample)) return 0;
+  int n = static_cast<int>((visual >> 8) & 0xFFu);
+  return n ? n : 4;
+}
 
 // Windows larger than this in either direction are refused (llvmpipe's limit too).
 inline constexpr int kMaxWindowSize = 16384;

@@ -8,7 +8,10 @@
 // list names), display lists calling other lists, texture upload, and state that changes
 // how later commands behave (blend, scissor, depth, shading).
 //
-//   tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] [--fbconfig]
+//   tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] [--fbconfig] [--samples N]
+//
+// --samples N asks glXChooseFBConfig for a multisample config of at least N samples (and
+// implies --fbconfig); the program fails unless GL_SAMPLES then says it has them.
 //
 // --scene perf draws instead a scene whose counts are known exactly (vertices per primitive
 // mode and kind of draw, texture and buffer bytes, display lists), for the perf SPU's test;
@@ -49,6 +52,7 @@ struct Options {
   int width = 256;
   int height = 256;
   bool fbconfig = false;
+  int samples = 0;
   // "basic" leaves out pixel transfer (textures, glDrawPixels, glBitmap), so the scene can be
   // drawn through a stream that does not carry images yet.
   bool basic = false;
@@ -66,7 +70,7 @@ struct Options {
   if (!message.empty()) std::fprintf(stderr, "tessera-testdraw: %s\n", message.c_str());
   std::fprintf(stderr,
                "usage: tessera-testdraw [--out FILE.png] [--frames N] [--size WxH] "
-               "[--fbconfig] [--scene full|basic|perf|queries] [--perf-dump]\n");
+               "[--fbconfig] [--samples N] [--scene full|basic|perf|queries] [--perf-dump]\n");
   std::exit(message.empty() ? 0 : 1);
 }
 
@@ -106,6 +110,13 @@ Options parse_options(int argc, char** argv) {
     } else if (arg == "--perf-dump") {
       o.perf_dump = true;
     } else if (arg == "--fbconfig") {
+      o.fbconfig = true;
+    } else if (arg == "--samples") {
+      std::string v = value();
+      char* end = nullptr;
+      long n = std::strtol(v.c_str(), &end, 10);
+      if (*end || n < 1 || n > 32) usage("--samples wants a count from 1 to 32, got '" + v + "'");
+      o.samples = static_cast<int>(n);
       o.fbconfig = true;
     } else if (arg == "-h" || arg == "--help") {
       usage("");
@@ -221,27 +232,19 @@ GlWindow open_window(const Options& o) {
     if (!glXMakeCurrent(w.dpy, w.drawable, w.ctx)) fail("glXMakeCurrent failed");
   } else {
     if (major < 1 || (major == 1 && minor < 3)) fail("--fbconfig needs GLX 1.3");
-    int attribs[] = {GLX_X_RENDERABLE,
-                     True,
-                     GLX_DRAWABLE_TYPE,
-                     GLX_WINDOW_BIT,
-                     GLX_RENDER_TYPE,
-                     GLX_RGBA_BIT,
-                     GLX_X_VISUAL_TYPE,
-                     GLX_TRUE_COLOR,
-                     GLX_DOUBLEBUFFER,
-                     True,
-                     GLX_RED_SIZE,
-                     8,
-                     GLX_GREEN_SIZE,
-                     8,
-                     GLX_BLUE_SIZE,
-                     8,
-                     GLX_DEPTH_SIZE,
-                     16,
-                     None};
+    std::vector<int> attribs = {GLX_X_RENDERABLE,  True,
+                                GLX_DRAWABLE_TYPE, GLX_WINDOW_BIT,
+                                GLX_RENDER_TYPE,   GLX_RGBA_BIT,
+                                GLX_X_VISUAL_TYPE, GLX_TRUE_COLOR,
+                                GLX_DOUBLEBUFFER,  True,
+                                GLX_RED_SIZE,      8,
+                                GLX_GREEN_SIZE,    8,
+                                GLX_BLUE_SIZE,     8,
+                                GLX_DEPTH_SIZE,    16};
+    if (o.samples) attribs.insert(attribs.end(), {GLX_SAMPLE_BUFFERS, 1, GLX_SAMPLES, o.samples});
+    attribs.push_back(None);
     int count = 0;
-    GLXFBConfig* configs = glXChooseFBConfig(w.dpy, screen, attribs, &count);
+    GLXFBConfig* configs = glXChooseFBConfig(w.dpy, screen, attribs.data(), &count);
     if (!configs || count == 0) fail("glXChooseFBConfig found no matching config");
     GLXFBConfig config = configs[0];
     XFree(configs);
@@ -257,6 +260,11 @@ GlWindow open_window(const Options& o) {
     if (!glXMakeContextCurrent(w.dpy, w.drawable, w.drawable, w.ctx)) {
       fail("glXMakeContextCurrent failed");
     }
+    GLint samples = 0;
+    glGetIntegerv(GL_SAMPLES, &samples);
+    if (samples < o.samples)
+      fail("asked for " + std::to_string(o.samples) + " samples, GL_SAMPLES says " +
+           std::to_string(samples));
   }
   return w;
 }

@@ -36,6 +36,7 @@ constexpr GLenum kGL_BACK_LEFT = 0x0402, kGL_DEPTH = 0x1801, kGL_QUADS = 0x0007,
                  kGL_NEAREST = 0x2600, kGL_DEPTH_TEST = 0x0B71;
 constexpr GLenum kGL_READ_BUFFER = 0x0C02, kGL_READ_FRAMEBUFFER_BINDING = 0x8CAA,
                  kGL_FRONT_AND_BACK = 0x0408, kGL_LESS = 0x0201;
+constexpr GLenum kGL_SAMPLES = 0x80A9;
 constexpr GLenum kGL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE = 0x8CD0, kGL_FRAMEBUFFER_DEFAULT = 0x8218,
                  kGL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE = 0x8216;
 
@@ -861,6 +862,64 @@ TEST_P(Render, SwapCopiesBackToFront) {
 // The auto backend: a core-profile and a compatibility context, each made by its own
 // implementation, take turns on one thread, drawing into windows of their own; each one's
 // GL is its own, and one is destroyed while the other is current.
+// A multisample window (visual bit 32, 4 samples in bits 8-15) antialiases: along the edge of
+// a triangle over half the window some pixels are neither the triangle's colour nor the
+// background, in glReadPixels, in the frame a swap shows, and for another context that binds
+// the window after the first (which sees the resolved pixels).
+TEST_P(Render, MultisampleWindowAntialiases) {
+  if (GetParam() == "osmesa") GTEST_SKIP() << "OSMesa has no multisample buffers";
+  if (GetParam() == "glx")
+    GTEST_SKIP() << "under Xvfb, Mesa's multisample GLX visuals were measured to draw aliased";
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  const GLuint visual =
+      kVisualDouble | kVisualDepth | tessera::render::kVisualMultisample | 4u << 8;
+  open(t, 1, 32, 32, visual);
+  GLint samples = 0;
+  t.glGetIntegerv(kGL_SAMPLES, &samples);
+  EXPECT_EQ(samples, 4);
+  t.glClearColor(0, 0, 0, 1);
+  t.glClear(kGL_COLOR_BUFFER_BIT | kGL_DEPTH_BUFFER_BIT);
+  t.glColor3f(1, 1, 1);
+  t.glBegin(kGL_TRIANGLES);
+  t.glVertex2f(-1, -1);
+  t.glVertex2f(1, -1);
+  t.glVertex2f(-1, 1);
+  t.glEnd();
+  // The pixels on the diagonal, as glReadPixels gives them.
+  auto diagonal = [&] {
+    std::vector<int> reds;
+    for (int i = 0; i < 32; ++i) reds.push_back(pixel(t, i, 31 - i).r);
+    return reds;
+  };
+  auto blended = [](const std::vector<int>& reds) {
+    int n = 0;
+    for (int r : reds) n += r > 10 && r < 245;
+    return n;
+  };
+  std::vector<int> drawn = diagonal();
+  EXPECT_GE(blended(drawn), 16) << "the diagonal's edge pixels are not blended";
+  EXPECT_TRUE(near(pixel(t, 2, 2), {255, 255, 255, 255}));
+  EXPECT_TRUE(near(pixel(t, 30, 30), {0, 0, 0, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+  t.crSwapBuffers(1, 0);
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  int same = 0;
+  for (int i = 0; i < 32; ++i) same += pixel(frame, i, 31 - i).r == drawn[i];
+  EXPECT_EQ(same, 32) << "the frame shows other pixels than glReadPixels read";
+  // Another context bound to the window sees them.
+  t.crCreateContext(2, 0, visual, 2, 1, 0);
+  t.crMakeCurrent(1, 1, 2);
+  EXPECT_EQ(diagonal(), drawn);
+  EXPECT_EQ(t.glGetError(), 0u);
+  t.crMakeCurrent(0, 0, 0);
+  t.crDestroyContext(2);
+  t.crDestroyContext(1);
+  t.crWindowDestroy(1);
+}
+
 TEST(RenderAuto, CoreAndCompatibilityContextsTakeTurns) {
   TestHost host;
   std::string error;

@@ -61,7 +61,13 @@ class OsmesaWindow : public BackendWindow {
 // colour buffer waits in a renderbuffer of the context:
 // - glDrawBuffer(GL_FRONT) on framebuffer 0 moves the back buffer's pixels out into
 //   `back_rb` and the front's in from `front_rb` (two blits); GL_BACK moves them back.
-//   GL_FRONT_AND_BACK and GL_LEFT draw into the back buffer only.
+// - glDrawBuffer(GL_FRONT_AND_BACK or GL_LEFT) draws into both, which OSMesa's one buffer
+//   cannot: OSMesa's colour goes out into its renderbuffer and its depth and stencil into
+//   `depth_rb`, and `both_fbo` (back, front, depth_rb) stands in for framebuffer 0 for
+//   drawing (binding 0 and glGet of the binding and of GL_DRAW_BUFFER are translated) while
+//   the program draws to both; the FBOs read from then have depth_rb too. Choosing another
+//   buffer, a swap and letting go of the context move the pixels back. glAccum is refused
+//   meanwhile (an FBO has no accumulation buffer).
 // - Reading the buffer that is not in OSMesa's binds an FBO of that renderbuffer as the read
 //   framebuffer, in place of framebuffer 0: binding 0 for reading, glGet of the read binding
 //   and of GL_READ_BUFFER are translated. Depth and stencil cannot be read while it is bound.
@@ -74,9 +80,13 @@ constexpr GLuint kPrivateTop = 0xFFFFFFF0u, kPrivateBottom = 0xC0000000u;
 
 struct Front {
   GLuint front_fbo = 0, front_rb = 0, back_fbo = 0, back_rb = 0;
+  GLuint both_fbo = 0, depth_rb = 0;  // for drawing to both (depth_rb: 0 without depth/stencil)
   int width = 0, height = 0;
   bool front_inside = false;       // OSMesa's buffer holds the front buffer; back_rb the back
+  bool both = false;               // both colour buffers (and depth_rb) hold the window now
+  bool both_selected = false;      // the program draws to GL_FRONT_AND_BACK or GL_LEFT
   GLenum read_selected = GL_BACK;  // what the program chose with glReadBuffer on framebuffer 0
+  GLenum draw_selected = GL_BACK;  // what glGet(GL_DRAW_BUFFER) answers while `both`
 };
 
 class OsmesaBackend;
@@ -91,6 +101,7 @@ class OsmesaContext : public BackendContext {
   bool warned_read = false;
   std::uint64_t serial = 0;      // tells contexts apart for OsmesaWindow::bound_by
   bool double_buffered = false;  // the window bound for drawing is
+  unsigned visual = 0;           // the context's (its depth and stencil buffers)
   bool debug = false;            // the program asked for a debug context
   std::unique_ptr<Front> front;  // made when the program first names GL_FRONT
   // Only the thread that has the context current touches what follows.
@@ -98,7 +109,7 @@ class OsmesaContext : public BackendContext {
     if (!front || !double_buffered) return 0;
     bool reads_front = front->read_selected == GL_FRONT || front->read_selected == GL_FRONT_LEFT ||
                        front->read_selected == GL_LEFT;
-    if (reads_front == front->front_inside) return 0;
+    if (reads_front == front->front_inside && !front->both) return 0;
     return reads_front ? front->front_fbo : front->back_fbo;
   }
 };
@@ -115,6 +126,7 @@ struct OwnGL {
   void (*RenderbufferStorage)(GLenum, GLenum, GLsizei, GLsizei) = nullptr;
   void (*DeleteFramebuffers)(GLsizei, const GLuint*) = nullptr;
   void (*DeleteRenderbuffers)(GLsizei, const GLuint*) = nullptr;
+  void (*DrawBuffers)(GLsizei, const GLenum*) = nullptr;
   void (*BlitFramebuffer)(GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLint, GLbitfield,
                           GLenum) = nullptr;
   GLboolean (*IsEnabled)(GLenum) = nullptr;
@@ -141,6 +153,7 @@ class OsmesaBackend : public Backend {
     lookup(gl_.DeleteFramebuffers, gl_proc("glDeleteFramebuffers"));
     lookup(gl_.DeleteRenderbuffers, gl_proc("glDeleteRenderbuffers"));
     lookup(gl_.BlitFramebuffer, gl_proc("glBlitFramebuffer"));
+    lookup(gl_.DrawBuffers, gl_proc("glDrawBuffers"));
     lookup(gl_.IsEnabled, gl_proc("glIsEnabled"));
     lookup(gl_.Enable, gl_proc("glEnable"));
     lookup(gl_.Disable, gl_proc("glDisable"));
@@ -149,8 +162,8 @@ class OsmesaBackend : public Backend {
   bool ok(std::string* error) const {
     if (gl_.GetIntegerv && gl_.Finish && gl_.DrawBuffer && gl_.ReadBuffer && gl_.BindFramebuffer &&
         gl_.FramebufferRenderbuffer && gl_.BindRenderbuffer && gl_.RenderbufferStorage &&
-        gl_.DeleteFramebuffers && gl_.DeleteRenderbuffers && gl_.BlitFramebuffer && gl_.IsEnabled &&
-        gl_.Enable && gl_.Disable)
+        gl_.DeleteFramebuffers && gl_.DeleteRenderbuffers && gl_.BlitFramebuffer &&
+        gl_.DrawBuffers && gl_.IsEnabled && gl_.Enable && gl_.Disable)
       return true;
     *error = "OSMesa lacks a GL function the backend needs (GL 3.0 framebuffer objects)";
     return false;
@@ -214,6 +227,7 @@ class OsmesaBackend : public Backend {
     }
     auto ctx = std::make_unique<OsmesaContext>(*this, c);
     ctx->serial = ++contexts_made_;
+    ctx->visual = req.visual;
     ctx->debug = req.flags() & 0x1;  // GLX_CONTEXT_DEBUG_BIT_ARB
     std::lock_guard lock(map_mu_);
     by_osmesa_[c] = ctx.get();
@@ -261,6 +275,8 @@ class OsmesaBackend : public Backend {
           "Use render.backend=egl for windows several contexts or clients draw into");
     }
     Pixels& p = *w.pixels;
+    // The pixels drawn to both buffers go back to OSMesa's before it takes another buffer.
+    if (OSMesaGetCurrentContext() == c.ctx) leave_both(c);
     if (!OSMesaMakeCurrent(c.ctx, p.rgba.data(), GL_UNSIGNED_BYTE, p.width, p.height)) {
       *error = "OSMesaMakeCurrent failed for a " + std::to_string(p.width) + "x" +
                std::to_string(p.height) + " buffer";
@@ -280,13 +296,16 @@ class OsmesaBackend : public Backend {
     }
     if (c.front && c.double_buffered && (c.front->width != p.width || c.front->height != p.height))
       size_front(c, p.width, p.height);  // contents undefined, as after a resize
+    if (c.front && c.double_buffered && c.front->both_selected) enter_both(c);
     update_read(c);
     return true;
   }
 
   void release(BackendContext& current) override {
-    if (OSMesaGetCurrentContext() == static_cast<OsmesaContext&>(current).ctx)
-      OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+    auto& c = static_cast<OsmesaContext&>(current);
+    if (OSMesaGetCurrentContext() != c.ctx) return;
+    leave_both(c);
+    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
   }
 
   bool swap(BackendContext* current, BackendWindow& window, png::Image* out,
@@ -301,6 +320,7 @@ class OsmesaBackend : public Backend {
       if (c->front && c->double_buffered) {
         // front := back; OSMesa's buffer then holds what is shown either way.
         Front& f = *c->front;
+        leave_both(*c);
         if (f.front_inside)
           blit(f, f.back_fbo, 0);
         else
@@ -311,6 +331,10 @@ class OsmesaBackend : public Backend {
       if (fbo) gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
       gl_.Finish();
       if (fbo) gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(fbo));
+      if (c->front && c->double_buffered && c->front->both_selected) {
+        enter_both(*c);
+        update_read(*c);
+      }
     }
     const Pixels& p = *w.pixels;
     try {
@@ -352,6 +376,8 @@ class OsmesaBackend : public Backend {
     f.front_rb = next_name();
     f.back_fbo = next_name();
     f.back_rb = next_name();
+    f.both_fbo = next_name();
+    if (c.visual & (kVisualDepth | kVisualStencil)) f.depth_rb = next_name();
     // Until now the program has only named the back buffer.
     f.read_selected = GL_BACK;
     const Pixels& p = *c.bound;
@@ -375,6 +401,33 @@ class OsmesaBackend : public Backend {
       gl_.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
                                   color);
     }
+    if (f.depth_rb) {
+      // The format of OSMesa's own (blits of depth and stencil need the same sizes).
+      const bool depth = c.visual & kVisualDepth, stencil = c.visual & kVisualStencil;
+      gl_.BindRenderbuffer(GL_RENDERBUFFER, f.depth_rb);
+      gl_.RenderbufferStorage(GL_RENDERBUFFER,
+                              depth && stencil ? GL_DEPTH24_STENCIL8
+                              : depth          ? GL_DEPTH_COMPONENT24
+                                               : GL_STENCIL_INDEX8,
+                              width, height);
+    }
+    gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, f.both_fbo);
+    gl_.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                f.back_rb);
+    gl_.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER,
+                                f.front_rb);
+    const GLenum both[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    gl_.DrawBuffers(2, both);
+    for (GLuint fbo : {f.front_fbo, f.back_fbo, f.both_fbo}) {
+      if (!f.depth_rb) break;
+      gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+      if (c.visual & kVisualDepth)
+        gl_.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                    f.depth_rb);
+      if (c.visual & kVisualStencil)
+        gl_.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                                    f.depth_rb);
+    }
     gl_.BindRenderbuffer(GL_RENDERBUFFER, static_cast<GLuint>(rb));
     gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(draw));
     gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<GLuint>(read));
@@ -384,7 +437,7 @@ class OsmesaBackend : public Backend {
 
   // Copies every pixel of one colour buffer to another (0: OSMesa's), whatever the program's
   // bindings, scissor and buffer selections are; they are the same afterwards.
-  void blit(const Front& f, GLuint from, GLuint to) {
+  void blit(const Front& f, GLuint from, GLuint to, GLbitfield mask = GL_COLOR_BUFFER_BIT) {
     GLint draw = 0, read = 0, draw_buffer = 0, read_buffer = 0;
     gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
     gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
@@ -401,8 +454,7 @@ class OsmesaBackend : public Backend {
       gl_.GetIntegerv(GL_READ_BUFFER, &read_buffer);
       gl_.ReadBuffer(GL_BACK);
     }
-    gl_.BlitFramebuffer(0, 0, f.width, f.height, 0, 0, f.width, f.height, GL_COLOR_BUFFER_BIT,
-                        GL_NEAREST);
+    gl_.BlitFramebuffer(0, 0, f.width, f.height, 0, 0, f.width, f.height, mask, GL_NEAREST);
     if (to == 0) gl_.DrawBuffer(static_cast<GLenum>(draw_buffer));
     if (from == 0) gl_.ReadBuffer(static_cast<GLenum>(read_buffer));
     if (scissor) gl_.Enable(GL_SCISSOR_TEST);
@@ -410,12 +462,43 @@ class OsmesaBackend : public Backend {
     gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<GLuint>(read));
   }
 
+  static bool names_both(GLenum buf) { return buf == GL_FRONT_AND_BACK || buf == GL_LEFT; }
+  GLbitfield depth_stencil_bits(const OsmesaContext& c) const {
+    return (c.visual & kVisualDepth ? GL_DEPTH_BUFFER_BIT : 0) |
+           (c.visual & kVisualStencil ? GL_STENCIL_BUFFER_BIT : 0);
+  }
+  // From OSMesa's buffer out into both_fbo's buffers, which framebuffer 0 then stands for.
+  void enter_both(OsmesaContext& c) {
+    Front& f = front_of(c);
+    f.both_selected = true;
+    if (!f.both) {
+      blit(f, 0, f.front_inside ? f.front_fbo : f.back_fbo);
+      if (f.depth_rb) blit(f, 0, f.both_fbo, depth_stencil_bits(c));
+      f.both = true;
+      update_read(c);
+    }
+    if (draw_binding() == 0) gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, f.both_fbo);
+  }
+  // And back: OSMesa's buffer holds the window again (both_selected stays as it is).
+  void leave_both(OsmesaContext& c) {
+    if (!c.front || !c.front->both) return;
+    Front& f = *c.front;
+    if (draw_binding() == f.both_fbo) gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+    blit(f, f.front_inside ? f.front_fbo : f.back_fbo, 0);
+    if (f.depth_rb) blit(f, f.both_fbo, 0, depth_stencil_bits(c));
+    f.both = false;
+    update_read(c);
+  }
+
   // Puts the buffer the program draws to into OSMesa's buffer (`buf`: what it selected).
   void select_draw(OsmesaContext& c, GLenum buf) {
     const bool front = buf == GL_FRONT || buf == GL_FRONT_LEFT;
-    const bool back =
-        buf == GL_BACK || buf == GL_BACK_LEFT || buf == GL_FRONT_AND_BACK || buf == GL_LEFT;
+    const bool back = buf == GL_BACK || buf == GL_BACK_LEFT || names_both(buf);
     if (!c.double_buffered || (!front && !back)) return;
+    if (c.front && !names_both(buf)) {
+      leave_both(c);
+      c.front->both_selected = false;
+    }
     if (!front && !c.front) return;  // nothing to move yet
     Front& f = front_of(c);
     if (front == f.front_inside) return;
@@ -439,6 +522,10 @@ class OsmesaBackend : public Backend {
     if (read != 0 && !is_private_read(c, static_cast<GLuint>(read))) return;  // the program's FBO
     if (static_cast<GLuint>(read) != want) gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, want);
   }
+  bool draws_both_now(const OsmesaContext& c) const {
+    GLuint both = both_fbo(c);
+    return both && draw_binding() == both;
+  }
   static bool is_private_read(const OsmesaContext& c, GLuint fbo) {
     return c.front && fbo != 0 && (fbo == c.front->front_fbo || fbo == c.front->back_fbo);
   }
@@ -456,33 +543,71 @@ class OsmesaBackend : public Backend {
     }
     return false;
   }
-  static bool draws_framebuffer_zero(OsmesaBackend* b) {
+  // The FBO standing in for framebuffer 0 for drawing to both buffers, or 0.
+  static GLuint both_fbo(const OsmesaContext& c) {
+    return c.front && c.front->both ? c.front->both_fbo : 0;
+  }
+  GLuint draw_binding() const {
     GLint draw = 0;
-    b->gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
-    return draw == 0;
+    gl_.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
+    return static_cast<GLuint>(draw);
+  }
+  bool draws_framebuffer_zero(const OsmesaContext& c) const {
+    GLuint draw = draw_binding();
+    return draw == 0 || draw == both_fbo(c);
+  }
+  // Framebuffer 0 itself for drawing, so that GL judges a selection on it.
+  void unbind_both(const OsmesaContext& c) {
+    if (GLuint both = both_fbo(c); both && draw_binding() == both)
+      gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+  }
+  // After GL took the program's selection on framebuffer 0: both buffers, or not.
+  void after_select(OsmesaContext& c, GLenum first) {
+    if (!c.double_buffered) return;
+    if (names_both(first)) {
+      enter_both(c);
+      c.front->draw_selected = first;
+    } else if (c.front && c.front->both) {
+      enter_both(c);  // GL refused the selection: still both
+    }
   }
   static void draw_buffer(void* self, GLenum buf) {
     auto* b = static_cast<OsmesaBackend*>(self);
-    if (OsmesaContext* c = b->current(); c && draws_framebuffer_zero(b)) b->select_draw(*c, buf);
+    OsmesaContext* c = b->current();
+    const bool zero = c && b->draws_framebuffer_zero(*c);
+    if (zero) {
+      b->select_draw(*c, buf);
+      b->unbind_both(*c);
+    }
     b->next_.glDrawBuffer(buf);
+    if (zero) b->after_select(*c, buf);
   }
   template <auto Member>
   static void draw_buffers(void* self, GLsizei n, const GLenum* bufs) {
     auto* b = static_cast<OsmesaBackend*>(self);
-    if (OsmesaContext* c = b->current(); c && n >= 1 && bufs && draws_framebuffer_zero(b))
+    OsmesaContext* c = b->current();
+    const bool zero = c && n >= 1 && bufs && b->draws_framebuffer_zero(*c);
+    if (zero) {
       b->select_draw(*c, bufs[0]);
+      b->unbind_both(*c);
+    }
     (b->next_.*Member)(n, bufs);
+    if (zero) b->after_select(*c, bufs[0]);
   }
   static void named_draw_buffer(void* self, GLuint fb, GLenum buf) {
     auto* b = static_cast<OsmesaBackend*>(self);
-    if (OsmesaContext* c = b->current(); c && fb == 0) b->select_draw(*c, buf);
+    OsmesaContext* c = b->current();
+    if (c && fb == 0) b->select_draw(*c, buf);
     b->next_.glNamedFramebufferDrawBuffer(fb, buf);
+    if (c && fb == 0) b->after_select(*c, buf);
   }
   static void named_draw_buffers(void* self, GLuint fb, GLsizei n, const GLenum* bufs) {
     auto* b = static_cast<OsmesaBackend*>(self);
-    if (OsmesaContext* c = b->current(); c && fb == 0 && n >= 1 && bufs)
-      b->select_draw(*c, bufs[0]);
+    OsmesaContext* c = b->current();
+    const bool zero = c && fb == 0 && n >= 1 && bufs;
+    if (zero) b->select_draw(*c, bufs[0]);
     b->next_.glNamedFramebufferDrawBuffers(fb, n, bufs);
+    if (zero) b->after_select(*c, bufs[0]);
   }
   // GL checks the name against framebuffer 0 itself; then the right buffer is bound.
   void select_read(OsmesaContext& c, GLenum buf) {
@@ -513,20 +638,42 @@ class OsmesaBackend : public Backend {
   static void bind_framebuffer(void* self, GLenum target, GLuint fb) {
     auto* b = static_cast<OsmesaBackend*>(self);
     (b->next_.*Member)(target, fb);
-    if (fb == 0 && target != GL_DRAW_FRAMEBUFFER)
-      if (OsmesaContext* c = b->current()) b->update_read(*c);
+    if (fb != 0) return;
+    OsmesaContext* c = b->current();
+    if (!c) return;
+    if (target != GL_DRAW_FRAMEBUFFER) b->update_read(*c);
+    if (GLuint both = both_fbo(*c); both && target != GL_READ_FRAMEBUFFER)
+      b->gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, both);
   }
   template <auto Member>
   static void delete_framebuffers(void* self, GLsizei n, const GLuint* names) {
     auto* b = static_cast<OsmesaBackend*>(self);
     (b->next_.*Member)(n, names);
-    // Deleting the bound read FBO binds 0, which may mean the other buffer.
-    if (OsmesaContext* c = b->current()) b->update_read(*c);
+    // Deleting the bound read FBO binds 0, which may mean the other buffer (and the draw FBO
+    // both buffers).
+    OsmesaContext* c = b->current();
+    if (!c) return;
+    b->update_read(*c);
+    if (GLuint both = both_fbo(*c); both && b->draw_binding() == 0)
+      b->gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, both);
   }
   template <class T, auto Member>
   static void get(void* self, GLenum pname, T* out) {
     auto* b = static_cast<OsmesaBackend*>(self);
     (b->next_.*Member)(pname, out);
+    switch (pname) {
+      case GL_DRAW_FRAMEBUFFER_BINDING:
+      case GL_DRAW_BUFFER:
+      case GL_DRAW_BUFFER0:
+      case GL_DRAW_BUFFER1:
+        if (OsmesaContext* c = b->current(); c && out && b->draws_both_now(*c)) {
+          GLenum answer = pname == GL_DRAW_FRAMEBUFFER_BINDING ? 0
+                          : pname == GL_DRAW_BUFFER1           ? GL_NONE
+                                                               : c->front->draw_selected;
+          *out = static_cast<T>(answer);
+        }
+        return;
+    }
     if (pname != GL_READ_FRAMEBUFFER_BINDING && pname != GL_READ_BUFFER) return;
     OsmesaContext* c = b->current();
     if (!c || !out || !c->front) return;
@@ -545,6 +692,12 @@ class OsmesaBackend : public Backend {
   static void get_attachment(void* self, GLenum target, GLenum a, GLenum pname, GLint* params) {
     auto* b = static_cast<OsmesaBackend*>(self);
     OsmesaContext* c = b->current();
+    if (c && target != GL_READ_FRAMEBUFFER && b->draws_both_now(*c)) {
+      b->gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+      (b->next_.*Member)(target, a, pname, params);
+      b->gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, c->front->both_fbo);
+      return;
+    }
     GLint read = 0;
     if (c && target == GL_READ_FRAMEBUFFER) b->gl_.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
     if (read == 0 || !is_private_read(*c, static_cast<GLuint>(read)))

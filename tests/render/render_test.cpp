@@ -862,6 +862,60 @@ TEST_P(Render, SwapCopiesBackToFront) {
 // The auto backend: a core-profile and a compatibility context, each made by its own
 // implementation, take turns on one thread, drawing into windows of their own; each one's
 // GL is its own, and one is destroyed while the other is current.
+// GL_FRONT_AND_BACK draws into both colour buffers with the window's one depth buffer, and
+// each buffer keeps what was drawn into it alone (osmesa: both_fbo stands in for framebuffer
+// 0 meanwhile, and the depth drawn there is OSMesa's again afterwards).
+TEST_P(Render, FrontAndBackDrawsBoth) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 32, 16, kVisualDouble | kVisualDepth);
+  auto quad = [&](float x0, float x1, float z) {
+    t.glBegin(kGL_QUADS);
+    t.glVertex3f(x0, -1, z);
+    t.glVertex3f(x1, -1, z);
+    t.glVertex3f(x1, 1, z);
+    t.glVertex3f(x0, 1, z);
+    t.glEnd();
+  };
+  t.glDrawBuffer(kGL_FRONT);
+  clear(t, 0, 1, 0);
+  t.glDrawBuffer(kGL_BACK);
+  clear(t, 1, 0, 0);
+  t.glDrawBuffer(kGL_FRONT_AND_BACK);
+  GLint v = -1;
+  t.glGetIntegerv(kGL_DRAW_BUFFER, &v);
+  EXPECT_EQ(static_cast<GLenum>(v), kGL_FRONT_AND_BACK);
+  t.glGetIntegerv(kGL_FRAMEBUFFER_BINDING, &v);
+  EXPECT_EQ(v, 0);
+  t.glClearDepth(0.5);
+  t.glClear(kGL_DEPTH_BUFFER_BIT);
+  t.glEnable(kGL_DEPTH_TEST);
+  t.glDepthFunc(kGL_LESS);
+  t.glColor3f(1, 1, 0);
+  quad(-1, 1, 0.8f);  // behind the cleared depth: not drawn
+  t.glColor3f(0, 0, 1);
+  quad(0, 1, -0.5f);  // the right half of both buffers
+  for (GLenum buf : {kGL_FRONT, kGL_BACK}) {
+    t.glReadBuffer(buf);
+    Rgba left = buf == kGL_FRONT ? Rgba{0, 255, 0, 255} : Rgba{255, 0, 0, 255};
+    EXPECT_TRUE(near(pixel(t, 4, 8), left)) << (buf == kGL_FRONT ? "front" : "back");
+    EXPECT_TRUE(near(pixel(t, 28, 8), {0, 0, 255, 255})) << (buf == kGL_FRONT ? "front" : "back");
+  }
+  // The depth cleared while drawing to both stays the window's.
+  t.glDrawBuffer(kGL_BACK);
+  t.glGetIntegerv(kGL_DRAW_BUFFER, &v);
+  EXPECT_EQ(static_cast<GLenum>(v), kGL_BACK);
+  t.glColor3f(1, 1, 0);
+  quad(-1, 1, 0.8f);
+  t.glReadBuffer(kGL_BACK);
+  EXPECT_TRUE(near(pixel(t, 4, 8), {255, 0, 0, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+  t.crMakeCurrent(0, 0, 0);
+  t.crDestroyContext(1);
+  t.crWindowDestroy(1);
+}
+
 // A multisample window (visual bit 32, 4 samples in bits 8-15) antialiases: along the edge of
 // a triangle over half the window some pixels are neither the triangle's colour nor the
 // background, in glReadPixels, in the frame a swap shows, and for another context that binds

@@ -18,6 +18,7 @@
 
 #include "backend.h"
 #include "color_index_clip.h"
+#include "immediate_flush.h"
 #include "tessera/log.h"
 #include "uniform_query.h"
 
@@ -77,6 +78,7 @@ class RenderSpuImpl final : public RenderSpu {
         mine[i] = raw_slots(*server)[i];
     }
     backend_->install(table);
+    immediate_.install(table);
 
     DispatchTable& t = table;
     inner_ = t;
@@ -492,6 +494,7 @@ class RenderSpuImpl final : public RenderSpu {
   Refuser missing_, glx_, server_;
   Forwarder forward_;
   DispatchTable inner_{};  // the slots as they were before this class overrode any
+  ImmediateFlush immediate_;
   mutable std::mutex mu_;
   std::unordered_map<GLuint, std::shared_ptr<Context>> contexts_;
   std::unordered_map<GLuint, std::shared_ptr<Window>> windows_;

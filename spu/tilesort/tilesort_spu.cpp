@@ -49,6 +49,7 @@ constexpr GLenum kGL_COMPILE_AND_EXECUTE = 0x1301, kGL_COMPILE = 0x1300;
 constexpr GLenum kGL_VIEWPORT = 0x0BA2, kGL_SCISSOR_BOX = 0x0C10;
 constexpr GLenum kGL_TEXTURE0 = 0x84C0;
 constexpr GLenum kGL_ARRAY_BUFFER = 0x8892, kGL_ELEMENT_ARRAY_BUFFER = 0x8893;
+constexpr GLenum kGL_COPY_READ_BUFFER = 0x8F36, kGL_COPY_WRITE_BUFFER = 0x8F37;
 constexpr GLenum kGL_VERTEX_ARRAY = 0x8074, kGL_TEXTURE_COORD_ARRAY = 0x8078;
 constexpr GLenum kGL_MAX_TEXTURE_UNITS = 0x84E2, kGL_MAX_TEXTURE_COORDS = 0x8871;
 constexpr GLenum kGL_FRAMEBUFFER = 0x8D40, kGL_READ_FRAMEBUFFER = 0x8CA8,
@@ -107,6 +108,7 @@ struct ContextState {
   GLenum active_texture = kGL_TEXTURE0;
   std::map<std::pair<GLenum, GLenum>, GLuint> textures;  // (unit, target) -> name
   GLuint array_buffer = 0, element_buffer = 0, vertex_array_object = 0;
+  GLuint copy_read_buffer = 0, copy_write_buffer = 0;
   struct VertexArray {
     bool enabled = false;
     GLuint buffer = 0;
@@ -117,6 +119,10 @@ struct ContextState {
   } vertex;
   GLuint program = 0;
   float point_size = 1, line_width = 1;
+  // glPixelTransfer values other than the default, which apply to a texture image as it is
+  // defined; uncertain once glPopAttrib or a display list may have changed them unseen.
+  std::map<GLenum, GLfloat> pixel_transfer;
+  bool pixel_transfer_uncertain = false;
   bool bbox_set = false;
   Box bbox;
   // Enables and current values answered here; only in a context that has the fixed-function
@@ -1119,10 +1125,23 @@ class TilesortSpu : public Spu,
                       },
                       this};
     t.glPopAttrib = {[](void* s) {
-                       if (!self(s)->in_begin_) self(s)->state_op({StateOp::kPopAttrib});
-                       self(s)->next_.glPopAttrib();
+                       TilesortSpu* ts = self(s);
+                       if (!ts->in_begin_) ts->state_op({StateOp::kPopAttrib});
+                       if (ts->cur_ && !ts->cur_->pixel_transfer.empty())
+                         ts->cur_->pixel_transfer_uncertain = true;
+                       ts->next_.glPopAttrib();
                      },
                      this};
+    t.glPixelTransferf = {[](void* s, GLenum pname, GLfloat v) {
+                            self(s)->pixel_transfer(pname, v);
+                            self(s)->next_.glPixelTransferf(pname, v);
+                          },
+                          this};
+    t.glPixelTransferi = {[](void* s, GLenum pname, GLint v) {
+                            self(s)->pixel_transfer(pname, static_cast<GLfloat>(v));
+                            self(s)->next_.glPixelTransferi(pname, v);
+                          },
+                          this};
     t.glViewport = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h) {
                       self(s)->window_rect(false, x, y, w, h);
                     },
@@ -1915,14 +1934,32 @@ class TilesortSpu : public Spu,
     if (name) attached_.insert(name);
     ensure_texture_everywhere(name);
   }
+  // glPixelTransfer: what the next texture image definitions go through.
+  void pixel_transfer(GLenum pname, GLfloat v) {
+    if (!cur_) return;
+    if (recording_) {  // the list may run at any later time
+      cur_->pixel_transfer_uncertain = true;
+      return;
+    }
+    // The scales (GL_RED_SCALE ... GL_DEPTH_SCALE, and the imaging subset's post-convolution
+    // and post-colour-matrix ones) are 1 by default, everything else 0.
+    const bool scale = (pname >= 0x0D14 && pname <= 0x0D1E && pname % 2 == 0 && pname != 0x0D16) ||
+                       (pname >= 0x801C && pname <= 0x801F) || (pname >= 0x80B4 && pname <= 0x80B7);
+    if (v == (scale ? 1.0f : 0.0f))
+      cur_->pixel_transfer.erase(pname);
+    else
+      cur_->pixel_transfer[pname] = v;
+  }
   // A command that defines part of the texture bound to `target`: kept with the texture, or
   // sent to every server when it cannot be replayed later (the default texture, a pixel
-  // buffer as its source).
+  // buffer as its source, pixel transfer that is not the default: a replay would meet the
+  // pixel transfer state of its own time).
   template <class F>
   void texture_change(GLenum target, std::int64_t key, bool full, F&& inner) {
     GLenum base = base_target(target);
     GLuint name = is_proxy(target) || cur_->textures_uncertain ? 0 : bound_texture(base);
-    if (recording_ || name == 0 || pixels_.unpack_buffer != 0) {
+    const bool transfer = !cur_->pixel_transfer.empty() || cur_->pixel_transfer_uncertain;
+    if (recording_ || name == 0 || pixels_.unpack_buffer != 0 || transfer) {
       if (name && !recording_) {
         flush_state();
         ensure_texture_everywhere(name);
@@ -2154,6 +2191,8 @@ class TilesortSpu : public Spu,
                         TilesortSpu* ts = self(s);
                         if (target == kGL_ARRAY_BUFFER) ts->cs().array_buffer = b;
                         if (target == kGL_ELEMENT_ARRAY_BUFFER) ts->cs().element_buffer = b;
+                        if (target == kGL_COPY_READ_BUFFER) ts->cs().copy_read_buffer = b;
+                        if (target == kGL_COPY_WRITE_BUFFER) ts->cs().copy_write_buffer = b;
                         ts->next_.glBindBuffer(target, b);
                       },
                       this};
@@ -2199,6 +2238,19 @@ class TilesortSpu : public Spu,
         this};
     t.glUnmapBuffer = {
         [](void* s, GLenum target) -> GLboolean { return self(s)->unmap_buffer(target); }, this};
+    t.glCopyBufferSubData = {
+        [](void* s, GLenum rt, GLenum wt, GLintptr ro, GLintptr wo, GLsizeiptr n) {
+          TilesortSpu* ts = self(s);
+          ts->buffer_copy(ts->buffer_bound_to(rt), ts->buffer_bound_to(wt), ro, wo, n,
+                          [&] { ts->next_.glCopyBufferSubData(rt, wt, ro, wo, n); });
+        },
+        this};
+    t.glCopyNamedBufferSubData = {
+        [](void* s, GLuint rb, GLuint wb, GLintptr ro, GLintptr wo, GLsizeiptr n) {
+          self(s)->buffer_copy(rb, wb, ro, wo, n,
+                               [&] { self(s)->next_.glCopyNamedBufferSubData(rb, wb, ro, wo, n); });
+        },
+        this};
     alias(t.glBindBufferARB, t.glBindBuffer);
     alias(t.glBufferDataARB, t.glBufferData);
     alias(t.glBufferSubDataARB, t.glBufferSubData);
@@ -2250,6 +2302,37 @@ class TilesortSpu : public Spu,
     inner();
     packer_.flush();
     router_.record_into(nullptr);
+  }
+
+  // Copies between buffer objects run on every server at once, after each has every kept
+  // buffer whole: kept, the copy would run on a server when it next draws, by when the
+  // source may be deleted or changed. The copy kept here of the destination follows.
+  template <class F>
+  void buffer_copy(GLuint read, GLuint write, GLintptr ro, GLintptr wo, GLsizeiptr n, F&& inner) {
+    if (!recording_) {
+      flush_state();
+      for (std::size_t s = 0; s < links_.size(); ++s)
+        for (auto& [name, r] : buffers_) ensure_buffer(int(s), name);
+    }
+    inner();
+    auto w = buffer_data_.find(write);
+    if (recording_ || w == buffer_data_.end()) return;
+    auto r = buffer_data_.find(read);
+    if (read && r != buffer_data_.end() && ro >= 0 && wo >= 0 && n >= 0 &&
+        std::size_t(ro) + std::size_t(n) <= r->second.size() &&
+        std::size_t(wo) + std::size_t(n) <= w->second.size())
+      std::memmove(w->second.data() + wo, r->second.data() + ro, std::size_t(n));
+    else
+      buffer_data_.erase(w);  // not known here now: mapping it reads server 0's
+  }
+  GLuint buffer_bound_to(GLenum target) const {
+    switch (target) {
+      case kGL_COPY_READ_BUFFER:
+        return cur_->copy_read_buffer;
+      case kGL_COPY_WRITE_BUFFER:
+        return cur_->copy_write_buffer;
+    }
+    return bound_buffer(target);
   }
 
   // A mapping is the copy kept here; unmapping sends what may have been written.

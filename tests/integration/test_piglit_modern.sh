@@ -11,7 +11,7 @@ require_faker
 start_xvfb
 start_server frames
 start_wall tiles 4
-export PIGLIT_LIST=$it_src_dir/data/piglit-modern.txt PIGLIT_MODES=fbo PIGLIT_MIN_PASS=20
+export PIGLIT_LIST=$it_src_dir/data/piglit-modern.txt PIGLIT_MODES=fbo PIGLIT_MIN_PASS=25
 piglit_like_direct one env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=pack \
   "CR_SPU_OPTIONS=pack.server=$ADDR"
 piglit_like_direct wall env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=tilesort \

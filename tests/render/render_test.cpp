@@ -916,6 +916,55 @@ TEST_P(Render, FrontAndBackDrawsBoth) {
   t.crWindowDestroy(1);
 }
 
+// Two quads drawn with glBegin/glEnd, placed by a uniform block that glBufferSubData changes
+// between them, land in two places (Mesa 22.3 alone draws both with the second contents:
+// immediate_flush.h).
+TEST_P(Render, ImmediateModeDrawsBeforeABufferWrite) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 64, 64, kVisualDouble);
+  const char* vs =
+      "#version 140\n#extension GL_ARB_compatibility : require\nuniform B { vec2 pos; };\n"
+      "void main() { gl_Position = vec4(gl_Vertex.xy * 0.25 + pos, 0, 1); }\n";
+  const char* fs = "#version 140\nout vec4 o;\nvoid main() { o = vec4(1); }\n";
+  GLuint p = t.glCreateProgram(), a = t.glCreateShader(0x8B31), b = t.glCreateShader(0x8B30);
+  t.glShaderSource(a, 1, &vs, nullptr);
+  t.glCompileShader(a);
+  t.glShaderSource(b, 1, &fs, nullptr);
+  t.glCompileShader(b);
+  t.glAttachShader(p, a);
+  t.glAttachShader(p, b);
+  t.glLinkProgram(p);
+  GLint linked = 0;
+  t.glGetProgramiv(p, 0x8B82 /* GL_LINK_STATUS */, &linked);
+  ASSERT_EQ(linked, 1);
+  t.glUseProgram(p);
+  GLuint ub = 0;
+  t.glGenBuffers(1, &ub);
+  const GLenum kUniformBuffer = 0x8A11;
+  t.glBindBuffer(kUniformBuffer, ub);
+  t.glBufferData(kUniformBuffer, 16, nullptr, 0x88E8 /* GL_DYNAMIC_DRAW */);
+  t.glBindBufferBase(kUniformBuffer, 0, ub);
+  clear(t, 0, 0, 0);
+  const float pos[2][2] = {{-0.5f, -0.5f}, {0.5f, 0.5f}};
+  for (const auto& at : pos) {
+    t.glBufferSubData(kUniformBuffer, 0, 8, at);
+    t.glBegin(kGL_QUADS);
+    t.glVertex2f(-1, -1);
+    t.glVertex2f(1, -1);
+    t.glVertex2f(1, 1);
+    t.glVertex2f(-1, 1);
+    t.glEnd();
+  }
+  EXPECT_TRUE(near(pixel(t, 16, 16), {255, 255, 255, 255}));
+  EXPECT_TRUE(near(pixel(t, 48, 48), {255, 255, 255, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+  t.crMakeCurrent(0, 0, 0);
+  t.crDestroyContext(1);
+  t.crWindowDestroy(1);
+}
+
 // A multisample window (visual bit 32, 4 samples in bits 8-15) antialiases: along the edge of
 // a triangle over half the window some pixels are neither the triangle's colour nor the
 // background, in glReadPixels, in the frame a swap shows, and for another context that binds

@@ -127,7 +127,10 @@ class AutoBackend : public Backend {
 
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
                                                  std::string* error) override {
-    Kind k = req.core() || (req.visual & kVisualMultisample) ? kEgl : kOsmesa;
+    // A forward-compatible context (GL 3.0 compatibility) too: OSMesa makes none, and its
+    // GL_CONTEXT_FLAGS would not say what the program asked for.
+    const bool forward_compatible = req.flags() & 2;
+    Kind k = req.core() || forward_compatible || (req.visual & kVisualMultisample) ? kEgl : kOsmesa;
     BackendContext* inner_share = nullptr;
     if (share) {
       auto* s = static_cast<AutoContext*>(share);

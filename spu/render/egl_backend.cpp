@@ -210,7 +210,8 @@ class EglBackend : public Backend {
     }
     if (c == EGL_NO_CONTEXT) return nullptr;
     auto ctx = std::make_unique<EglContext>(*this, c);
-    ctx->core = req.core();
+    // Mesa makes a forward-compatible context without the names GL did not generate, too.
+    ctx->core = req.core() || (req.flags() & 2);
     std::lock_guard lock(map_mu_);
     by_egl_[c] = ctx.get();
     return ctx;
@@ -820,6 +821,20 @@ class EglBackend : public Backend {
         cur.named(fb), window ? attachment(a, v && v->has_front) : a, pname, params);
     if (window) fix_attachment_answer(pname, params);
   }
+  // glClearBuffer of draw buffer 0 while GL_FRONT_AND_BACK or GL_LEFT is selected clears both
+  // colour attachments (an FBO's draw buffer 0 is one); the default framebuffer's other draw
+  // buffers are GL_NONE then, which clear nothing.
+  template <class T, auto Member>
+  static void clear_buffer(void* self, GLenum buffer, GLint drawbuffer, const T* value) {
+    Current cur(self);
+    View* v = buffer == kCOLOR ? cur.bound(kDRAW_FRAMEBUFFER) : nullptr;
+    if (!v || !draws_both(*v, v->draw_buffer))
+      return (cur.b->next_.*Member)(buffer, drawbuffer, value);
+    if (drawbuffer != 0) return;
+    (cur.b->next_.*Member)(buffer, 0, value);
+    (cur.b->next_.*Member)(buffer, 1, value);
+  }
+
   // Commands that read framebuffer 0 read a multisample window's images, resolved first: GL
   // refuses to read a multisample FBO, where it resolves a multisample window.
   template <auto Member, class S>
@@ -965,6 +980,9 @@ void EglBackend::install(DispatchTable& t) {
   TESSERA_FROM_IMAGES(glCopyMultiTexSubImage2DEXT)
   TESSERA_FROM_IMAGES(glCopyMultiTexSubImage3DEXT)
 #undef TESSERA_FROM_IMAGES
+  t.glClearBufferfv = {&clear_buffer<GLfloat, &DispatchTable::glClearBufferfv>, this};
+  t.glClearBufferiv = {&clear_buffer<GLint, &DispatchTable::glClearBufferiv>, this};
+  t.glClearBufferuiv = {&clear_buffer<GLuint, &DispatchTable::glClearBufferuiv>, this};
   t.glInvalidateFramebuffer = {&invalidate, this};
   t.glInvalidateSubFramebuffer = {&invalidate_sub, this};
   t.glInvalidateNamedFramebufferData = {&invalidate_named, this};

@@ -684,6 +684,32 @@ class OsmesaBackend : public Backend {
         static_cast<T>(pname == GL_READ_BUFFER ? static_cast<GLint>(c->front->read_selected) : 0);
   }
 
+  // glClearBuffer of framebuffer 0's draw buffer 0 clears every buffer it selects: while
+  // both are drawn, both_fbo's two (an FBO's draw buffer 0 is one attachment; its other
+  // draw buffers are GL_NONE, which clear nothing). OSMesa's one buffer is its front left
+  // buffer, which GL_BACK selects for drawing but not for glClearBuffer (Mesa finds no back
+  // buffer there and clears nothing): the back buffer selected, the front left is named for
+  // the clear.
+  template <class T, auto Member>
+  static void clear_buffer(void* self, GLenum buffer, GLint drawbuffer, const T* value) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    OsmesaContext* c = buffer == GL_COLOR ? b->current() : nullptr;
+    if (c && b->draws_both_now(*c)) {
+      if (drawbuffer != 0) return;
+      (b->next_.*Member)(buffer, 0, value);
+      (b->next_.*Member)(buffer, 1, value);
+      return;
+    }
+    GLint selected = 0;
+    if (c && drawbuffer == 0 && b->draw_binding() == 0)
+      b->gl_.GetIntegerv(GL_DRAW_BUFFER, &selected);
+    if (selected != GL_BACK && selected != GL_BACK_LEFT)
+      return (b->next_.*Member)(buffer, drawbuffer, value);
+    b->gl_.DrawBuffer(GL_FRONT_LEFT);
+    (b->next_.*Member)(buffer, 0, value);
+    b->gl_.DrawBuffer(static_cast<GLenum>(selected));
+  }
+
   // With the other colour buffer's FBO bound for reading, framebuffer 0 is still what the
   // program reads: its attachment names (GL_FRONT_LEFT, GL_DEPTH, ...) are asked of
   // framebuffer 0 itself, whose colour buffer (GL_BACK_LEFT to OSMesa) has the same format
@@ -739,6 +765,9 @@ void OsmesaBackend::install(DispatchTable& t) {
       &get_attachment<&DispatchTable::glGetFramebufferAttachmentParameteriv>, this};
   t.glGetFramebufferAttachmentParameterivEXT = {
       &get_attachment<&DispatchTable::glGetFramebufferAttachmentParameterivEXT>, this};
+  t.glClearBufferfv = {&clear_buffer<GLfloat, &DispatchTable::glClearBufferfv>, this};
+  t.glClearBufferiv = {&clear_buffer<GLint, &DispatchTable::glClearBufferiv>, this};
+  t.glClearBufferuiv = {&clear_buffer<GLuint, &DispatchTable::glClearBufferuiv>, this};
   t.glGetBooleanv = {&get<GLboolean, &DispatchTable::glGetBooleanv>, this};
   t.glGetIntegerv = {&get<GLint, &DispatchTable::glGetIntegerv>, this};
   t.glGetInteger64v = {&get<GLint64, &DispatchTable::glGetInteger64v>, this};

@@ -45,6 +45,7 @@ namespace {
 using packer::ReplyReader;
 
 // GL tokens used here.
+constexpr GLenum kGL_INVALID_OPERATION = 0x0502;
 constexpr GLenum kGL_COMPILE_AND_EXECUTE = 0x1301, kGL_COMPILE = 0x1300;
 constexpr GLenum kGL_VIEWPORT = 0x0BA2, kGL_SCISSOR_BOX = 0x0C10;
 constexpr GLenum kGL_TEXTURE0 = 0x84C0;
@@ -978,6 +979,15 @@ class TilesortSpu : public Spu,
     return true;
   }
 
+  // Instanced draws are refused while a display list is compiled (ARB_draw_instanced: the
+  // error is raised then, and the list does not hold them), as Mesa does. Kept for the
+  // servers, the draw would raise its error when the list reaches them, at glCallList.
+  bool refused_in_list() {
+    if (!recording_) return false;
+    refuser_.raise(kGL_INVALID_OPERATION);
+    return true;
+  }
+
   void install_known() {
     DispatchTable& t = table;
     t.glGetError = {[](void* s) -> GLenum {
@@ -1746,12 +1756,14 @@ class TilesortSpu : public Spu,
         this};
     t.glDrawArraysInstanced = {
         [](void* s, GLenum mode, GLint first, GLsizei count, GLsizei n) {
+          if (self(s)->refused_in_list()) return;
           self(s)->array_draw([&] { self(s)->next_.glDrawArraysInstanced(mode, first, count, n); },
                               first, count, 0, nullptr, true);
         },
         this};
     t.glDrawElementsInstanced = {
         [](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix, GLsizei n) {
+          if (self(s)->refused_in_list()) return;
           self(s)->array_draw(
               [&] { self(s)->next_.glDrawElementsInstanced(mode, count, type, ix, n); }, 0, count,
               type, ix, true);
@@ -1761,6 +1773,7 @@ class TilesortSpu : public Spu,
     // draws go everywhere, as the instanced ones.
     t.glDrawArraysInstancedBaseInstance = {
         [](void* s, GLenum mode, GLint first, GLsizei count, GLsizei n, GLuint base) {
+          if (self(s)->refused_in_list()) return;
           self(s)->array_draw(
               [&] {
                 self(s)->next_.glDrawArraysInstancedBaseInstance(mode, first, count, n, base);
@@ -1787,6 +1800,7 @@ class TilesortSpu : public Spu,
                                        this};
     t.glDrawElementsInstancedBaseVertex = {[](void* s, GLenum mode, GLsizei count, GLenum type,
                                               const void* ix, GLsizei n, GLint base) {
+                                             if (self(s)->refused_in_list()) return;
                                              self(s)->array_draw(
                                                  [&] {
                                                    self(s)->next_.glDrawElementsInstancedBaseVertex(
@@ -1798,6 +1812,7 @@ class TilesortSpu : public Spu,
     t.glDrawElementsInstancedBaseInstance = {
         [](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix, GLsizei n,
            GLuint base) {
+          if (self(s)->refused_in_list()) return;
           self(s)->array_draw(
               [&] {
                 self(s)->next_.glDrawElementsInstancedBaseInstance(mode, count, type, ix, n, base);
@@ -1808,6 +1823,7 @@ class TilesortSpu : public Spu,
     t.glDrawElementsInstancedBaseVertexBaseInstance = {
         [](void* s, GLenum mode, GLsizei count, GLenum type, const void* ix, GLsizei n,
            GLint basevertex, GLuint baseinstance) {
+          if (self(s)->refused_in_list()) return;
           self(s)->array_draw(
               [&] {
                 self(s)->next_.glDrawElementsInstancedBaseVertexBaseInstance(
@@ -2569,7 +2585,8 @@ class TilesortSpu : public Spu,
     }
     // Inside a glBegin that runs (GL_COMPILE_AND_EXECUTE) glEndList is GL's error and the
     // list goes on; sent in its body, it would end the list where the servers compile it.
-    if (in_begin_ && list_mode_ == kGL_COMPILE_AND_EXECUTE) return refuser_.raise(0x0502);
+    if (in_begin_ && list_mode_ == kGL_COMPILE_AND_EXECUTE)
+      return refuser_.raise(kGL_INVALID_OPERATION);
     packer_.flush();
     router_.record_into(nullptr);
     recording_ = nullptr;

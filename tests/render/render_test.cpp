@@ -881,7 +881,10 @@ TEST_P(Render, FrontAndBackDrawsBoth) {
   t.glDrawBuffer(kGL_FRONT);
   clear(t, 0, 1, 0);
   t.glDrawBuffer(kGL_BACK);
-  clear(t, 1, 0, 0);
+  clear(t, 0, 0, 1);
+  // glClearBuffer clears the back buffer selected (osmesa's one buffer is its front left).
+  const GLfloat red[] = {1, 0, 0, 1};
+  t.glClearBufferfv(0x1800 /* GL_COLOR */, 0, red);
   t.glDrawBuffer(kGL_FRONT_AND_BACK);
   GLint v = -1;
   t.glGetIntegerv(kGL_DRAW_BUFFER, &v);
@@ -910,6 +913,14 @@ TEST_P(Render, FrontAndBackDrawsBoth) {
   quad(-1, 1, 0.8f);
   t.glReadBuffer(kGL_BACK);
   EXPECT_TRUE(near(pixel(t, 4, 8), {255, 0, 0, 255}));
+  // glClearBuffer of draw buffer 0 clears both too (gl30basic).
+  t.glDrawBuffer(kGL_FRONT_AND_BACK);
+  const GLfloat magenta[] = {1, 0, 1, 1};
+  t.glClearBufferfv(0x1800 /* GL_COLOR */, 0, magenta);
+  for (GLenum buf : {kGL_FRONT, kGL_BACK}) {
+    t.glReadBuffer(buf);
+    EXPECT_TRUE(near(pixel(t, 4, 8), {255, 0, 255, 255})) << (buf == kGL_FRONT ? "front" : "back");
+  }
   EXPECT_EQ(t.glGetError(), 0u);
   t.crMakeCurrent(0, 0, 0);
   t.crDestroyContext(1);
@@ -1019,6 +1030,32 @@ TEST_P(Render, MultisampleWindowAntialiases) {
   EXPECT_EQ(t.glGetError(), 0u);
   t.crMakeCurrent(0, 0, 0);
   t.crDestroyContext(2);
+  t.crDestroyContext(1);
+  t.crWindowDestroy(1);
+}
+
+// A forward-compatible GL 3.0 context (which OSMesa cannot make) is egl's, and says so.
+TEST(RenderAuto, ForwardCompatibleContextSaysSo) {
+  TestHost host;
+  std::string error;
+  auto chain =
+      tessera::Chain::load({{"render", {{"backend", "auto"}}}}, TESSERA_SPU_DIR, host, &error);
+  ASSERT_TRUE(chain) << error;
+  const tessera::DispatchTable& t = chain->head();
+  const GLuint visual = kVisualDouble | kVisualDepth;
+  t.crCreateContext(1, 0, visual, 3, 0, (2 << 16) | 2);
+  t.crWindowCreate(1, visual, 16, 16);
+  t.crMakeCurrent(1, 1, 1);
+  GLint flags = 0;
+  t.glGetIntegerv(0x821E /* GL_CONTEXT_FLAGS */, &flags);
+  EXPECT_EQ(flags & 1, 1) << flags;  // GL_CONTEXT_FLAG_FORWARD_COMPATIBLE_BIT
+  t.glClearColor(0, 1, 0, 1);
+  t.glClear(kGL_COLOR_BUFFER_BIT);
+  unsigned char p[4] = {};
+  t.glReadPixels(4, 4, 1, 1, kGL_RGBA, kGL_UNSIGNED_BYTE, p);
+  EXPECT_TRUE(near({p[0], p[1], p[2], p[3]}, {0, 255, 0, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+  t.crMakeCurrent(0, 0, 0);
   t.crDestroyContext(1);
   t.crWindowDestroy(1);
 }

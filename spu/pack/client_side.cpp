@@ -28,6 +28,7 @@ void install_client_side(DispatchTable& t, PackTarget* target, ClientNames* name
   names->sync_slots.install(t, names->syncs, &t, errors);
   install_client_queries(t, &t);
   install_mapped_buffers(t, names);
+  install_buffer_storage(t, names);
   install_debug_strings(t, names);
   // The client owns object names (DESIGN decision 7): no round trip, and every server of a
   // wall will use the same names. The compatibility profile accepts names it did not hand

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <map>
+#include <memory>
 #include <vector>
 
 #include "pack_functions.h"
@@ -35,10 +36,21 @@ struct ClientNames {
     GLbitfield access = 0;
     void* pointer = nullptr;          // what the program writes to
     std::vector<unsigned char> data;  // the storage behind `pointer` (empty: the SPU's own)
+    // A persistent mapping for writing: what the server has of the range (persistent_maps.cpp).
+    std::vector<unsigned char> sent;
   };
   std::map<GLenum, Mapping> mapped;  // of the buffer bound to each target now
   std::map<GLuint, Mapping> parked;  // of buffers mapped and then unbound, by buffer
   std::map<GLenum, GLuint> bound;    // the buffer bound to each target
+  // glBufferStorage's flags as the program gave them, by buffer (persistent_maps.cpp).
+  std::map<GLuint, GLbitfield> storage_flags;
+  bool internal_write = false;  // a write of this layer's own, never refused
+  decltype(DispatchTable::glBufferStorage) pass_buffer_storage{};
+  decltype(DispatchTable::glNamedBufferStorage) pass_named_buffer_storage{};
+  decltype(DispatchTable::glBufferSubData) pass_checked_sub_data{};
+  decltype(DispatchTable::glNamedBufferSubData) pass_checked_named_sub_data{};
+  decltype(DispatchTable::glGetBufferParameteriv) pass_storage_get_iv{};
+  std::vector<std::shared_ptr<void>> flush_entries;  // install_persistent_flush's
   decltype(DispatchTable::glBindBuffer) pass_bind_buffer{};
   decltype(DispatchTable::glDeleteBuffers) pass_delete_buffers{};
   decltype(DispatchTable::glBindBufferBase) pass_bind_buffer_base{};
@@ -88,6 +100,13 @@ GLboolean unmap_buffer(ClientNames* names, GLenum target);
 bool mapping_value(const ClientNames* names, GLenum target, GLenum pname, GLint64* out);
 void install_mapped_buffers(DispatchTable& t, ClientNames* names);
 void install_debug_strings(DispatchTable& t, ClientNames* names);
+// Immutable storage and persistent mappings (persistent_maps.cpp): glBufferStorage; then,
+// installed over every other layer, the commands that use buffer contents send first what
+// the program wrote into its persistent mappings.
+void install_buffer_storage(DispatchTable& t, ClientNames* names);
+void install_persistent_flush(DispatchTable& t, ClientNames* names);
+// Sends what changed in the persistent mappings for writing since they were last sent.
+void send_persistent_writes(ClientNames* names);
 // The debug callback is kept here; the messages the server logged go to it, on the
 // program's thread, at its next glGetError or glGetDebugMessageLog.
 void install_debug_callback(DispatchTable& t, ClientNames* names);

@@ -17,7 +17,8 @@ ClientNames* self(void* s) {
 
 constexpr GLenum kINVALID_ENUM = 0x0500, kINVALID_VALUE = 0x0501, kINVALID_OPERATION = 0x0502;
 constexpr GLbitfield kMapRead = 0x1, kMapWrite = 0x2, kInvalidateRange = 0x4,
-                     kInvalidateBuffer = 0x8, kFlushExplicit = 0x10, kUnsynchronized = 0x20;
+                     kInvalidateBuffer = 0x8, kFlushExplicit = 0x10, kUnsynchronized = 0x20,
+                     kMapPersistent = 0x40;
 constexpr GLenum kBUFFER_SIZE = 0x8764, kBUFFER_ACCESS = 0x88BB, kBUFFER_MAPPED = 0x88BC,
                  kBUFFER_MAP_POINTER = 0x88BD, kBUFFER_ACCESS_FLAGS = 0x911F,
                  kBUFFER_MAP_LENGTH = 0x9120, kBUFFER_MAP_OFFSET = 0x9121;
@@ -74,6 +75,11 @@ void* map_buffer_range(ClientNames* n, GLenum target, GLintptr offset, GLsizeipt
   // whole range goes back at unmap: a write-only mapping reads them first too.
   if (!(access & (kInvalidateRange | kInvalidateBuffer)))
     n->out->glGetBufferSubData(target, offset, length, m.pointer);
+  // A persistent mapping for writing is sent as it changes (persistent_maps.cpp).
+  if ((access & kMapPersistent) && (access & kMapWrite)) {
+    const auto* p = static_cast<const unsigned char*>(m.pointer);
+    m.sent.assign(p, p + length);
+  }
   return m.pointer;
 }
 
@@ -83,8 +89,11 @@ GLboolean unmap_buffer(ClientNames* n, GLenum target) {
   ClientNames::Mapping m = std::move(it->second);
   n->mapped.erase(it);
   // With GL_MAP_FLUSH_EXPLICIT_BIT only the flushed ranges are defined: they went already.
-  if ((m.access & kMapWrite) && !(m.access & kFlushExplicit) && !m.data.empty())
+  if ((m.access & kMapWrite) && !(m.access & kFlushExplicit) && !m.data.empty()) {
+    n->internal_write = true;
     n->out->glBufferSubData(target, m.offset, m.length, m.pointer);
+    n->internal_write = false;
+  }
   return 1;
 }
 
@@ -163,6 +172,7 @@ void install_mapped_buffers(DispatchTable& t, ClientNames* names) {
                          for (GLsizei i = 0; buffers && i < count; ++i) {
                            if (!buffers[i]) continue;
                            n->parked.erase(buffers[i]);
+                           n->storage_flags.erase(buffers[i]);
                            for (auto it = n->mapped.begin(); it != n->mapped.end();)
                              it = it->second.buffer == buffers[i] ? n->mapped.erase(it) : ++it;
                            for (auto& [target, b] : n->bound)
@@ -234,9 +244,12 @@ void install_mapped_buffers(DispatchTable& t, ClientNames* names) {
         ClientNames::Mapping& m = it->second;
         if (offset < 0 || length < 0 || offset + length > m.length)
           return void(raise(n, kINVALID_VALUE));
-        if (length > 0 && !m.data.empty())
+        if (length > 0 && !m.data.empty()) {
+          n->internal_write = true;
           n->out->glBufferSubData(target, m.offset + offset, length,
                                   static_cast<unsigned char*>(m.pointer) + offset);
+          n->internal_write = false;
+        }
       },
       names};
   // The mapping's state is here; the rest of each query is the server's.

@@ -100,6 +100,7 @@ class Worker : public PackTarget, public GlxFrontend {
     arrays_.report_errors_to(&refuser_);
     arrays_.install(table, &table, &packer_);
     render_mode_.install(table, &table, [this] { return bound_ctx; });
+    install_persistent_flush(table, &names_);
     install_glx(table);
     refuser_.alias_refused(table);
     below_guard_ = table;

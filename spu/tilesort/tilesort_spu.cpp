@@ -236,6 +236,9 @@ class TilesortSpu : public Spu,
     below_guard_ = table;
     arrays_.output_to(&below_guard_);
     begin_end_.install(table, &refuser_);
+    // Outermost: a persistent mapping's writes go out before the command that uses them is
+    // routed.
+    pack::install_persistent_flush(table, &names_);
   }
   ~TilesortSpu() override { shutdown(); }
 

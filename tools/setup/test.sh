@@ -15,7 +15,8 @@ args=(--test-dir "$BUILD_DIR" --output-on-failure -j2)
 if [[ -n "${TESSERA_TEST_LABELS:-}" ]]; then
   args+=(-L "$TESSERA_TEST_LABELS")
 else
-  args+=(-LE conformance)
+  # Exactly the label: the conformance slice (conformance-slice) is part of the default run.
+  args+=(-LE '^conformance$')
 fi
 # A test that hangs would otherwise hold CI until its 90-minute limit; tests that set their
 # own TIMEOUT property keep it.

@@ -1034,13 +1034,20 @@ TEST_P(Render, MultisampleWindowAntialiases) {
   t.crWindowDestroy(1);
 }
 
-// A forward-compatible GL 3.0 context (which OSMesa cannot make) is egl's, and says so.
-TEST(RenderAuto, ForwardCompatibleContextSaysSo) {
-  TestHost host;
+// A chain of one render SPU with the auto backend.
+std::unique_ptr<tessera::Chain> auto_chain(TestHost& host) {
   std::string error;
   auto chain =
       tessera::Chain::load({{"render", {{"backend", "auto"}}}}, TESSERA_SPU_DIR, host, &error);
-  ASSERT_TRUE(chain) << error;
+  EXPECT_TRUE(chain) << error;
+  return chain;
+}
+
+// A forward-compatible GL 3.0 context (which OSMesa cannot make) is egl's, and says so.
+TEST(RenderAuto, ForwardCompatibleContextSaysSo) {
+  TestHost host;
+  auto chain = auto_chain(host);
+  ASSERT_TRUE(chain);
   const tessera::DispatchTable& t = chain->head();
   const GLuint visual = kVisualDouble | kVisualDepth;
   t.crCreateContext(1, 0, visual, 3, 0, (2 << 16) | 2);
@@ -1062,10 +1069,8 @@ TEST(RenderAuto, ForwardCompatibleContextSaysSo) {
 
 TEST(RenderAuto, CoreAndCompatibilityContextsTakeTurns) {
   TestHost host;
-  std::string error;
-  auto chain =
-      tessera::Chain::load({{"render", {{"backend", "auto"}}}}, TESSERA_SPU_DIR, host, &error);
-  ASSERT_TRUE(chain) << error;
+  auto chain = auto_chain(host);
+  ASSERT_TRUE(chain);
   const tessera::DispatchTable& t = chain->head();
   auto version = [&] {
     const auto* v = reinterpret_cast<const char*>(t.glGetString(kGL_VERSION));

@@ -36,8 +36,16 @@ struct ClientNames {
     GLbitfield access = 0;
     void* pointer = nullptr;          // what the program writes to
     std::vector<unsigned char> data;  // the storage behind `pointer` (empty: the SPU's own)
-    // A persistent mapping for writing: what the server has of the range (persistent_maps.cpp).
+    // A persistent mapping for writing (GL_MAP_PERSISTENT_BIT and GL_MAP_WRITE_BIT): its
+    // changes go to the server as the program draws (persistent_maps.cpp), `sent` holding
+    // what the server has of the range.
     std::vector<unsigned char> sent;
+    bool persistent_write() const { return (access & 0x40) && (access & 0x2); }
+    // The server has the range as `pointer` holds it now.
+    void mark_sent() {
+      const auto* p = static_cast<const unsigned char*>(pointer);
+      sent.assign(p, p + length);
+    }
   };
   std::map<GLenum, Mapping> mapped;  // of the buffer bound to each target now
   std::map<GLuint, Mapping> parked;  // of buffers mapped and then unbound, by buffer

@@ -17,8 +17,7 @@ ClientNames* self(void* s) {
 
 constexpr GLenum kINVALID_ENUM = 0x0500, kINVALID_VALUE = 0x0501, kINVALID_OPERATION = 0x0502;
 constexpr GLbitfield kMapRead = 0x1, kMapWrite = 0x2, kInvalidateRange = 0x4,
-                     kInvalidateBuffer = 0x8, kFlushExplicit = 0x10, kUnsynchronized = 0x20,
-                     kMapPersistent = 0x40;
+                     kInvalidateBuffer = 0x8, kFlushExplicit = 0x10, kUnsynchronized = 0x20;
 constexpr GLenum kBUFFER_SIZE = 0x8764, kBUFFER_ACCESS = 0x88BB, kBUFFER_MAPPED = 0x88BC,
                  kBUFFER_MAP_POINTER = 0x88BD, kBUFFER_ACCESS_FLAGS = 0x911F,
                  kBUFFER_MAP_LENGTH = 0x9120, kBUFFER_MAP_OFFSET = 0x9121;
@@ -75,11 +74,7 @@ void* map_buffer_range(ClientNames* n, GLenum target, GLintptr offset, GLsizeipt
   // whole range goes back at unmap: a write-only mapping reads them first too.
   if (!(access & (kInvalidateRange | kInvalidateBuffer)))
     n->out->glGetBufferSubData(target, offset, length, m.pointer);
-  // A persistent mapping for writing is sent as it changes (persistent_maps.cpp).
-  if ((access & kMapPersistent) && (access & kMapWrite)) {
-    const auto* p = static_cast<const unsigned char*>(m.pointer);
-    m.sent.assign(p, p + length);
-  }
+  if (m.persistent_write()) m.mark_sent();
   return m.pointer;
 }
 

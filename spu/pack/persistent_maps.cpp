@@ -30,14 +30,18 @@ ClientNames* self(void* s) {
 }
 
 constexpr GLenum kINVALID_OPERATION = 0x0502, kBUFFER_STORAGE_FLAGS = 0x8220;
-constexpr GLbitfield kMapWrite = 0x2, kMapPersistent = 0x40, kDynamicStorage = 0x100;
+constexpr GLbitfield kMapPersistent = 0x40, kDynamicStorage = 0x100;
 
-bool persistent_write(const ClientNames::Mapping& m) {
-  return (m.access & kMapPersistent) && (m.access & kMapWrite);
+// Every mapping of `n`, of a bound buffer or parked.
+template <class F>
+void for_each_mapping(ClientNames* n, F&& f) {
+  if (n->mapped.empty() && n->parked.empty()) return;  // the common case
+  for (auto& [target, m] : n->mapped) f(m);
+  for (auto& [buffer, m] : n->parked) f(m);
 }
 
 void send_changes(ClientNames* n, ClientNames::Mapping& m) {
-  if (!persistent_write(m) || m.sent.size() != std::size_t(m.length)) return;
+  if (!m.persistent_write() || m.sent.size() != std::size_t(m.length)) return;
   const auto* p = static_cast<const unsigned char*>(m.pointer);
   std::size_t first = 0, last = m.sent.size();
   while (first < last && p[first] == m.sent[first]) ++first;
@@ -64,16 +68,11 @@ void read_back(ClientNames* n, ClientNames::Mapping& m) {
   // bufferstorage-persistent read): Mesa's memory is the buffer's.
   if (!(m.access & kMapPersistent) || m.data.empty()) return;
   n->out->glGetNamedBufferSubData(m.buffer, m.offset, m.length, m.pointer);
-  if (persistent_write(m)) {
-    const auto* p = static_cast<const unsigned char*>(m.pointer);
-    m.sent.assign(p, p + m.length);
-  }
+  if (m.persistent_write()) m.mark_sent();
 }
 
 void read_persistent_mappings(ClientNames* n) {
-  if (n->mapped.empty() && n->parked.empty()) return;
-  for (auto& [target, m] : n->mapped) read_back(n, m);
-  for (auto& [buffer, m] : n->parked) read_back(n, m);
+  for_each_mapping(n, [n](ClientNames::Mapping& m) { read_back(n, m); });
 }
 
 template <auto Member, class S>
@@ -114,9 +113,7 @@ struct ReadsAfter<Member, Slot<R, A...>> {
 }  // namespace
 
 void send_persistent_writes(ClientNames* n) {
-  if (n->mapped.empty() && n->parked.empty()) return;  // the common case
-  for (auto& [target, m] : n->mapped) send_changes(n, m);
-  for (auto& [buffer, m] : n->parked) send_changes(n, m);
+  for_each_mapping(n, [n](ClientNames::Mapping& m) { send_changes(n, m); });
 }
 
 void install_buffer_storage(DispatchTable& t, ClientNames* names) {

@@ -486,24 +486,25 @@ class EglBackend : public Backend {
                  ds = w.visual & (kVisualDepth | kVisualStencil);
       v.samples = std::min(visual_samples(w.visual), static_cast<int>(max_samples_));
       MultisampleView& ms = v.ms;
-      if (c.core) {
-        gl_.GenFramebuffers(1, &v.fbo);
-        gl_.GenRenderbuffers(1, &v.color);
-        gl_.GenTextures(1, &v.depth);
-        gl_.GenRenderbuffers(1, &v.front);
-        if (v.samples) {
-          gl_.GenRenderbuffers(1, &ms.color);
-          if (double_buffered) gl_.GenRenderbuffers(1, &ms.front);
-          if (ds) gl_.GenRenderbuffers(1, &ms.depth);
-          for (GLuint* fb : {&ms.samples_fbo, &ms.images_fbo}) gl_.GenFramebuffers(1, fb);
-        }
-      } else {
-        for (GLuint* n : {&v.fbo, &v.color, &v.depth, &v.front}) *n = next_name();
-        if (v.samples) {
-          for (GLuint* n : {&ms.color, &ms.samples_fbo, &ms.images_fbo}) *n = next_name();
-          if (double_buffered) ms.front = next_name();
-          if (ds) ms.depth = next_name();
-        }
+      // A core profile refuses names GL did not make; elsewhere they count down.
+      auto name = [&](void (*gen)(GLsizei, GLuint*)) {
+        GLuint n = 0;
+        if (c.core)
+          gen(1, &n);
+        else
+          n = next_name();
+        return n;
+      };
+      v.fbo = name(gl_.GenFramebuffers);
+      v.color = name(gl_.GenRenderbuffers);
+      v.depth = name(gl_.GenTextures);
+      v.front = name(gl_.GenRenderbuffers);
+      if (v.samples) {
+        ms.color = name(gl_.GenRenderbuffers);
+        if (double_buffered) ms.front = name(gl_.GenRenderbuffers);
+        if (ds) ms.depth = name(gl_.GenRenderbuffers);
+        ms.samples_fbo = name(gl_.GenFramebuffers);
+        ms.images_fbo = name(gl_.GenFramebuffers);
       }
       ms.window = w.content;
       v.draw_buffer = v.read_buffer = w.visual & kVisualDouble ? kBACK : kFRONT;

@@ -419,7 +419,6 @@ class OsmesaBackend : public Backend {
     const GLenum both[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
     gl_.DrawBuffers(2, both);
     for (GLuint fbo : {f.front_fbo, f.back_fbo, f.both_fbo}) {
-      if (!f.depth_rb) break;
       gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
       if (c.visual & kVisualDepth)
         gl_.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,

@@ -57,7 +57,6 @@ struct ClientNames {
   decltype(DispatchTable::glNamedBufferStorage) pass_named_buffer_storage{};
   decltype(DispatchTable::glBufferSubData) pass_checked_sub_data{};
   decltype(DispatchTable::glNamedBufferSubData) pass_checked_named_sub_data{};
-  decltype(DispatchTable::glGetBufferParameteriv) pass_storage_get_iv{};
   std::vector<std::shared_ptr<void>> flush_entries;  // install_persistent_flush's
   decltype(DispatchTable::glBindBuffer) pass_bind_buffer{};
   decltype(DispatchTable::glDeleteBuffers) pass_delete_buffers{};
@@ -104,7 +103,8 @@ void* map_buffer_range(ClientNames* names, GLenum target, GLintptr offset, GLsiz
                        GLbitfield access);
 GLboolean unmap_buffer(ClientNames* names, GLenum target);
 // The mapping state of glGetBufferParameter*v and glGetBufferPointerv (GL_BUFFER_MAPPED,
-// _ACCESS, _ACCESS_FLAGS, _MAP_LENGTH, _MAP_OFFSET, _MAP_POINTER): false for other pnames.
+// _ACCESS, _ACCESS_FLAGS, _MAP_LENGTH, _MAP_OFFSET, _MAP_POINTER) and the program's
+// GL_BUFFER_STORAGE_FLAGS: false for other pnames and where the server answers.
 bool mapping_value(const ClientNames* names, GLenum target, GLenum pname, GLint64* out);
 void install_mapped_buffers(DispatchTable& t, ClientNames* names);
 void install_debug_strings(DispatchTable& t, ClientNames* names);

@@ -20,7 +20,8 @@ constexpr GLbitfield kMapRead = 0x1, kMapWrite = 0x2, kInvalidateRange = 0x4,
                      kInvalidateBuffer = 0x8, kFlushExplicit = 0x10, kUnsynchronized = 0x20;
 constexpr GLenum kBUFFER_SIZE = 0x8764, kBUFFER_ACCESS = 0x88BB, kBUFFER_MAPPED = 0x88BC,
                  kBUFFER_MAP_POINTER = 0x88BD, kBUFFER_ACCESS_FLAGS = 0x911F,
-                 kBUFFER_MAP_LENGTH = 0x9120, kBUFFER_MAP_OFFSET = 0x9121;
+                 kBUFFER_MAP_LENGTH = 0x9120, kBUFFER_MAP_OFFSET = 0x9121,
+                 kBUFFER_STORAGE_FLAGS = 0x8220;
 constexpr GLenum kREAD_ONLY = 0x88B8, kWRITE_ONLY = 0x88B9, kREAD_WRITE = 0x88BA;
 // GL_MIN_MAP_BUFFER_ALIGNMENT (Mesa's 64): a pointer minus its offset is a multiple of it.
 constexpr std::size_t kAlignment = 64;
@@ -115,6 +116,15 @@ bool mapping_value(const ClientNames* n, GLenum target, GLenum pname, GLint64* o
     case kBUFFER_MAP_OFFSET:
       *out = m ? GLint64(m->offset) : 0;
       return true;
+    case kBUFFER_STORAGE_FLAGS: {
+      // The program's, not the server's, which has GL_DYNAMIC_STORAGE_BIT too
+      // (persistent_maps.cpp); a buffer without glBufferStorage here is the server's to answer.
+      auto b = n->bound.find(target);
+      auto f = b == n->bound.end() ? n->storage_flags.end() : n->storage_flags.find(b->second);
+      if (f == n->storage_flags.end()) return false;
+      *out = GLint64(f->second);
+      return true;
+    }
   }
   return false;
 }

@@ -13,8 +13,8 @@
 //
 // The server's storage must take those writes although the program need not have asked for
 // GL_DYNAMIC_STORAGE_BIT, so the server is always asked for it; the program's flags are kept
-// here, answer GL_BUFFER_STORAGE_FLAGS and refuse the program's own glBufferSubData of
-// storage that is not dynamic, as GL does.
+// here, answer GL_BUFFER_STORAGE_FLAGS (mapping_value, mapped_buffers.cpp) and refuse the program's
+// own glBufferSubData of storage that is not dynamic, as GL does.
 
 #include <cstring>
 #include <type_traits>
@@ -29,7 +29,7 @@ ClientNames* self(void* s) {
   return static_cast<ClientNames*>(s);
 }
 
-constexpr GLenum kINVALID_OPERATION = 0x0502, kBUFFER_STORAGE_FLAGS = 0x8220;
+constexpr GLenum kINVALID_OPERATION = 0x0502;
 constexpr GLbitfield kMapPersistent = 0x40, kDynamicStorage = 0x100;
 
 // Every mapping of `n`, of a bound buffer or parked.
@@ -149,18 +149,6 @@ void install_buffer_storage(DispatchTable& t, ClientNames* names) {
         if (sub_data_allowed(n, buffer)) n->pass_checked_named_sub_data(buffer, offset, size, data);
       },
       names};
-  // The program's flags, not the server's (which has GL_DYNAMIC_STORAGE_BIT too).
-  names->pass_storage_get_iv = t.glGetBufferParameteriv;
-  t.glGetBufferParameteriv = {
-      [](void* s, GLenum target, GLenum pname, GLint* out) {
-        ClientNames* n = self(s);
-        n->pass_storage_get_iv(target, pname, out);
-        auto it = n->storage_flags.find(n->bound[target]);
-        if (out && pname == kBUFFER_STORAGE_FLAGS && it != n->storage_flags.end())
-          *out = GLint(it->second);
-      },
-      names};
-  t.glGetBufferParameterivARB = t.glGetBufferParameteriv;
 }
 
 void install_persistent_flush(DispatchTable& t, ClientNames* names) {

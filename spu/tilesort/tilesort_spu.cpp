@@ -25,6 +25,7 @@
 #include "frag_coord.h"
 #include "glx_frontend.h"
 #include "known_state.h"
+#include "level_formats.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
 #include "render_mode.h"
@@ -1999,6 +2000,53 @@ class TilesortSpu : public Spu,
     if (attached_.count(name)) ensure_texture_everywhere(name);
   }
 
+  // The texture whose levels a definition of `target` changes, when that is known here;
+  // otherwise 0, and what is known of every texture's levels is forgotten where the
+  // definition may change one unseen (compiled into a list, or a binding not followed).
+  GLuint follow_definition(GLenum target) {
+    if (is_proxy(target)) return 0;
+    if (recording_) lists_define_images_ = true;
+    if (recording_ || cur_->textures_uncertain) {
+      levels_.forget_all();
+      return 0;
+    }
+    return bound_texture(base_target(target));
+  }
+
+  // A level defined as `ifmt` from data of `format` (0: nothing to check, as for compressed
+  // and copied images). True when GL refuses the two together: the error is raised here,
+  // as the servers would raise it only once a draw needs the kept-back definition.
+  // `sizes_ok`: the sizes are not negative (GL_INVALID_VALUE comes first).
+  bool image_refused(GLenum tg, GLint l, GLenum ifmt, GLenum format, bool sizes_ok) {
+    GLuint name = follow_definition(tg);
+    if (!name) return false;
+    GLenum e = format && sizes_ok && l >= 0 ? LevelFormats::image_error(ifmt, format) : 0;
+    if (e) {
+      refuser_.raise(e);
+      return true;
+    }
+    levels_.define(name, tg, l, ifmt);
+    return false;
+  }
+
+  // The same for a sub-image of `format` into a level whose internal format is known here.
+  bool sub_image_refused(GLenum tg, GLint l, GLenum format, bool sizes_ok) {
+    if (is_proxy(tg) || recording_ || cur_->textures_uncertain || !sizes_ok) return false;
+    GLuint name = bound_texture(base_target(tg));
+    GLenum e = name ? levels_.sub_image_error(name, tg, l, format) : 0;
+    if (e) refuser_.raise(e);
+    return e != 0;
+  }
+
+  void storage_defined(GLenum tg, GLsizei levels, GLenum ifmt) {
+    if (GLuint name = follow_definition(tg)) {
+      if (levels > 0)
+        levels_.storage(name, tg, levels, ifmt);
+      else
+        levels_.forget(name);
+    }
+  }
+
   // Points an alias's slot at the handler of its core command (same C signature).
   template <class A, class B>
   static void alias(A& a, const B& b) {
@@ -2035,6 +2083,7 @@ class TilesortSpu : public Spu,
                             TilesortSpu* ts = self(s);
                             for (GLsizei i = 0; names && i < n; ++i) {
                               ts->textures_.erase(names[i]);
+                              ts->levels_.forget(names[i]);
                               ts->attached_.erase(names[i]);
                               for (auto& h : ts->tex_have_) h.erase(names[i]);
                               for (auto& [k, v] : ts->cs().textures)
@@ -2045,6 +2094,7 @@ class TilesortSpu : public Spu,
                           this};
     t.glTexImage1D = {[](void* s, GLenum tg, GLint l, GLint ifmt, GLsizei w, GLint b, GLenum f,
                          GLenum ty, const void* p) {
+                        if (self(s)->image_refused(tg, l, GLenum(ifmt), f, w >= 0)) return;
                         self(s)->texture_change(tg, image_key(tg, l), true, [&] {
                           self(s)->next_.glTexImage1D(tg, l, ifmt, w, b, f, ty, p);
                         });
@@ -2052,26 +2102,32 @@ class TilesortSpu : public Spu,
                       this};
     t.glTexImage2D = {[](void* s, GLenum tg, GLint l, GLint ifmt, GLsizei w, GLsizei h, GLint b,
                          GLenum f, GLenum ty, const void* p) {
+                        if (self(s)->image_refused(tg, l, GLenum(ifmt), f, w >= 0 && h >= 0))
+                          return;
                         self(s)->texture_change(tg, image_key(tg, l), true, [&] {
                           self(s)->next_.glTexImage2D(tg, l, ifmt, w, h, b, f, ty, p);
                         });
                       },
                       this};
-    t.glTexImage3D = {[](void* s, GLenum tg, GLint l, GLint ifmt, GLsizei w, GLsizei h, GLsizei d,
-                         GLint b, GLenum f, GLenum ty, const void* p) {
-                        self(s)->texture_change(tg, image_key(tg, l), true, [&] {
-                          self(s)->next_.glTexImage3D(tg, l, ifmt, w, h, d, b, f, ty, p);
-                        });
-                      },
-                      this};
+    t.glTexImage3D = {
+        [](void* s, GLenum tg, GLint l, GLint ifmt, GLsizei w, GLsizei h, GLsizei d, GLint b,
+           GLenum f, GLenum ty, const void* p) {
+          if (self(s)->image_refused(tg, l, GLenum(ifmt), f, w >= 0 && h >= 0 && d >= 0)) return;
+          self(s)->texture_change(tg, image_key(tg, l), true, [&] {
+            self(s)->next_.glTexImage3D(tg, l, ifmt, w, h, d, b, f, ty, p);
+          });
+        },
+        this};
     t.glTexSubImage1D = {
         [](void* s, GLenum tg, GLint l, GLint x, GLsizei w, GLenum f, GLenum ty, const void* p) {
+          if (self(s)->sub_image_refused(tg, l, f, w >= 0)) return;
           self(s)->texture_change(tg, image_key(tg, l), false,
                                   [&] { self(s)->next_.glTexSubImage1D(tg, l, x, w, f, ty, p); });
         },
         this};
     t.glTexSubImage2D = {[](void* s, GLenum tg, GLint l, GLint x, GLint y, GLsizei w, GLsizei h,
                             GLenum f, GLenum ty, const void* p) {
+                           if (self(s)->sub_image_refused(tg, l, f, w >= 0 && h >= 0)) return;
                            self(s)->texture_change(tg, image_key(tg, l), false, [&] {
                              self(s)->next_.glTexSubImage2D(tg, l, x, y, w, h, f, ty, p);
                            });
@@ -2079,6 +2135,8 @@ class TilesortSpu : public Spu,
                          this};
     t.glTexSubImage3D = {[](void* s, GLenum tg, GLint l, GLint x, GLint y, GLint z, GLsizei w,
                             GLsizei h, GLsizei d, GLenum f, GLenum ty, const void* p) {
+                           if (self(s)->sub_image_refused(tg, l, f, w >= 0 && h >= 0 && d >= 0))
+                             return;
                            self(s)->texture_change(tg, image_key(tg, l), false, [&] {
                              self(s)->next_.glTexSubImage3D(tg, l, x, y, z, w, h, d, f, ty, p);
                            });
@@ -2096,20 +2154,25 @@ class TilesortSpu : public Spu,
     TS_TEXPARAM(glTexParameterfv, const GLfloat*)
 #undef TS_TEXPARAM
     t.glGenerateMipmap = {[](void* s, GLenum tg) {
+                            if (GLuint name = self(s)->follow_definition(tg))
+                              self(s)->levels_.forget(name);
                             self(s)->texture_change(tg, 0, false,
                                                     [&] { self(s)->next_.glGenerateMipmap(tg); });
                           },
                           this};
-    t.glCopyTexImage2D = {
-        [](void* s, GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h,
-           GLint b) { self(s)->copy_tex_image(tg, l, ifmt, x, y, w, h, b); },
-        this};
+    t.glCopyTexImage2D = {[](void* s, GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w,
+                             GLsizei h, GLint b) {
+                            self(s)->image_refused(tg, l, ifmt, 0, true);
+                            self(s)->copy_tex_image(tg, l, ifmt, x, y, w, h, b);
+                          },
+                          this};
     t.glCopyTexSubImage2D = {
         [](void* s, GLenum tg, GLint l, GLint xo, GLint yo, GLint x, GLint y, GLsizei w,
            GLsizei h) { self(s)->copy_tex_sub_image(tg, l, xo, yo, x, y, w, h); },
         this};
     t.glCompressedTexImage1D = {
         [](void* s, GLenum tg, GLint l, GLenum ifmt, GLsizei w, GLint b, GLsizei n, const void* p) {
+          self(s)->image_refused(tg, l, ifmt, 0, true);
           self(s)->texture_change(tg, image_key(tg, l), true, [&] {
             self(s)->next_.glCompressedTexImage1D(tg, l, ifmt, w, b, n, p);
           });
@@ -2117,6 +2180,7 @@ class TilesortSpu : public Spu,
         this};
     t.glCompressedTexImage2D = {[](void* s, GLenum tg, GLint l, GLenum ifmt, GLsizei w, GLsizei h,
                                    GLint b, GLsizei n, const void* p) {
+                                  self(s)->image_refused(tg, l, ifmt, 0, true);
                                   self(s)->texture_change(tg, image_key(tg, l), true, [&] {
                                     self(s)->next_.glCompressedTexImage2D(tg, l, ifmt, w, h, b, n,
                                                                           p);
@@ -2125,6 +2189,7 @@ class TilesortSpu : public Spu,
                                 this};
     t.glCompressedTexImage3D = {[](void* s, GLenum tg, GLint l, GLenum ifmt, GLsizei w, GLsizei h,
                                    GLsizei d, GLint b, GLsizei n, const void* p) {
+                                  self(s)->image_refused(tg, l, ifmt, 0, true);
                                   self(s)->texture_change(tg, image_key(tg, l), true, [&] {
                                     self(s)->next_.glCompressedTexImage3D(tg, l, ifmt, w, h, d, b,
                                                                           n, p);
@@ -2140,12 +2205,14 @@ class TilesortSpu : public Spu,
                                    },
                                    this};
     t.glTexStorage1D = {[](void* s, GLenum tg, GLsizei n, GLenum f, GLsizei w) {
+                          self(s)->storage_defined(tg, n, f);
                           self(s)->texture_change(tg, Retained::kAllKeys, true, [&] {
                             self(s)->next_.glTexStorage1D(tg, n, f, w);
                           });
                         },
                         this};
     t.glTexStorage2D = {[](void* s, GLenum tg, GLsizei n, GLenum f, GLsizei w, GLsizei h) {
+                          self(s)->storage_defined(tg, n, f);
                           self(s)->texture_change(tg, Retained::kAllKeys, true, [&] {
                             self(s)->next_.glTexStorage2D(tg, n, f, w, h);
                           });
@@ -2153,6 +2220,7 @@ class TilesortSpu : public Spu,
                         this};
     t.glTexStorage3D = {
         [](void* s, GLenum tg, GLsizei n, GLenum f, GLsizei w, GLsizei h, GLsizei d) {
+          self(s)->storage_defined(tg, n, f);
           self(s)->texture_change(tg, Retained::kAllKeys, true,
                                   [&] { self(s)->next_.glTexStorage3D(tg, n, f, w, h, d); });
         },
@@ -2689,6 +2757,7 @@ class TilesortSpu : public Spu,
   }
 
   void call_list(GLuint list) {
+    if (lists_define_images_) levels_.forget_all();
     if (recording_) {
       // Called inside a primitive, the list's vertices are the primitive's: not bounded here.
       if (in_begin_) prim_unknown_ = true;
@@ -2727,6 +2796,7 @@ class TilesortSpu : public Spu,
   }
 
   void call_lists(GLsizei n, GLenum type, const void* lists) {
+    if (lists_define_images_) levels_.forget_all();
     if (recording_) {
       if (in_begin_) prim_unknown_ = true;
       // GL copies the names into the list; the base is added when the list runs.
@@ -2934,6 +3004,14 @@ class TilesortSpu : public Spu,
       if (!c.pending_error) c.pending_error = refused;
       return;
     }
+    upload_gathered(tg, l, {-b, -b, 0}, one_d ? 1 : 2, ifmt, x, y, w, h);
+  }
+
+  // The window's pixels (x, y, w, h), gathered from the tiles, into level `l` at `offset`
+  // as a glTexSubImage of `dims` dimensions, in the form the level's internal format `ifmt`
+  // takes (colour, depth, or depth and stencil; 0 when not known here: colour).
+  void upload_gathered(GLenum tg, GLint l, std::array<GLint, 3> offset, int dims, GLenum ifmt,
+                       GLint x, GLint y, GLsizei w, GLsizei h) {
     GLenum format = depth_format(ifmt) ? 0x1902 : kGL_RGBA, type = kGL_FLOAT;
     std::vector<float> data;
     if (depth_stencil_format(ifmt)) {
@@ -2948,12 +3026,20 @@ class TilesortSpu : public Spu,
     } else {
       data = gather_tight(x, y, w, h, format);
     }
+    auto [xo, yo, zo] = offset;
     with_tight_unpack([&] {
-      if (one_d)
-        table.glTexSubImage1D(tg, l, -b, w, format, type, data.data());
+      if (dims == 1)
+        table.glTexSubImage1D(tg, l, xo, w, format, type, data.data());
+      else if (dims == 2)
+        table.glTexSubImage2D(tg, l, xo, yo, w, h, format, type, data.data());
       else
-        table.glTexSubImage2D(tg, l, -b, -b, w, h, format, type, data.data());
+        table.glTexSubImage3D(tg, l, xo, yo, zo, w, h, 1, format, type, data.data());
     });
+  }
+
+  // The internal format of a level of the bound texture, or 0 when it is not known here.
+  GLenum level_format(GLenum tg, GLint l) const {
+    return levels_.internal_format(bound_texture(base_target(tg)), tg, l);
   }
 
   void copy_tex_image(GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h,
@@ -2969,9 +3055,7 @@ class TilesortSpu : public Spu,
                           GLsizei h) {
     if (!window_readable() || recording_)
       return next_.glCopyTexSubImage2D(tg, l, xo, yo, x, y, w, h);
-    std::vector<float> data = gather_tight(x, y, w, h, kGL_RGBA);
-    with_tight_unpack(
-        [&] { table.glTexSubImage2D(tg, l, xo, yo, w, h, kGL_RGBA, kGL_FLOAT, data.data()); });
+    upload_gathered(tg, l, {xo, yo, 0}, 2, level_format(tg, l), x, y, w, h);
   }
 
   void copy_pixels(GLint x, GLint y, GLsizei w, GLsizei h, GLenum type) {
@@ -2994,10 +3078,7 @@ class TilesortSpu : public Spu,
                              GLsizei w, GLsizei h) {
     if (!window_readable() || recording_)
       return next_.glCopyTexSubImage3D(tg, l, xo, yo, zo, x, y, w, h);
-    std::vector<float> data = gather_tight(x, y, w, h, kGL_RGBA);
-    with_tight_unpack([&] {
-      table.glTexSubImage3D(tg, l, xo, yo, zo, w, h, 1, kGL_RGBA, kGL_FLOAT, data.data());
-    });
+    upload_gathered(tg, l, {xo, yo, zo}, 3, level_format(tg, l), x, y, w, h);
   }
 
   void copy_tex_1d(bool sub, GLenum tg, GLint l, GLenum ifmt, GLint xo, GLint x, GLint y, GLsizei w,
@@ -3012,14 +3093,7 @@ class TilesortSpu : public Spu,
           b);
       return;
     }
-    GLenum format = !sub && depth_format(ifmt) ? 0x1902 : kGL_RGBA;
-    std::vector<float> data = gather_tight(x, y, w, 1, format);
-    with_tight_unpack([&] {
-      if (sub)
-        table.glTexSubImage1D(tg, l, xo, w, format, kGL_FLOAT, data.data());
-      else
-        table.glTexImage1D(tg, l, GLint(ifmt), w, b, format, kGL_FLOAT, data.data());
-    });
+    upload_gathered(tg, l, {xo, 0, 0}, 1, level_format(tg, l), x, y, w, 1);
   }
 
   void install_pixels() {
@@ -3037,9 +3111,12 @@ class TilesortSpu : public Spu,
           self(s)->copy_tex_1d(true, tg, l, 0, xo, x, y, w, 0);
         },
         this};
-    t.glCopyTexImage1D = {[](void* s, GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w,
-                             GLint b) { self(s)->copy_tex_1d(false, tg, l, ifmt, 0, x, y, w, b); },
-                          this};
+    t.glCopyTexImage1D = {
+        [](void* s, GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLint b) {
+          self(s)->image_refused(tg, l, ifmt, 0, true);
+          self(s)->copy_tex_1d(false, tg, l, ifmt, 0, x, y, w, b);
+        },
+        this};
     t.glCopyPixels = {[](void* s, GLint x, GLint y, GLsizei w, GLsizei h, GLenum type) {
                         self(s)->copy_pixels(x, y, w, h, type);
                       },
@@ -3336,6 +3413,10 @@ class TilesortSpu : public Spu,
   // Retained objects and what each server has of them.
   std::uint64_t seq_ = 0;
   std::map<GLuint, Retained> textures_, buffers_;
+  // The internal formats of the kept-back textures' levels, to raise their format errors.
+  LevelFormats levels_;
+  // A list was compiled with a texture definition: calling lists changes levels unseen.
+  bool lists_define_images_ = false;
   std::map<GLuint, BufferCopy> buffer_data_;
   struct Mapping {
     GLuint name;

@@ -5,7 +5,8 @@ add_executable(tilesort_tests tilesort_test.cpp ${CMAKE_SOURCE_DIR}/spu/tilesort
                               ${CMAKE_SOURCE_DIR}/spu/tilesort/known_state.cpp
                               ${CMAKE_SOURCE_DIR}/spu/tilesort/frag_coord.cpp
                               ${CMAKE_SOURCE_DIR}/spu/tilesort/bounds.cpp
-                              ${CMAKE_SOURCE_DIR}/spu/tilesort/strip.cpp)
+                              ${CMAKE_SOURCE_DIR}/spu/tilesort/strip.cpp
+                              ${CMAKE_SOURCE_DIR}/spu/tilesort/level_formats.cpp)
 target_include_directories(tilesort_tests PRIVATE ${CMAKE_SOURCE_DIR}/spu/tilesort)
 target_link_libraries(tilesort_tests PRIVATE tessera_spu GTest::gtest_main)
 gtest_discover_tests(tilesort_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

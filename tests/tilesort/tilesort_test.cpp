@@ -7,6 +7,7 @@
 #include "bounds.h"
 #include "frag_coord.h"
 #include "known_state.h"
+#include "level_formats.h"
 #include "strip.h"
 #include "tessera/dispatch/command_info.h"
 #include "tiles.h"
@@ -168,6 +169,49 @@ TEST(KnownState, ClientArraysPerClientUnit) {
   k.forget_enables();
   EXPECT_EQ(k.enabled(kScissor, 0), std::nullopt);
   EXPECT_EQ(k.enabled(kLighting, 0), std::nullopt);
+}
+
+constexpr std::uint32_t kTex2D = 0x0DE1, kCubeMap = 0x8513, kCubeNegZ = 0x851A, kRGBA = 0x1908,
+                        kRGBA8 = 0x8058, kDepth = 0x1902, kDepth16 = 0x81A5, kDepth24S8 = 0x88F0,
+                        kDepthStencil = 0x84F9, kStencil = 0x1901, kInvalidOp = 0x0502;
+
+TEST(LevelFormats, DepthAndColourMustAgree) {
+  EXPECT_EQ(LevelFormats::image_error(kRGBA8, kDepth), kInvalidOp);
+  EXPECT_EQ(LevelFormats::image_error(kRGBA8, kDepthStencil), kInvalidOp);
+  EXPECT_EQ(LevelFormats::image_error(kRGBA8, kStencil), kInvalidOp);
+  EXPECT_EQ(LevelFormats::image_error(kDepth16, kRGBA), kInvalidOp);
+  EXPECT_EQ(LevelFormats::image_error(kDepth24S8, kStencil), kInvalidOp);
+  EXPECT_EQ(LevelFormats::image_error(kRGBA8, kRGBA), 0u);
+  EXPECT_EQ(LevelFormats::image_error(3, 0x1900), 0u);  // colour index data: remapped
+  EXPECT_EQ(LevelFormats::image_error(kDepth16, kDepthStencil), 0u);
+  EXPECT_EQ(LevelFormats::image_error(kDepth24S8, kDepth), 0u);
+}
+
+TEST(LevelFormats, WhatCannotBeToldIsNotJudged) {
+  EXPECT_EQ(LevelFormats::image_error(0x1234, kDepth), 0u);    // no format: another error
+  EXPECT_EQ(LevelFormats::image_error(kDepth16, 0x1234), 0u);  // GL_INVALID_ENUM first
+  EXPECT_EQ(LevelFormats::image_error(0x8D48, kRGBA), 0u);     // stencil-only: rules of its own
+  EXPECT_EQ(LevelFormats::image_error(0x83F0, kDepth), 0u);    // compressed
+}
+
+TEST(LevelFormats, SubImagesFollowTheLevelsDefinitionsAndForgetting) {
+  LevelFormats f;
+  EXPECT_EQ(f.sub_image_error(5, kTex2D, 0, kDepth), 0u);  // never defined here
+  f.define(5, kTex2D, 0, kRGBA8);
+  EXPECT_EQ(f.sub_image_error(5, kTex2D, 0, kDepth), kInvalidOp);
+  EXPECT_EQ(f.sub_image_error(5, kTex2D, 1, kDepth), 0u);
+  EXPECT_EQ(f.sub_image_error(5, kTex2D, 0, kRGBA), 0u);
+  f.storage(6, kCubeMap, 2, kDepth16);
+  EXPECT_EQ(f.sub_image_error(6, kCubeNegZ, 1, kRGBA), kInvalidOp);
+  EXPECT_EQ(f.sub_image_error(6, kCubeNegZ, 2, kRGBA), 0u);
+  EXPECT_EQ(f.internal_format(6, kCubeNegZ, 0), kDepth16);
+  f.forget(6);
+  EXPECT_EQ(f.sub_image_error(6, kCubeNegZ, 1, kRGBA), 0u);
+  EXPECT_EQ(f.sub_image_error(5, kTex2D, 0, kDepth), kInvalidOp);  // others stay
+  f.storage(5, kTex2D, 1, kDepth16);                               // storage replaces
+  EXPECT_EQ(f.sub_image_error(5, kTex2D, 0, kRGBA), kInvalidOp);
+  f.forget_all();
+  EXPECT_EQ(f.internal_format(5, kTex2D, 0), 0u);
 }
 
 TEST(FragCoord, UsesBecomeTheProgramsWindowCoordinatesAfterTheDirectives) {

@@ -300,8 +300,14 @@ void* unsupported_export(const char* name) {
 
 namespace {
 
+// libGL and the GL-only libraries of glvnd a program may open for its GL functions: libOpenGL
+// (desktop GL without GLX) and libGLESv2 (waffle, and so piglit, finds an OpenGL ES
+// context's functions there). The faker exports all of those names.
 bool is_libgl_name(const char* file) {
-  return !std::strcmp(file, "libGL.so.1") || !std::strcmp(file, "libGL.so");
+  for (const char* n : {"libGL.so.1", "libGL.so", "libOpenGL.so.0", "libOpenGL.so",
+                        "libGLESv2.so.2", "libGLESv2.so"})
+    if (!std::strcmp(file, n)) return true;
+  return false;
 }
 
 const char* self_path() {

@@ -198,6 +198,11 @@ Buffer encode_welcome(const ServerInfo& info) {
     put_string(w, WelcomeKey::kCoreShadingLanguageVersion, info.core_shading_language_version);
     put_string(w, WelcomeKey::kCoreExtensions, info.core_extensions);
   }
+  if (!info.es_version.empty()) {
+    put_string(w, WelcomeKey::kEsVersion, info.es_version);
+    put_string(w, WelcomeKey::kEsShadingLanguageVersion, info.es_shading_language_version);
+    put_string(w, WelcomeKey::kEsExtensions, info.es_extensions);
+  }
   w.u32(static_cast<std::uint32_t>(WelcomeKey::kLimits));
   w.u32(static_cast<std::uint32_t>(4 + 8 * info.limits.size()));
   w.u32(static_cast<std::uint32_t>(info.limits.size()));
@@ -248,6 +253,15 @@ Result<ServerInfo> decode_welcome(std::span<const std::byte> payload) {
         break;
       case WelcomeKey::kCoreExtensions:
         info.core_extensions = as_string(value);
+        break;
+      case WelcomeKey::kEsVersion:
+        info.es_version = as_string(value);
+        break;
+      case WelcomeKey::kEsShadingLanguageVersion:
+        info.es_shading_language_version = as_string(value);
+        break;
+      case WelcomeKey::kEsExtensions:
+        info.es_extensions = as_string(value);
         break;
       case WelcomeKey::kLimits: {
         Reader limits(value);

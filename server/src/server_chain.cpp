@@ -68,8 +68,20 @@ bool probe_server_info(const ChainConfig& config, net::ServerInfo* info, std::st
       info->core_extensions += reinterpret_cast<const char*>(e);
     }
   }
+  // An OpenGL ES 2.0 context (GLX_CONTEXT_ES2_PROFILE_BIT_EXT), which Mesa gives at the
+  // highest ES version it has; a backend without ES contexts answers no "OpenGL ES" version.
+  constexpr GLuint kEsCtx = kCtx - 2;
+  t.crCreateContext(kEsCtx, 0, 1 | 2 | 4 | 8, 2, 0, 4 /* ES2 */);
+  t.crMakeCurrent(kWin, kWin, kEsCtx);
+  std::string es_version = str(0x1F02);
+  if (es_version.rfind("OpenGL ES ", 0) == 0) {
+    info->es_version = es_version;
+    info->es_shading_language_version = str(0x8B8C);
+    info->es_extensions = str(0x1F03);
+  }
   t.crMakeCurrent(0, 0, 0);
   t.crWindowDestroy(kWin);
+  t.crDestroyContext(kEsCtx);
   t.crDestroyContext(kCoreCtx);
   t.crDestroyContext(kCtx);
   chain->shutdown();

@@ -11,6 +11,16 @@ constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
               kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT = 0x2, kCORE_BIT = 0x1;
 }  // namespace
 
+const char* GlxFrontend::glx_extensions() {
+  std::call_once(extensions_once_, [&] {
+    extensions_ = glx::kExtensions;
+    // GLX_EXT_create_context_es_profile names the ES 3.x versions too (es2_profile only 2.0).
+    if (makes_es())
+      extensions_ += " GLX_EXT_create_context_es2_profile GLX_EXT_create_context_es_profile";
+  });
+  return extensions_.c_str();
+}
+
 void GlxFrontend::drawable_size(Display* d, GLXDrawable w, int* width, int* height) {
   int x, y;
   unsigned wd = 0, ht = 0, border, depth;
@@ -37,6 +47,8 @@ void GlxFrontend::make_current(Display* d, GLXDrawable w, GLXDrawable r, GLXCont
 
 void GlxFrontend::install_glx(DispatchTable& t) {
   glx::install_identity(t);
+  t.glXQueryExtensionsString = {
+      [](void* s, Display*, int) -> const char* { return self(s)->glx_extensions(); }, this};
   t.glXChooseVisual = {[](void*, Display* d, int screen, int*) -> XVisualInfo* {
                          return glx::default_visual(d, screen);
                        },
@@ -86,8 +98,14 @@ void GlxFrontend::install_glx(DispatchTable& t) {
         // GLX_ARB_create_context_profile: the default profile is core (for 3.2 and later,
         // where profiles exist). A forward-compatible GL 3.1 has no ARB_compatibility: the
         // core of its day, and what a core profile of 3.2 or later gives it on the server.
-        if (profile < 0) profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
-        if ((flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 && minor == 1)
+        if (profile >= 0 && es_profile(profile)) {
+          // The server makes it as asked, or there is none (server_makes_es).
+          profile = kES_BIT;
+        } else if (profile < 0) {
+          profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
+        }
+        if (!es_profile(profile) && (flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 &&
+            minor == 1)
           profile = kCORE_BIT;
         // The flags travel in the profile's high 16 bits (overlay.toml, crCreateContext).
         profile = (profile & 0xFFFF) | int(unsigned(flags & 0xFFFF) << 16);

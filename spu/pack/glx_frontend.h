@@ -7,6 +7,9 @@
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
 
+#include <mutex>
+#include <string>
+
 #include "fb_configs.h"
 #include "tessera/dispatch/command_info.h"
 
@@ -26,6 +29,11 @@ class GlxFrontend {
     return (profile & 1) && (major > 3 || (major == 3 && minor >= 1));
   }
 
+  // GLX_CONTEXT_ES2_PROFILE_BIT_EXT: an OpenGL ES context of that version, as the
+  // server's egl backend makes them (spu/render/backend.h, ContextRequest::es).
+  static constexpr int kES_BIT = 0x4;
+  static bool es_profile(int profile) { return profile & kES_BIT; }
+
   static GLuint ctx_id(GLXContext c) {
     return static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(c));
   }
@@ -42,6 +50,8 @@ class GlxFrontend {
                                     GLXContext c) = 0;
   virtual void swap(Display* d, GLXDrawable drawable) = 0;
   virtual void finish() = 0;
+  // Whether the servers make OpenGL ES contexts: GLX then offers them.
+  virtual bool makes_es() const = 0;
 
   const FbConfig& config_of(GLXFBConfig c) const {
     const FbConfig* f = configs_.find(c);
@@ -57,6 +67,9 @@ class GlxFrontend {
   static GlxFrontend* self(void* s) { return static_cast<GlxFrontend*>(s); }
   void make_current(Display* d, GLXDrawable w, GLXDrawable r, GLXContext c);
   static int visual_id(Display* d);
+  const char* glx_extensions();
+  std::once_flag extensions_once_;
+  std::string extensions_;
 };
 
 }  // namespace tessera::pack

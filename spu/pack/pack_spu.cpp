@@ -56,6 +56,7 @@ struct Shared {
   net::ServerInfo info;
   std::vector<std::string> extensions;
   std::vector<std::string> core_extensions;  // empty: a core context answers as the others
+  std::vector<std::string> es_extensions;
   bool swap_sync = true;
   const Worker* last_sender = nullptr;
   std::atomic<std::uint64_t> request_id{0};
@@ -66,6 +67,7 @@ struct Shared {
   std::map<GLXDrawable, ServerWindow> windows;
   std::map<GLuint, GLuint> context_visual;  // context id -> visual bits of its config
   std::set<GLuint> core_contexts;
+  std::set<GLuint> es_contexts;
   SpuHost* host = nullptr;
   // The connection failed or the server gave the stream up: say so once, and tell the host.
   void lost(const std::string& why) {
@@ -119,6 +121,7 @@ class Worker : public PackTarget, public GlxFrontend {
   // The binding this thread last made current on the wire: what the server must switch to
   // before this thread's commands when another thread's came last.
   GLuint bound_window = 0, bound_read = 0, bound_ctx = 0;
+  bool es_ = false;  // the current context is an OpenGL ES one: its strings are ES's
 
   void flush() { packer_.flush(); }
   const DispatchTable& below_guard() const { return below_guard_; }
@@ -146,14 +149,15 @@ class Worker : public PackTarget, public GlxFrontend {
   void install_special() {
     table.glGetString = {
         [](void* s, GLenum name) -> const GLubyte* { return self(s)->get_string(name); }, this};
-    table.glGetStringi = {[](void* s, GLenum name, GLuint i) -> const GLubyte* {
-                            const Shared& sh = self(s)->sh_;
-                            bool core = self(s)->names_.core && !sh.info.core_version.empty();
-                            auto& ext = core ? sh.core_extensions : sh.extensions;
-                            if (name != 0x1F03 || i >= ext.size()) return nullptr;
-                            return reinterpret_cast<const GLubyte*>(ext[i].c_str());
-                          },
-                          this};
+    table.glGetStringi = {
+        [](void* s, GLenum name, GLuint i) -> const GLubyte* {
+          const Shared& sh = self(s)->sh_;
+          bool core = self(s)->names_.core && !sh.info.core_version.empty();
+          auto& ext = self(s)->es_ ? sh.es_extensions : core ? sh.core_extensions : sh.extensions;
+          if (name != 0x1F03 || i >= ext.size()) return nullptr;
+          return reinterpret_cast<const GLubyte*>(ext[i].c_str());
+        },
+        this};
     names_.counters = &sh_.names;
     names_.syncs = &sh_.syncs;
     install_client_side(table, this, &names_, &refuser_);
@@ -165,13 +169,16 @@ class Worker : public PackTarget, public GlxFrontend {
   }
 
   const GLubyte* get_string(GLenum name) {
-    const std::string* s = server_string(sh_.info, name, names_.core);
+    const std::string* s = server_string(sh_.info, name, names_.core, es_);
     return s ? reinterpret_cast<const GLubyte*>(s->c_str()) : nullptr;
   }
 
   GLXContext create_context(const FbConfig& config, GLXContext share, int major, int minor,
                             int profile) override {
-    if (!server_makes(sh_.info, major, minor, core_profile(major, minor, profile))) return nullptr;
+    const bool es = es_profile(profile);
+    if (es ? !server_makes_es(sh_.info, major, minor)
+           : !server_makes(sh_.info, major, minor, core_profile(major, minor, profile)))
+      return nullptr;
     GLuint id;
     {
       std::lock_guard lock(sh_.mu);
@@ -179,6 +186,7 @@ class Worker : public PackTarget, public GlxFrontend {
       // The server's window takes the buffers of the first context made current in it.
       sh_.context_visual[id] = config.visual_bits();
       if (core_profile(major, minor, profile)) sh_.core_contexts.insert(id);
+      if (es) sh_.es_contexts.insert(id);
     }
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -216,12 +224,15 @@ class Worker : public PackTarget, public GlxFrontend {
     if (!c) {
       bound_window = bound_read = bound_ctx = 0;
       names_.core = false;
+      es_ = false;
     } else {
       GLuint visual;
       {
         std::lock_guard lock(sh_.mu);
         visual = sh_.context_visual[ctx_id(c)];
-        names_.core = sh_.core_contexts.count(ctx_id(c)) != 0;
+        es_ = sh_.es_contexts.count(ctx_id(c)) != 0;
+        // ES refuses a texture view of a name it did not make, as a core profile does.
+        names_.core = sh_.core_contexts.count(ctx_id(c)) != 0 || es_;
       }
       bound_window = window_for(d, draw, visual);
       bound_read = read == draw ? bound_window : window_for(d, read, visual);
@@ -246,6 +257,8 @@ class Worker : public PackTarget, public GlxFrontend {
     packer::pack_glFinish(packer_, id);
     round_trip(id, "glFinish");
   }
+
+  bool makes_es() const override { return server_makes_es(sh_.info, 2, 0); }
 
   Shared& sh_;
   WorkerSink sink_;
@@ -305,6 +318,7 @@ class PackSpu : public Spu {
     sh_.swap_sync = swap_sync;
     sh_.extensions = split(sh_.info.extensions, ' ');
     sh_.core_extensions = split(sh_.info.core_extensions, ' ');
+    sh_.es_extensions = split(sh_.info.es_extensions, ' ');
     first_ = std::make_unique<Worker>(sh_);
     table = first_->table;
     route_glx_by_thread();

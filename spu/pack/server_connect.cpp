@@ -8,7 +8,17 @@
 
 namespace tessera::pack {
 
-const std::string* server_string(const net::ServerInfo& i, unsigned int name, bool core) {
+const std::string* server_string(const net::ServerInfo& i, unsigned int name, bool core, bool es) {
+  if (es && !i.es_version.empty()) {
+    switch (name) {
+      case 0x1F02:  // GL_VERSION
+        return &i.es_version;
+      case 0x1F03:  // GL_EXTENSIONS
+        return &i.es_extensions;
+      case 0x8B8C:  // GL_SHADING_LANGUAGE_VERSION
+        return &i.es_shading_language_version;
+    }
+  }
   if (core && !i.core_version.empty()) {
     switch (name) {
       case 0x1F02:  // GL_VERSION
@@ -39,6 +49,14 @@ bool server_makes(const net::ServerInfo& info, int major, int minor, bool core) 
   int has_major = 0, has_minor = 0;
   if (std::sscanf(v.c_str(), "%d.%d", &has_major, &has_minor) != 2) return true;
   return major < has_major || (major == has_major && minor <= has_minor);
+}
+
+bool server_makes_es(const net::ServerInfo& info, int major, int minor) {
+  int has_major = 0, has_minor = 0;
+  if (std::sscanf(info.es_version.c_str(), "OpenGL ES %d.%d", &has_major, &has_minor) != 2)
+    return false;
+  const bool exists = (major == 2 && minor == 0) || (major == 3 && minor >= 0 && minor <= 2);
+  return exists && (major < has_major || (major == has_major && minor <= has_minor));
 }
 
 bool open_server_stream(const std::string& where, const std::string& secret_file,

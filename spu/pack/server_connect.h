@@ -19,14 +19,19 @@ struct ServerStream {
 
 // glGetString's answer from the server's handshake (vendor, renderer, version, extensions,
 // shading language version), or nullptr for another name. `core`: for a core-profile
-// context, which has no GL_EXTENSIONS string (glGetStringi only).
-const std::string* server_string(const net::ServerInfo& info, unsigned int name, bool core = false);
+// context, which has no GL_EXTENSIONS string (glGetStringi only); `es`: for an OpenGL ES
+// context.
+const std::string* server_string(const net::ServerInfo& info, unsigned int name, bool core = false,
+                                 bool es = false);
 
 // Whether the server makes a context of GL major.minor (`core`: a core profile), as its
 // handshake's version strings say: none above the highest it has (GLX_ARB_create_context:
 // glXCreateContextAttribsARB then fails, and programs such as glxinfo try a lower one).
 // A version string that does not parse allows any.
 bool server_makes(const net::ServerInfo& info, int major, int minor, bool core);
+// The same for an OpenGL ES context (GLX_EXT_create_context_es2_profile): ES 2.0, 3.0, 3.1
+// or 3.2, not above the server's ES version; none from a server that makes no ES contexts.
+bool server_makes_es(const net::ServerInfo& info, int major, int minor);
 
 // `compress`: auto (only off this machine), on, off. On failure returns false and says why,
 // naming the address.

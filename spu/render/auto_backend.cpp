@@ -130,12 +130,14 @@ class AutoBackend : public Backend {
     // A forward-compatible context (GL 3.0 compatibility) too: OSMesa makes none, and its
     // GL_CONTEXT_FLAGS would not say what the program asked for.
     const bool forward_compatible = req.flags() & 2;
-    Kind k = req.core() || forward_compatible || (req.visual & kVisualMultisample) ? kEgl : kOsmesa;
+    Kind k = req.core() || req.es() || forward_compatible || (req.visual & kVisualMultisample)
+                 ? kEgl
+                 : kOsmesa;
     BackendContext* inner_share = nullptr;
     if (share) {
       auto* s = static_cast<AutoContext*>(share);
       if (s->kind != k) {
-        const char* egl_kind = "core-profile or multisample";
+        const char* egl_kind = "core-profile, OpenGL ES or multisample";
         *error = std::string("a ") + (k == kEgl ? egl_kind : "compatibility") +
                  " context cannot share objects with a " +
                  (k == kEgl ? "compatibility" : egl_kind) +

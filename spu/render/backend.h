@@ -21,6 +21,9 @@ struct ContextRequest {
   // core errors, at the version core_version() says. Anything else gets the compatibility
   // profile, which Mesa gives at the highest version it has.
   bool core() const { return (profile & 1) && (major > 3 || (major == 3 && minor >= 1)); }
+  // GLX_CONTEXT_ES2_PROFILE_BIT_EXT: an OpenGL ES context of major.minor (2.0 to 3.2), which
+  // only the egl backend makes.
+  bool es() const { return profile & 4; }
   // GLX_CONTEXT_FLAGS_ARB (debug 1, forward-compatible 2, robust access 4), carried in the
   // profile's high 16 bits; forward-compatible only from GL 3.0, as GLX allows it.
   int flags() const {

@@ -128,6 +128,7 @@ class EglBackend : public Backend {
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
                                                  std::string* error) override {
     EGLContext shared = share ? static_cast<EglContext*>(share)->ctx : EGL_NO_CONTEXT;
+    if (req.es()) return create_es_context(req, shared, error);
     int major = req.major >= 1 ? req.major : 1;
     int minor = req.major >= 1 && req.minor >= 0 ? req.minor : 0;
     if (req.core()) major = req.core_major(), minor = req.core_minor();
@@ -145,6 +146,32 @@ class EglBackend : public Backend {
     auto ctx = std::make_unique<EglContext>(*this, c);
     // Mesa makes a forward-compatible context without the names GL did not generate, too.
     ctx->core = req.core() || (req.flags() & 2);
+    std::lock_guard lock(map_mu_);
+    by_egl_[c] = ctx.get();
+    return ctx;
+  }
+
+  // Mesa gives the highest ES version it has for any not above it; its ES objects are named
+  // as a compatibility context's (glBindTexture of an unused name makes the object).
+  std::unique_ptr<BackendContext> create_es_context(const ContextRequest& req, EGLContext shared,
+                                                    std::string* error) {
+    eglBindAPI(EGL_OPENGL_ES_API);
+    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                              req.major,
+                              EGL_CONTEXT_MINOR_VERSION,
+                              req.minor,
+                              EGL_CONTEXT_FLAGS_KHR,
+                              req.flags() & 1,
+                              EGL_NONE};
+    EGLContext c = eglCreateContext(dpy_, EGL_NO_CONFIG_KHR, shared, attribs);
+    EGLint why = eglGetError();
+    eglBindAPI(EGL_OPENGL_API);
+    if (c == EGL_NO_CONTEXT) {
+      *error = "eglCreateContext made no OpenGL ES " + std::to_string(req.major) + "." +
+               std::to_string(req.minor) + " context (0x" + hex(why) + ")";
+      return nullptr;
+    }
+    auto ctx = std::make_unique<EglContext>(*this, c);
     std::lock_guard lock(map_mu_);
     by_egl_[c] = ctx.get();
     return ctx;

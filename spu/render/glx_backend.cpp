@@ -176,6 +176,10 @@ class GlxBackend : public Backend {
 
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
                                                  std::string* error) override {
+    if (req.es()) {
+      *error = "the glx backend makes no OpenGL ES contexts (the egl backend does)";
+      return nullptr;
+    }
     GLXFBConfig config = choose(req.visual, error);
     if (!config) return nullptr;
     GLXContext shared = share ? static_cast<GlxContext*>(share)->ctx : nullptr;

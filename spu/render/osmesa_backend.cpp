@@ -191,6 +191,10 @@ class OsmesaBackend : public Backend {
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
                                                  std::string* error) override {
     OSMesaContext shared = share ? static_cast<OsmesaContext*>(share)->ctx : nullptr;
+    if (req.es()) {
+      *error = "the osmesa backend makes no OpenGL ES contexts (the egl backend does)";
+      return nullptr;
+    }
     // Always the compatibility profile, which runs core-profile programs too, at the
     // highest version Mesa has (4.5) for any version asked not above it. Not core even when
     // asked: Mesa 22.3's OSMesa compiles core GLSL wrongly in a context made on another

@@ -131,6 +131,7 @@ struct ContextState {
   // state (not a core profile).
   KnownState known;
   bool compat = true;
+  bool es = false;  // an OpenGL ES context: its strings are ES's
   GLuint list_base = 0;
   bool list_base_known = true;
   // An error already taken from server 0 (around a gathered copy), for the next glGetError.
@@ -387,6 +388,16 @@ class TilesortSpu : public Spu,
     } else {
       info_.core_version.clear();
     }
+    // ES contexts, when every server makes them.
+    bool es = !infos_.empty();
+    for (const net::ServerInfo& i : infos_) es = es && !i.es_version.empty();
+    es_extensions_.clear();
+    if (es) {
+      es_extensions_ = common_extensions(&net::ServerInfo::es_extensions);
+      info_.es_extensions = join(es_extensions_, " ");
+    } else {
+      info_.es_version.clear();
+    }
     program_uniform_ = std::find(extensions_.begin(), extensions_.end(),
                                  "GL_ARB_separate_shader_objects") != extensions_.end();
   }
@@ -404,15 +415,17 @@ class TilesortSpu : public Spu,
   }
   void install_strings() {
     table.glGetString = {[](void* s, GLenum name) -> const GLubyte* {
-                           const std::string* v =
-                               pack::server_string(self(s)->info_, name, self(s)->names_.core);
+                           const std::string* v = pack::server_string(
+                               self(s)->info_, name, self(s)->names_.core, self(s)->cur_->es);
                            return v ? reinterpret_cast<const GLubyte*>(v->c_str()) : nullptr;
                          },
                          this};
     table.glGetStringi = {[](void* s, GLenum name, GLuint i) -> const GLubyte* {
                             bool core =
                                 self(s)->names_.core && !self(s)->info_.core_version.empty();
-                            auto& ext = core ? self(s)->core_extensions_ : self(s)->extensions_;
+                            auto& ext = self(s)->cur_->es ? self(s)->es_extensions_
+                                        : core            ? self(s)->core_extensions_
+                                                          : self(s)->extensions_;
                             if (name != 0x1F03 || i >= ext.size()) return nullptr;
                             return reinterpret_cast<const GLubyte*>(ext[i].c_str());
                           },
@@ -3139,12 +3152,16 @@ class TilesortSpu : public Spu,
 
   GLXContext create_context(const pack::FbConfig& config, GLXContext share, int major, int minor,
                             int profile) override {
-    if (!pack::server_makes(info_, major, minor, core_profile(major, minor, profile)))
+    const bool es = es_profile(profile);
+    if (es ? !pack::server_makes_es(info_, major, minor)
+           : !pack::server_makes(info_, major, minor, core_profile(major, minor, profile)))
       return nullptr;
     GLuint id = ++next_ctx_;
     contexts_[id].visual = config.visual_bits();
-    // A core profile has no fixed-function caps: those queries are the server's to refuse.
-    contexts_[id].state.compat = !core_profile(major, minor, profile);
+    // A core profile or ES has no fixed-function caps: those queries are the server's to
+    // refuse; both refuse some objects of names they did not make (names_.core).
+    contexts_[id].state.compat = !es && !core_profile(major, minor, profile);
+    contexts_[id].state.es = es;
     flush_state();
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -3266,6 +3283,10 @@ class TilesortSpu : public Spu,
     }
   }
 
+  bool makes_es() const override {
+    return pack::server_makes_es(info_, 2, 0);
+  }
+
   void finish() override {
     flush_state();
     std::uint64_t id = next_request_id();
@@ -3370,6 +3391,7 @@ class TilesortSpu : public Spu,
   net::ServerInfo info_;
   std::vector<std::string> extensions_;
   std::vector<std::string> core_extensions_;
+  std::vector<std::string> es_extensions_;
   std::size_t server_count_ = 0;
   bool grid_ = false, broadcast_ = false, pipelined_ = false;
   bool done_ = false;

@@ -306,6 +306,15 @@ TEST(HandshakeCodec, WelcomeRoundTripAndErrors) {
   EXPECT_EQ(*core_back, core);
   EXPECT_LT(b.size(), encode_welcome(core).size());
 
+  // So does one that makes OpenGL ES contexts.
+  ServerInfo es = core;
+  es.es_version = "OpenGL ES 3.2 Mesa 22.3.6";
+  es.es_shading_language_version = "OpenGL ES GLSL ES 3.20";
+  es.es_extensions = "GL_EXT_blend_minmax GL_KHR_debug";
+  auto es_back = decode_welcome(encode_welcome(es).span());
+  ASSERT_TRUE(es_back) << es_back.error();
+  EXPECT_EQ(*es_back, es);
+
   // A key this client does not know is skipped.
   std::vector<std::byte> extra(b.span().begin(), b.span().end());
   for (std::uint32_t x : {99u, 3u}) {

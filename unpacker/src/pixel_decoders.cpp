@@ -5,6 +5,8 @@
 
 #include "tessera/unpacker/pixel_decoders.h"
 
+#include <cstring>
+
 #include "tessera/packer/pixels.h"
 
 namespace tessera::unpacker {
@@ -51,7 +53,18 @@ bool read_image(Reader& r, GLenum format, GLenum type, GLsizei w, GLsizei h, GLs
   return true;
 }
 
-void set_store(const DispatchTable& t, bool pack, const PixelStore& s) {
+bool es_context(Reader& r, const DispatchTable& t) {
+  StreamErrors* e = r.stream_errors();
+  if (e && e->es_context >= 0) return e->es_context == 1;
+  const auto* v = reinterpret_cast<const char*>(t.glGetString(0x1F02 /* VERSION */));
+  const bool es = v && std::strncmp(v, "OpenGL ES", 9) == 0;
+  if (e) e->es_context = es ? 1 : 0;
+  return es;
+}
+
+// `es`: the context has no swap-bytes and LSB-first store (setting them is its GL error);
+// the program cannot have set them there either, so they are 0 and left alone.
+void set_store(const DispatchTable& t, bool pack, const PixelStore& s, bool es) {
   using namespace pixels;
   const GLenum* names;
   static constexpr GLenum kUnpack[] = {kUnpackAlignment,  kUnpackRowLength, kUnpackImageHeight,
@@ -63,7 +76,7 @@ void set_store(const DispatchTable& t, bool pack, const PixelStore& s) {
   names = pack ? kPack : kUnpack;
   const GLint values[] = {s.alignment, s.row_length,  s.image_height, s.skip_pixels,
                           s.skip_rows, s.skip_images, s.swap_bytes,   s.lsb_first};
-  for (int i = 0; i < 8; ++i) t.glPixelStorei(names[i], values[i]);
+  for (int i = 0; i < (es ? 6 : 8); ++i) t.glPixelStorei(names[i], values[i]);
 }
 
 // Calls `call(ptr)` with the store and buffer binding the image needs. A client image must
@@ -77,11 +90,12 @@ bool with_image(Reader& r, const DispatchTable& t, bool pack, const Image& img, 
   t.glGetIntegerv(binding, &bound);
   if (img.buffer && bound == 0)
     return r.fail("names an offset into a pixel buffer, but none is bound");
-  set_store(t, pack, img.store);
+  const bool es = es_context(r, t);
+  set_store(t, pack, img.store, es);
   if (!img.buffer && bound != 0) t.glBindBuffer(target, 0);
   call(img.ptr);
   if (!img.buffer && bound != 0) t.glBindBuffer(target, static_cast<GLuint>(bound));
-  if (img.buffer) set_store(t, pack, pixels::kTight);
+  if (img.buffer) set_store(t, pack, pixels::kTight, es);
   return true;
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -99,10 +100,12 @@ std::string array_outside_buffers(const DispatchTable& t, bool core) {
   return "";
 }
 
-// Whether the current context is a core profile: only GL 3.2 and later have profiles
+// Whether the current context has no fixed-function arrays to ask about (asking is its GL
+// error): a core profile, or OpenGL ES. Only GL 3.2 and later have profiles
 // (GL_CONTEXT_PROFILE_MASK, an error to ask before); earlier contexts are compatibility ones.
 bool is_core_profile(const DispatchTable& t) {
   const auto* version = reinterpret_cast<const char*>(t.glGetString(0x1F02 /* VERSION */));
+  if (version && std::strncmp(version, "OpenGL ES", 9) == 0) return true;
   int major = 0, minor = 0;
   if (!version || std::sscanf(version, "%d.%d", &major, &minor) != 2) return false;
   if (major < 3 || (major == 3 && minor < 2)) return false;
@@ -421,7 +424,7 @@ bool arrays_in_buffers(const DispatchTable& t) {
 
 // The current context changes: whether it is a core profile is asked again at the next draw.
 bool d_make_current(Reader& r, const DispatchTable& t, ReplySink& reply) {
-  if (StreamErrors* e = r.stream_errors()) e->core_profile = -1;
+  if (StreamErrors* e = r.stream_errors()) e->core_profile = e->es_context = -1;
   return kGeneratedDecoders[slot::crMakeCurrent](r, t, reply);
 }
 

@@ -35,6 +35,11 @@ enum class WelcomeKey : std::uint32_t {
   kCoreVersion = 8,
   kCoreShadingLanguageVersion = 9,
   kCoreExtensions = 10,
+  // What an OpenGL ES context of the server answers, when its backend makes them (a client
+  // offers ES contexts only then).
+  kEsVersion = 11,
+  kEsShadingLanguageVersion = 12,
+  kEsExtensions = 13,
 };
 
 struct ServerInfo {
@@ -47,7 +52,11 @@ struct ServerInfo {
   // core contexts answer as the entries above (its backend makes compatibility contexts).
   std::string core_version;
   std::string core_shading_language_version;
-  std::string core_extensions;                                 // space-separated
+  std::string core_extensions;  // space-separated
+  // An OpenGL ES context's; empty when the server makes none.
+  std::string es_version;
+  std::string es_shading_language_version;
+  std::string es_extensions;                                   // space-separated
   std::vector<std::pair<std::uint32_t, std::int32_t>> limits;  // pname, value
   // Given to server_handshake: whether this server accepts compression when a client asks.
   // Returned by client_handshake: whether it was agreed.

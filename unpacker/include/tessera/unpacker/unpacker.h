@@ -43,6 +43,9 @@ struct StreamErrors {
   // GL_INVALID_ENUM, which the program would then see): -1 until the first draw after
   // crMakeCurrent asks GL.
   int core_profile = -1;
+  // Whether it is an OpenGL ES context, which has no GL_*_SWAP_BYTES or GL_*_LSB_FIRST pixel
+  // store (pixel_decoders.cpp): -1 until asked after crMakeCurrent.
+  int es_context = -1;
 };
 
 // Reads the operands of one command: [begin, end) is the command after its 8-byte header.

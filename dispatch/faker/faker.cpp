@@ -195,14 +195,14 @@ RealState& real_state() {
   return *r;
 }
 
+}  // namespace
+
 void log_once(const std::string& key, const std::string& message) {
   static std::mutex mu;
   static std::set<std::string>* seen = new std::set<std::string>;
   std::lock_guard lock(mu);
   if (seen->insert(key).second) log_error(message);
 }
-
-}  // namespace
 
 constinit thread_local const DispatchTable* tls_current = &g_no_context;
 constinit thread_local int tls_real_depth = 0;
@@ -300,12 +300,12 @@ void* unsupported_export(const char* name) {
 
 namespace {
 
-// libGL and the GL-only libraries of glvnd a program may open for its GL functions: libOpenGL
-// (desktop GL without GLX) and libGLESv2 (waffle, and so piglit, finds an OpenGL ES
-// context's functions there). The faker exports all of those names.
+// libGL and the libraries of glvnd a program may open for its GL functions: libOpenGL
+// (desktop GL without GLX), libGLESv2 (waffle, and so piglit, finds an OpenGL ES context's
+// functions there) and libEGL. The faker exports all of those names (faker_egl.cpp: EGL).
 bool is_libgl_name(const char* file) {
   for (const char* n : {"libGL.so.1", "libGL.so", "libOpenGL.so.0", "libOpenGL.so",
-                        "libGLESv2.so.2", "libGLESv2.so"})
+                        "libGLESv2.so.2", "libGLESv2.so", "libEGL.so.1", "libEGL.so"})
     if (!std::strcmp(file, n)) return true;
   return false;
 }

@@ -10,6 +10,7 @@
 // functions, so the faker never intercepts its own calls.
 
 #include <cstddef>
+#include <string>
 
 #include "tessera/dispatch_table.h"
 
@@ -45,6 +46,9 @@ __GLXextFuncPtr glXGetProcAddress(const GLubyte* name);
 __GLXextFuncPtr glXGetProcAddressARB(const GLubyte* name);
 
 void* unsupported_export(const char* name);
+
+// An error message said once per key for the process (a refused command, an EGL platform).
+void log_once(const std::string& key, const std::string& message);
 
 // Our exported functions by slot, and those of glvnd's names the registry lacks (in the order
 // of kUnsupportedExports).

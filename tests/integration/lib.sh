@@ -334,16 +334,17 @@ piglit_like_direct() {
 # glmark2_like_direct NAME WRAP...: glmark2 --validate in a window and off-screen, directly
 # and with WRAP in front; every scene's validation result must be the direct one's. Logs are
 # glmark2-direct-MODE.log and glmark2-NAME-MODE.log.
+# GLMARK2 names the program (default glmark2; glmark2-es2 is its OpenGL ES 2 build on EGL).
 glmark2_like_direct() {
-  local name=$1 mode d w
+  local name=$1 mode d w gm=${GLMARK2:-glmark2}
   shift
   for mode in window off-screen; do
     local arg=()
     [ $mode = off-screen ] && arg=(--off-screen)
-    timeout -k 5 600 glmark2 --validate "${arg[@]}" >"glmark2-direct-$mode.log" 2>&1
-    check_exit $? ok "glmark2 $mode direct" || show_tail "glmark2-direct-$mode.log"
-    timeout -k 5 1200 "$@" glmark2 --validate "${arg[@]}" >"glmark2-$name-$mode.log" 2>&1
-    check_exit $? ok "glmark2 $mode through $name" || show_tail "glmark2-$name-$mode.log"
+    timeout -k 5 600 "$gm" --validate "${arg[@]}" >"glmark2-direct-$mode.log" 2>&1
+    check_exit $? ok "$gm $mode direct" || show_tail "glmark2-direct-$mode.log"
+    timeout -k 5 1200 "$@" "$gm" --validate "${arg[@]}" >"glmark2-$name-$mode.log" 2>&1
+    check_exit $? ok "$gm $mode through $name" || show_tail "glmark2-$name-$mode.log"
     d=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-direct-$mode.log")
     w=$(grep -o '^.*Validation: [A-Za-z]*' "glmark2-$name-$mode.log")
     [ -n "$d" ] || soft_fail "glmark2 $mode direct validated nothing"

@@ -1,0 +1,919 @@
+// EGL on X11 for programs that draw through EGL (es2gears, es2_info, glmark2-es2,
+// xscreensaver's hacks), emulated on the faker's own GLX, as VirtualGL 3.1 emulates EGL/X11:
+// an EGL display is the program's X display, a window surface its X window, a config one of
+// the double-buffered window FBConfigs the chain offers, a context one made with
+// glXCreateContextAttribsARB (for EGL_OPENGL_ES_API with GLX_CONTEXT_ES2_PROFILE_BIT_EXT).
+// So whatever the chain does with GLX (pack, tilesort, passthrough) EGL programs get, and the
+// SPUs know nothing of EGL. Platforms other than X11 (Wayland, GBM, devices) get
+// EGL_NO_DISPLAY, so that a program can fall back; pbuffer and pixmap surfaces are not
+// offered (no config has their bits) until the GLX side has them.
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <X11/Xlib.h>
+#include <X11/Xutil.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "faker_state.h"
+
+#define TESSERA_EGL_EXPORT extern "C" __attribute__((visibility("default")))
+
+// The faker's own GLX entry points (faker_entrypoints.cpp), in the registry's types: the
+// system's GL/glx.h would declare those types a second time.
+extern "C" {
+GLXFBConfig* glXGetFBConfigs(Display* dpy, int screen, int* n);
+int glXGetFBConfigAttrib(Display* dpy, GLXFBConfig config, int attribute, int* value);
+const char* glXQueryExtensionsString(Display* dpy, int screen);
+GLXContext glXCreateContextAttribsARB(Display* dpy, GLXFBConfig config, GLXContext share,
+                                      Bool direct, const int* attribs);
+void glXDestroyContext(Display* dpy, GLXContext ctx);
+Bool glXMakeContextCurrent(Display* dpy, GLXDrawable draw, GLXDrawable read, GLXContext ctx);
+void glXSwapBuffers(Display* dpy, GLXDrawable drawable);
+void glXWaitGL(void);
+__GLXextFuncPtr glXGetProcAddressARB(const GLubyte* name);
+}
+
+namespace {
+
+constexpr int GLX_BUFFER_SIZE = 2, GLX_DOUBLEBUFFER = 5, GLX_RED_SIZE = 8, GLX_GREEN_SIZE = 9,
+              GLX_BLUE_SIZE = 10, GLX_ALPHA_SIZE = 11, GLX_DEPTH_SIZE = 12, GLX_STENCIL_SIZE = 13,
+              GLX_VISUAL_ID = 0x800B, GLX_DRAWABLE_TYPE = 0x8010, GLX_RENDER_TYPE = 0x8011,
+              GLX_WINDOW_BIT = 1, GLX_RGBA_BIT = 1, GLX_SAMPLE_BUFFERS = 100000,
+              GLX_SAMPLES = 100001;
+constexpr int kGlxContextMajor = 0x2091, kGlxContextMinor = 0x2092, kGlxContextFlags = 0x2094,
+              kGlxProfileMask = 0x9126, kGlxCoreBit = 1, kGlxCompatibilityBit = 2, kGlxEsBit = 4;
+
+struct Dpy {
+  Display* x = nullptr;
+  bool initialized = false;
+  bool es = false;  // the chain's GLX makes OpenGL ES contexts
+  std::vector<GLXFBConfig> configs;
+};
+
+struct Surf {
+  Dpy* dpy;
+  EGLConfig config;
+  Window window;
+};
+
+struct Ctx {
+  Dpy* dpy;
+  EGLConfig config;
+  EGLenum api;
+  int major;
+  GLXContext glx;
+};
+
+struct Registry {
+  std::mutex mu;
+  std::map<Display*, Dpy*> by_native;
+  std::set<Dpy*> displays;
+  std::set<Surf*> surfaces;
+  std::set<Ctx*> contexts;
+};
+
+Registry& reg() {
+  // Never destroyed: EGL objects may be used while the process exits.
+  static Registry* r = new Registry;
+  return *r;
+}
+
+struct Current {
+  EGLint error = EGL_SUCCESS;
+  EGLenum api = EGL_OPENGL_ES_API;  // EGL's default
+  Ctx* ctx = nullptr;
+  Surf* draw = nullptr;
+  Surf* read = nullptr;
+};
+thread_local Current t_cur;
+
+EGLBoolean fail(EGLint error) {
+  t_cur.error = error;
+  return EGL_FALSE;
+}
+template <class T>
+T fail_with(EGLint error, T none) {
+  t_cur.error = error;
+  return none;
+}
+EGLBoolean ok() {
+  t_cur.error = EGL_SUCCESS;
+  return EGL_TRUE;
+}
+
+Dpy* display(EGLDisplay d, bool initialized = true) {
+  std::lock_guard lock(reg().mu);
+  auto* p = static_cast<Dpy*>(d);
+  if (!reg().displays.count(p)) return fail_with<Dpy*>(EGL_BAD_DISPLAY, nullptr);
+  if (initialized && !p->initialized) return fail_with<Dpy*>(EGL_NOT_INITIALIZED, nullptr);
+  return p;
+}
+
+int config_index(const Dpy& d, EGLConfig c) {
+  auto i = static_cast<std::int64_t>(reinterpret_cast<std::uintptr_t>(c)) - 1;
+  return i >= 0 && i < std::int64_t(d.configs.size()) ? int(i) : -1;
+}
+EGLConfig config_handle(int index) {
+  return reinterpret_cast<EGLConfig>(static_cast<std::uintptr_t>(index + 1));
+}
+
+Surf* surface(Dpy* d, EGLSurface s) {
+  std::lock_guard lock(reg().mu);
+  auto* p = static_cast<Surf*>(s);
+  if (!reg().surfaces.count(p) || p->dpy != d) return fail_with<Surf*>(EGL_BAD_SURFACE, nullptr);
+  return p;
+}
+
+Ctx* context(Dpy* d, EGLContext c) {
+  std::lock_guard lock(reg().mu);
+  auto* p = static_cast<Ctx*>(c);
+  if (!reg().contexts.count(p) || p->dpy != d) return fail_with<Ctx*>(EGL_BAD_CONTEXT, nullptr);
+  return p;
+}
+
+EGLDisplay display_for(Display* native) {
+  Display* x = native ? native : XOpenDisplay(nullptr);
+  if (!x) return fail_with<EGLDisplay>(EGL_BAD_PARAMETER, EGL_NO_DISPLAY);
+  std::lock_guard lock(reg().mu);
+  Dpy*& d = reg().by_native[native];
+  if (!d) {
+    d = new Dpy;
+    d->x = x;
+    reg().displays.insert(d);
+  }
+  t_cur.error = EGL_SUCCESS;
+  return d;
+}
+
+int glx_attrib(const Dpy& d, int index, int attr) {
+  int v = 0;
+  glXGetFBConfigAttrib(d.x, d.configs[std::size_t(index)], attr, &v);
+  return v;
+}
+
+EGLint renderable(const Dpy& d) {
+  // ES 1 is named so that programs that ask for nothing (EGL's default is ES 1) find
+  // configs; an ES 1 context itself is refused with EGL_BAD_MATCH (eglCreateContext).
+  return EGL_OPENGL_BIT | (d.es ? EGL_OPENGL_ES_BIT | EGL_OPENGL_ES2_BIT | EGL_OPENGL_ES3_BIT : 0);
+}
+
+// The value of an EGL config attribute, or false for one EGL does not define.
+bool config_attrib(const Dpy& d, int i, EGLint attr, EGLint* value) {
+  switch (attr) {
+    case EGL_BUFFER_SIZE:
+      *value = glx_attrib(d, i, GLX_BUFFER_SIZE);
+      break;
+    case EGL_RED_SIZE:
+      *value = glx_attrib(d, i, GLX_RED_SIZE);
+      break;
+    case EGL_GREEN_SIZE:
+      *value = glx_attrib(d, i, GLX_GREEN_SIZE);
+      break;
+    case EGL_BLUE_SIZE:
+      *value = glx_attrib(d, i, GLX_BLUE_SIZE);
+      break;
+    case EGL_ALPHA_SIZE:
+      *value = glx_attrib(d, i, GLX_ALPHA_SIZE);
+      break;
+    case EGL_DEPTH_SIZE:
+      *value = glx_attrib(d, i, GLX_DEPTH_SIZE);
+      break;
+    case EGL_STENCIL_SIZE:
+      *value = glx_attrib(d, i, GLX_STENCIL_SIZE);
+      break;
+    case EGL_SAMPLES:
+      *value = glx_attrib(d, i, GLX_SAMPLES);
+      break;
+    case EGL_SAMPLE_BUFFERS:
+      *value = glx_attrib(d, i, GLX_SAMPLE_BUFFERS);
+      break;
+    case EGL_NATIVE_VISUAL_ID:
+      *value = glx_attrib(d, i, GLX_VISUAL_ID);
+      break;
+    case EGL_CONFIG_ID:
+      *value = i + 1;
+      break;
+    case EGL_NATIVE_VISUAL_TYPE:
+      *value = TrueColor;
+      break;
+    case EGL_SURFACE_TYPE:
+      *value = EGL_WINDOW_BIT;
+      break;
+    case EGL_RENDERABLE_TYPE:
+    case EGL_CONFORMANT:
+      *value = renderable(d);
+      break;
+    case EGL_COLOR_BUFFER_TYPE:
+      *value = EGL_RGB_BUFFER;
+      break;
+    case EGL_CONFIG_CAVEAT:
+    case EGL_TRANSPARENT_TYPE:
+      *value = EGL_NONE;
+      break;
+    case EGL_MAX_SWAP_INTERVAL:
+      *value = 1;
+      break;
+    case EGL_NATIVE_RENDERABLE:
+    case EGL_BIND_TO_TEXTURE_RGB:
+    case EGL_BIND_TO_TEXTURE_RGBA:
+      *value = EGL_FALSE;
+      break;
+    case EGL_LEVEL:
+    case EGL_LUMINANCE_SIZE:
+    case EGL_ALPHA_MASK_SIZE:
+    case EGL_MIN_SWAP_INTERVAL:
+    case EGL_MAX_PBUFFER_WIDTH:
+    case EGL_MAX_PBUFFER_HEIGHT:
+    case EGL_MAX_PBUFFER_PIXELS:
+    case EGL_TRANSPARENT_RED_VALUE:
+    case EGL_TRANSPARENT_GREEN_VALUE:
+    case EGL_TRANSPARENT_BLUE_VALUE:
+      *value = 0;
+      break;
+    default:
+      return false;
+  }
+  return true;
+}
+
+enum class Match { kAtLeast, kExact, kMask };
+
+// eglChooseConfig's rule and default for each attribute (EGL 1.5, table 3.4).
+bool choose_rule(EGLint attr, Match* rule, EGLint* dflt) {
+  *rule = Match::kAtLeast;
+  *dflt = 0;
+  switch (attr) {
+    case EGL_BUFFER_SIZE:
+    case EGL_RED_SIZE:
+    case EGL_GREEN_SIZE:
+    case EGL_BLUE_SIZE:
+    case EGL_ALPHA_SIZE:
+    case EGL_DEPTH_SIZE:
+    case EGL_STENCIL_SIZE:
+    case EGL_SAMPLES:
+    case EGL_SAMPLE_BUFFERS:
+    case EGL_LUMINANCE_SIZE:
+    case EGL_ALPHA_MASK_SIZE:
+      return true;
+    case EGL_SURFACE_TYPE:
+      *rule = Match::kMask;
+      *dflt = EGL_WINDOW_BIT;
+      return true;
+    case EGL_RENDERABLE_TYPE:
+      *rule = Match::kMask;
+      *dflt = EGL_OPENGL_ES_BIT;
+      return true;
+    case EGL_CONFORMANT:
+      *rule = Match::kMask;
+      return true;
+    case EGL_COLOR_BUFFER_TYPE:
+      *rule = Match::kExact;
+      *dflt = EGL_RGB_BUFFER;
+      return true;
+    case EGL_LEVEL:
+      *rule = Match::kExact;
+      return true;
+    case EGL_TRANSPARENT_TYPE:
+      *rule = Match::kExact;
+      *dflt = EGL_NONE;
+      return true;
+    case EGL_CONFIG_ID:
+    case EGL_CONFIG_CAVEAT:
+    case EGL_NATIVE_RENDERABLE:
+    case EGL_NATIVE_VISUAL_TYPE:
+    case EGL_MAX_SWAP_INTERVAL:
+    case EGL_MIN_SWAP_INTERVAL:
+    case EGL_BIND_TO_TEXTURE_RGB:
+    case EGL_BIND_TO_TEXTURE_RGBA:
+    case EGL_TRANSPARENT_RED_VALUE:
+    case EGL_TRANSPARENT_GREEN_VALUE:
+    case EGL_TRANSPARENT_BLUE_VALUE:
+      *rule = Match::kExact;
+      *dflt = EGL_DONT_CARE;
+      return true;
+    case EGL_MAX_PBUFFER_WIDTH:
+    case EGL_MAX_PBUFFER_HEIGHT:
+    case EGL_MAX_PBUFFER_PIXELS:
+    case EGL_NATIVE_VISUAL_ID:
+      *rule = Match::kExact;
+      *dflt = EGL_DONT_CARE;
+      return true;  // ignored by the spec's rule; kept exact unless left at EGL_DONT_CARE
+  }
+  return false;
+}
+
+template <class A>
+std::vector<std::pair<EGLint, EGLint>> pairs(const A* list) {
+  std::vector<std::pair<EGLint, EGLint>> out;
+  for (; list && list[0] != EGL_NONE; list += 2) out.emplace_back(EGLint(list[0]), EGLint(list[1]));
+  return out;
+}
+
+EGLSurface make_window_surface(EGLDisplay dpy, EGLConfig config, Window w) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_NO_SURFACE;
+  if (config_index(*d, config) < 0) return fail_with<EGLSurface>(EGL_BAD_CONFIG, EGL_NO_SURFACE);
+  if (!w) return fail_with<EGLSurface>(EGL_BAD_NATIVE_WINDOW, EGL_NO_SURFACE);
+  auto* s = new Surf{d, config, w};
+  std::lock_guard lock(reg().mu);
+  reg().surfaces.insert(s);
+  t_cur.error = EGL_SUCCESS;
+  return s;
+}
+
+EGLSurface no_surface_kind(const char* what) {
+  tessera::faker::log_once(what, std::string(what) +
+                                     ": Tessera's EGL has window surfaces only (no config offers "
+                                     "pbuffers or pixmaps); EGL_BAD_MATCH");
+  return fail_with<EGLSurface>(EGL_BAD_MATCH, EGL_NO_SURFACE);
+}
+
+}  // namespace
+
+TESSERA_EGL_EXPORT EGLint eglGetError(void) {
+  EGLint e = t_cur.error;
+  t_cur.error = EGL_SUCCESS;
+  return e;
+}
+
+TESSERA_EGL_EXPORT EGLDisplay eglGetDisplay(EGLNativeDisplayType native) {
+  // Only X11 is served: the native display is taken as the program's X Display.
+  return display_for(reinterpret_cast<Display*>(native));
+}
+
+TESSERA_EGL_EXPORT EGLDisplay eglGetPlatformDisplay(EGLenum platform, void* native,
+                                                    const EGLAttrib*) {
+  if (platform == EGL_PLATFORM_X11_KHR) return display_for(static_cast<Display*>(native));
+  tessera::faker::log_once(
+      "eglGetPlatformDisplay" + std::to_string(platform),
+      "eglGetPlatformDisplay: platform 0x" +
+          [&] {
+            char b[16];
+            std::snprintf(b, sizeof b, "%X", platform);
+            return std::string(b);
+          }() +
+          " is not one Tessera serves (X11 only); EGL_NO_DISPLAY");
+  return fail_with<EGLDisplay>(EGL_BAD_PARAMETER, EGL_NO_DISPLAY);
+}
+
+TESSERA_EGL_EXPORT EGLDisplay eglGetPlatformDisplayEXT(EGLenum platform, void* native,
+                                                       const EGLint*) {
+  return eglGetPlatformDisplay(platform, native, nullptr);
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglInitialize(EGLDisplay dpy, EGLint* major, EGLint* minor) {
+  Dpy* d = display(dpy, false);
+  if (!d) return EGL_FALSE;
+  if (!d->initialized) {
+    int n = 0;
+    GLXFBConfig* all = glXGetFBConfigs(d->x, DefaultScreen(d->x), &n);
+    d->configs.clear();
+    for (int i = 0; all && i < n; ++i) {
+      int dbl = 0, drawable = 0, render = 0;
+      glXGetFBConfigAttrib(d->x, all[i], GLX_DOUBLEBUFFER, &dbl);
+      glXGetFBConfigAttrib(d->x, all[i], GLX_DRAWABLE_TYPE, &drawable);
+      glXGetFBConfigAttrib(d->x, all[i], GLX_RENDER_TYPE, &render);
+      // EGL window surfaces are back-buffered; single-buffered GLX configs have no EGL form.
+      if (dbl && (drawable & GLX_WINDOW_BIT) && (render & GLX_RGBA_BIT))
+        d->configs.push_back(all[i]);
+    }
+    if (all) XFree(all);
+    const char* ext = glXQueryExtensionsString(d->x, DefaultScreen(d->x));
+    d->es = ext && std::strstr(ext, "GLX_EXT_create_context_es2_profile");
+    if (d->configs.empty()) return fail(EGL_NOT_INITIALIZED);
+    d->initialized = true;
+  }
+  if (major) *major = 1;
+  if (minor) *minor = 5;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglTerminate(EGLDisplay dpy) {
+  // Handles stay valid (EGL allows it; the display itself lives for the process).
+  Dpy* d = display(dpy, false);
+  if (!d) return EGL_FALSE;
+  d->initialized = false;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT const char* eglQueryString(EGLDisplay dpy, EGLint name) {
+  if (dpy == EGL_NO_DISPLAY) {
+    if (name == EGL_EXTENSIONS)
+      return "EGL_EXT_client_extensions EGL_EXT_platform_base EGL_KHR_platform_x11 "
+             "EGL_EXT_platform_x11";
+    if (name == EGL_VERSION) return "1.5 Tessera";
+    return fail_with<const char*>(EGL_BAD_DISPLAY, nullptr);
+  }
+  Dpy* d = display(dpy);
+  if (!d) return nullptr;
+  t_cur.error = EGL_SUCCESS;
+  switch (name) {
+    case EGL_VENDOR:
+      return "Tessera";
+    case EGL_VERSION:
+      return "1.5 Tessera";
+    case EGL_CLIENT_APIS:
+      return d->es ? "OpenGL OpenGL_ES" : "OpenGL";
+    case EGL_EXTENSIONS:
+      return "EGL_KHR_create_context EGL_KHR_surfaceless_context EGL_KHR_no_config_context "
+             "EGL_KHR_get_all_proc_addresses EGL_KHR_client_get_all_proc_addresses "
+             "EGL_EXT_platform_base EGL_KHR_platform_x11 EGL_EXT_platform_x11";
+  }
+  return fail_with<const char*>(EGL_BAD_PARAMETER, nullptr);
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglGetConfigs(EGLDisplay dpy, EGLConfig* configs, EGLint size,
+                                            EGLint* num) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_FALSE;
+  if (!num) return fail(EGL_BAD_PARAMETER);
+  EGLint n = EGLint(d->configs.size());
+  if (configs) n = std::min(n, std::max<EGLint>(size, 0));
+  for (EGLint i = 0; configs && i < n; ++i) configs[i] = config_handle(i);
+  *num = n;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglGetConfigAttrib(EGLDisplay dpy, EGLConfig config, EGLint attr,
+                                                 EGLint* value) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_FALSE;
+  int i = config_index(*d, config);
+  if (i < 0) return fail(EGL_BAD_CONFIG);
+  EGLint v = 0;
+  if (!config_attrib(*d, i, attr, &v)) return fail(EGL_BAD_ATTRIBUTE);
+  if (value) *value = v;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglChooseConfig(EGLDisplay dpy, const EGLint* attribs,
+                                              EGLConfig* configs, EGLint size, EGLint* num) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_FALSE;
+  if (!num) return fail(EGL_BAD_PARAMETER);
+  std::map<EGLint, EGLint> want;
+  for (auto [a, v] : pairs(attribs)) {
+    Match rule;
+    EGLint dflt;
+    if (!choose_rule(a, &rule, &dflt)) return fail(EGL_BAD_ATTRIBUTE);
+    want[a] = v;
+  }
+  std::vector<int> chosen;
+  for (int i = 0; i < int(d->configs.size()); ++i) {
+    bool match = true;
+    // EGL_CONFIG_ID, when given, is the whole choice.
+    auto id = want.find(EGL_CONFIG_ID);
+    if (id != want.end() && id->second != EGL_DONT_CARE) {
+      match = id->second == i + 1;
+    } else {
+      for (EGLint a : {EGL_BUFFER_SIZE,         EGL_RED_SIZE,
+                       EGL_GREEN_SIZE,          EGL_BLUE_SIZE,
+                       EGL_ALPHA_SIZE,          EGL_DEPTH_SIZE,
+                       EGL_STENCIL_SIZE,        EGL_SAMPLES,
+                       EGL_SAMPLE_BUFFERS,      EGL_LUMINANCE_SIZE,
+                       EGL_ALPHA_MASK_SIZE,     EGL_SURFACE_TYPE,
+                       EGL_RENDERABLE_TYPE,     EGL_CONFORMANT,
+                       EGL_COLOR_BUFFER_TYPE,   EGL_LEVEL,
+                       EGL_TRANSPARENT_TYPE,    EGL_CONFIG_CAVEAT,
+                       EGL_NATIVE_RENDERABLE,   EGL_NATIVE_VISUAL_TYPE,
+                       EGL_MAX_SWAP_INTERVAL,   EGL_MIN_SWAP_INTERVAL,
+                       EGL_BIND_TO_TEXTURE_RGB, EGL_BIND_TO_TEXTURE_RGBA,
+                       EGL_NATIVE_VISUAL_ID}) {
+        Match rule;
+        EGLint w;
+        choose_rule(a, &rule, &w);
+        if (auto it = want.find(a); it != want.end()) w = it->second;
+        if (w == EGL_DONT_CARE) continue;
+        EGLint have = 0;
+        config_attrib(*d, i, a, &have);
+        if (rule == Match::kAtLeast ? have < w
+            : rule == Match::kMask  ? (have & w) != w
+                                    : have != w) {
+          match = false;
+          break;
+        }
+      }
+    }
+    if (match) chosen.push_back(i);
+  }
+  // EGL's order: more colour bits (of the components asked for), then smaller buffers,
+  // fewer samples, less depth and stencil, then the config id.
+  auto asked = [&](EGLint a) {
+    auto it = want.find(a);
+    return it != want.end() && it->second != 0 && it->second != EGL_DONT_CARE;
+  };
+  auto key = [&](int i) {
+    EGLint color = 0;
+    for (EGLint a : {EGL_RED_SIZE, EGL_GREEN_SIZE, EGL_BLUE_SIZE, EGL_ALPHA_SIZE}) {
+      EGLint v = 0;
+      if (asked(a)) config_attrib(*d, i, a, &v);
+      color += v;
+    }
+    std::vector<EGLint> k{-color};
+    for (EGLint a :
+         {EGL_BUFFER_SIZE, EGL_SAMPLE_BUFFERS, EGL_SAMPLES, EGL_DEPTH_SIZE, EGL_STENCIL_SIZE}) {
+      EGLint v = 0;
+      config_attrib(*d, i, a, &v);
+      k.push_back(v);
+    }
+    k.push_back(i);
+    return k;
+  };
+  std::stable_sort(chosen.begin(), chosen.end(), [&](int a, int b) { return key(a) < key(b); });
+  EGLint n = EGLint(chosen.size());
+  if (configs) {
+    n = std::min(n, std::max<EGLint>(size, 0));
+    for (EGLint i = 0; i < n; ++i) configs[i] = config_handle(chosen[std::size_t(i)]);
+  }
+  *num = n;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglCreateWindowSurface(EGLDisplay dpy, EGLConfig config,
+                                                     EGLNativeWindowType win, const EGLint*) {
+  return make_window_surface(dpy, config, static_cast<Window>(win));
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformWindowSurface(EGLDisplay dpy, EGLConfig config,
+                                                             void* native, const EGLAttrib*) {
+  // On X11 the native window is a pointer to the Window (EGL_KHR_platform_x11).
+  return make_window_surface(dpy, config, native ? *static_cast<Window*>(native) : 0);
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformWindowSurfaceEXT(EGLDisplay dpy, EGLConfig config,
+                                                                void* native, const EGLint*) {
+  return eglCreatePlatformWindowSurface(dpy, config, native, nullptr);
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglCreatePbufferSurface(EGLDisplay, EGLConfig, const EGLint*) {
+  return no_surface_kind("eglCreatePbufferSurface");
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglCreatePixmapSurface(EGLDisplay, EGLConfig, EGLNativePixmapType,
+                                                     const EGLint*) {
+  return no_surface_kind("eglCreatePixmapSurface");
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformPixmapSurface(EGLDisplay, EGLConfig, void*,
+                                                             const EGLAttrib*) {
+  return no_surface_kind("eglCreatePlatformPixmapSurface");
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglDestroySurface(EGLDisplay dpy, EGLSurface s) {
+  Dpy* d = display(dpy);
+  Surf* p = d ? surface(d, s) : nullptr;
+  if (!p) return EGL_FALSE;
+  std::lock_guard lock(reg().mu);
+  reg().surfaces.erase(p);
+  // A surface current somewhere stays usable there until released (EGL 1.5, 3.5.5): the
+  // memory is kept, only the handle is gone.
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglQuerySurface(EGLDisplay dpy, EGLSurface s, EGLint attr,
+                                              EGLint* value) {
+  Dpy* d = display(dpy);
+  Surf* p = d ? surface(d, s) : nullptr;
+  if (!p) return EGL_FALSE;
+  EGLint v = 0;
+  switch (attr) {
+    case EGL_WIDTH:
+    case EGL_HEIGHT: {
+      ::Window root;
+      int x, y;
+      unsigned w = 0, h = 0, border, depth;
+      XGetGeometry(d->x, p->window, &root, &x, &y, &w, &h, &border, &depth);
+      v = EGLint(attr == EGL_WIDTH ? w : h);
+      break;
+    }
+    case EGL_CONFIG_ID:
+      v = config_index(*d, p->config) + 1;
+      break;
+    case EGL_RENDER_BUFFER:
+      v = EGL_BACK_BUFFER;
+      break;
+    case EGL_SWAP_BEHAVIOR:
+      v = EGL_BUFFER_DESTROYED;
+      break;
+    case EGL_MULTISAMPLE_RESOLVE:
+      v = EGL_MULTISAMPLE_RESOLVE_DEFAULT;
+      break;
+    case EGL_HORIZONTAL_RESOLUTION:
+    case EGL_VERTICAL_RESOLUTION:
+    case EGL_PIXEL_ASPECT_RATIO:
+      v = EGL_UNKNOWN;
+      break;
+    case EGL_TEXTURE_FORMAT:
+    case EGL_TEXTURE_TARGET:
+      v = EGL_NO_TEXTURE;
+      break;
+    case EGL_GL_COLORSPACE:
+      v = EGL_GL_COLORSPACE_LINEAR;
+      break;
+    case EGL_LARGEST_PBUFFER:
+    case EGL_MIPMAP_TEXTURE:
+    case EGL_MIPMAP_LEVEL:
+      v = 0;
+      break;
+    default:
+      return fail(EGL_BAD_ATTRIBUTE);
+  }
+  if (value) *value = v;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglSurfaceAttrib(EGLDisplay dpy, EGLSurface s, EGLint attr,
+                                               EGLint value) {
+  Dpy* d = display(dpy);
+  if (!d || !surface(d, s)) return EGL_FALSE;
+  if (attr == EGL_SWAP_BEHAVIOR && value == EGL_BUFFER_DESTROYED) return ok();
+  if (attr == EGL_MULTISAMPLE_RESOLVE && value == EGL_MULTISAMPLE_RESOLVE_DEFAULT) return ok();
+  if (attr == EGL_MIPMAP_LEVEL) return ok();
+  return fail(EGL_BAD_MATCH);
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglBindAPI(EGLenum api) {
+  if (api != EGL_OPENGL_API && api != EGL_OPENGL_ES_API) return fail(EGL_BAD_PARAMETER);
+  t_cur.api = api;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLenum eglQueryAPI(void) {
+  return t_cur.api;
+}
+
+TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config, EGLContext share,
+                                               const EGLint* attribs) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_NO_CONTEXT;
+  // EGL_KHR_no_config_context: a context without a config draws into any surface.
+  if (config == EGL_NO_CONFIG_KHR) config = config_handle(0);
+  int ci = config_index(*d, config);
+  if (ci < 0) return fail_with<EGLContext>(EGL_BAD_CONFIG, EGL_NO_CONTEXT);
+  Ctx* shared = nullptr;
+  if (share != EGL_NO_CONTEXT && !(shared = context(d, share))) return EGL_NO_CONTEXT;
+  const EGLenum api = t_cur.api;
+  int major = 1, minor = 0, flags = 0;
+  int profile = api == EGL_OPENGL_ES_API ? kGlxEsBit : -1;
+  for (auto [a, v] : pairs(attribs)) {
+    switch (a) {
+      case EGL_CONTEXT_MAJOR_VERSION:
+        major = v;
+        break;  // = EGL_CONTEXT_CLIENT_VERSION
+      case EGL_CONTEXT_MINOR_VERSION:
+        minor = v;
+        break;
+      case EGL_CONTEXT_OPENGL_PROFILE_MASK:
+        if (api == EGL_OPENGL_API)
+          profile = v & EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT ? kGlxCoreBit : kGlxCompatibilityBit;
+        break;
+      case EGL_CONTEXT_FLAGS_KHR:
+        flags |= v & 7;
+        break;  // debug, forward-compatible, robust
+      case EGL_CONTEXT_OPENGL_DEBUG:
+        flags |= v ? 1 : 0;
+        break;
+      case EGL_CONTEXT_OPENGL_FORWARD_COMPATIBLE:
+        flags |= v ? 2 : 0;
+        break;
+      case EGL_CONTEXT_OPENGL_ROBUST_ACCESS:
+        flags |= v ? 4 : 0;
+        break;
+      case EGL_CONTEXT_OPENGL_RESET_NOTIFICATION_STRATEGY:
+      case EGL_CONTEXT_OPENGL_NO_ERROR_KHR:
+      case EGL_CONTEXT_PRIORITY_LEVEL_IMG:
+        break;
+      default:
+        return fail_with<EGLContext>(EGL_BAD_ATTRIBUTE, EGL_NO_CONTEXT);
+    }
+  }
+  if (api == EGL_OPENGL_ES_API && (!d->es || major < 2)) {
+    tessera::faker::log_once("egl-es" + std::to_string(major),
+                             "eglCreateContext: OpenGL ES " + std::to_string(major) + "." +
+                                 std::to_string(minor) +
+                                 (d->es ? " is not offered (ES 2.0 to 3.2 are)"
+                                        : " is not offered: the servers make no ES contexts") +
+                                 "; EGL_BAD_MATCH");
+    return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
+  }
+  // EGL's default GL profile is core for 3.2 and later, as GLX's is.
+  if (profile < 0) profile = major > 3 || (major == 3 && minor >= 2) ? kGlxCoreBit : 0;
+  const int glx_attribs[] = {kGlxContextMajor,
+                             major,
+                             kGlxContextMinor,
+                             minor,
+                             kGlxProfileMask,
+                             profile,
+                             kGlxContextFlags,
+                             flags,
+                             0};
+  GLXContext glx = glXCreateContextAttribsARB(d->x, d->configs[std::size_t(ci)],
+                                              shared ? shared->glx : nullptr, True, glx_attribs);
+  if (!glx) return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
+  auto* c = new Ctx{d, config, api, major, glx};
+  std::lock_guard lock(reg().mu);
+  reg().contexts.insert(c);
+  t_cur.error = EGL_SUCCESS;
+  return c;
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglDestroyContext(EGLDisplay dpy, EGLContext ctx) {
+  Dpy* d = display(dpy);
+  Ctx* c = d ? context(d, ctx) : nullptr;
+  if (!c) return EGL_FALSE;
+  glXDestroyContext(d->x, c->glx);
+  std::lock_guard lock(reg().mu);
+  reg().contexts.erase(c);
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglMakeCurrent(EGLDisplay dpy, EGLSurface draw, EGLSurface read,
+                                             EGLContext ctx) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_FALSE;
+  if (ctx == EGL_NO_CONTEXT) {
+    if (draw != EGL_NO_SURFACE || read != EGL_NO_SURFACE) return fail(EGL_BAD_MATCH);
+    glXMakeContextCurrent(d->x, 0, 0, nullptr);
+    t_cur.ctx = nullptr;
+    t_cur.draw = t_cur.read = nullptr;
+    return ok();
+  }
+  Ctx* c = context(d, ctx);
+  if (!c) return EGL_FALSE;
+  // EGL_KHR_surfaceless_context: both surfaces none, or both given.
+  if ((draw == EGL_NO_SURFACE) != (read == EGL_NO_SURFACE)) return fail(EGL_BAD_MATCH);
+  Surf* ds = nullptr;
+  Surf* rs = nullptr;
+  if (draw != EGL_NO_SURFACE && (!(ds = surface(d, draw)) || !(rs = surface(d, read))))
+    return EGL_FALSE;
+  if (!glXMakeContextCurrent(d->x, ds ? ds->window : 0, rs ? rs->window : 0, c->glx))
+    return fail(EGL_BAD_ACCESS);
+  t_cur.ctx = c;
+  t_cur.draw = ds;
+  t_cur.read = rs;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLContext eglGetCurrentContext(void) {
+  return t_cur.ctx ? t_cur.ctx : EGL_NO_CONTEXT;
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglGetCurrentSurface(EGLint which) {
+  if (which != EGL_DRAW && which != EGL_READ)
+    return fail_with<EGLSurface>(EGL_BAD_PARAMETER, EGL_NO_SURFACE);
+  Surf* s = which == EGL_DRAW ? t_cur.draw : t_cur.read;
+  return s ? s : EGL_NO_SURFACE;
+}
+
+TESSERA_EGL_EXPORT EGLDisplay eglGetCurrentDisplay(void) {
+  return t_cur.ctx ? t_cur.ctx->dpy : EGL_NO_DISPLAY;
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglQueryContext(EGLDisplay dpy, EGLContext ctx, EGLint attr,
+                                              EGLint* value) {
+  Dpy* d = display(dpy);
+  Ctx* c = d ? context(d, ctx) : nullptr;
+  if (!c) return EGL_FALSE;
+  EGLint v = 0;
+  switch (attr) {
+    case EGL_CONFIG_ID:
+      v = config_index(*d, c->config) + 1;
+      break;
+    case EGL_CONTEXT_CLIENT_TYPE:
+      v = EGLint(c->api);
+      break;
+    case EGL_CONTEXT_CLIENT_VERSION:
+      v = c->major;
+      break;
+    case EGL_RENDER_BUFFER:
+      v = t_cur.ctx == c && t_cur.draw ? EGL_BACK_BUFFER : EGL_NONE;
+      break;
+    default:
+      return fail(EGL_BAD_ATTRIBUTE);
+  }
+  if (value) *value = v;
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglSwapBuffers(EGLDisplay dpy, EGLSurface s) {
+  Dpy* d = display(dpy);
+  Surf* p = d ? surface(d, s) : nullptr;
+  if (!p) return EGL_FALSE;
+  if (!t_cur.ctx || t_cur.draw != p) return fail(EGL_BAD_SURFACE);
+  glXSwapBuffers(d->x, p->window);
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglSwapInterval(EGLDisplay dpy, EGLint) {
+  // Swaps are paced by the servers (pack.swap_sync), not by the display's refresh.
+  if (!display(dpy)) return EGL_FALSE;
+  if (!t_cur.ctx) return fail(EGL_BAD_CONTEXT);
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglWaitClient(void) {
+  if (t_cur.ctx) glXWaitGL();
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglWaitGL(void) {
+  return eglWaitClient();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglWaitNative(EGLint) {
+  if (t_cur.ctx) XSync(t_cur.ctx->dpy->x, False);
+  return ok();
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglReleaseThread(void) {
+  if (t_cur.ctx) eglMakeCurrent(t_cur.ctx->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  t_cur = Current{};
+  return EGL_TRUE;
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglBindTexImage(EGLDisplay, EGLSurface, EGLint) {
+  return fail(EGL_BAD_SURFACE);
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglReleaseTexImage(EGLDisplay, EGLSurface, EGLint) {
+  return fail(EGL_BAD_SURFACE);
+}
+
+TESSERA_EGL_EXPORT EGLBoolean eglCopyBuffers(EGLDisplay, EGLSurface, EGLNativePixmapType) {
+  return fail(EGL_BAD_NATIVE_PIXMAP);
+}
+
+TESSERA_EGL_EXPORT __eglMustCastToProperFunctionPointerType eglGetProcAddress(const char* name);
+
+namespace {
+
+struct EglProc {
+  const char* name;
+  void* fn;
+};
+
+#define TESSERA_EGL_PROC(n) \
+  { #n, reinterpret_cast < void*>(&n) }
+const EglProc kEglProcs[] = {
+    TESSERA_EGL_PROC(eglGetError),
+    TESSERA_EGL_PROC(eglGetDisplay),
+    TESSERA_EGL_PROC(eglGetPlatformDisplay),
+    TESSERA_EGL_PROC(eglGetPlatformDisplayEXT),
+    TESSERA_EGL_PROC(eglInitialize),
+    TESSERA_EGL_PROC(eglTerminate),
+    TESSERA_EGL_PROC(eglQueryString),
+    TESSERA_EGL_PROC(eglGetConfigs),
+    TESSERA_EGL_PROC(eglGetConfigAttrib),
+    TESSERA_EGL_PROC(eglChooseConfig),
+    TESSERA_EGL_PROC(eglCreateWindowSurface),
+    TESSERA_EGL_PROC(eglCreatePlatformWindowSurface),
+    TESSERA_EGL_PROC(eglCreatePlatformWindowSurfaceEXT),
+    TESSERA_EGL_PROC(eglCreatePbufferSurface),
+    TESSERA_EGL_PROC(eglCreatePixmapSurface),
+    TESSERA_EGL_PROC(eglCreatePlatformPixmapSurface),
+    TESSERA_EGL_PROC(eglDestroySurface),
+    TESSERA_EGL_PROC(eglQuerySurface),
+    TESSERA_EGL_PROC(eglSurfaceAttrib),
+    TESSERA_EGL_PROC(eglBindAPI),
+    TESSERA_EGL_PROC(eglQueryAPI),
+    TESSERA_EGL_PROC(eglCreateContext),
+    TESSERA_EGL_PROC(eglDestroyContext),
+    TESSERA_EGL_PROC(eglMakeCurrent),
+    TESSERA_EGL_PROC(eglGetCurrentContext),
+    TESSERA_EGL_PROC(eglGetCurrentSurface),
+    TESSERA_EGL_PROC(eglGetCurrentDisplay),
+    TESSERA_EGL_PROC(eglQueryContext),
+    TESSERA_EGL_PROC(eglSwapBuffers),
+    TESSERA_EGL_PROC(eglSwapInterval),
+    TESSERA_EGL_PROC(eglWaitClient),
+    TESSERA_EGL_PROC(eglWaitGL),
+    TESSERA_EGL_PROC(eglWaitNative),
+    TESSERA_EGL_PROC(eglReleaseThread),
+    TESSERA_EGL_PROC(eglBindTexImage),
+    TESSERA_EGL_PROC(eglReleaseTexImage),
+    TESSERA_EGL_PROC(eglCopyBuffers),
+    TESSERA_EGL_PROC(eglGetProcAddress),
+};
+#undef TESSERA_EGL_PROC
+
+}  // namespace
+
+TESSERA_EGL_EXPORT __eglMustCastToProperFunctionPointerType eglGetProcAddress(const char* name) {
+  using Fn = __eglMustCastToProperFunctionPointerType;
+  if (!name) return nullptr;
+  if (!std::strncmp(name, "egl", 3)) {
+    for (const EglProc& p : kEglProcs)
+      if (!std::strcmp(p.name, name)) return reinterpret_cast<Fn>(p.fn);
+    return nullptr;
+  }
+  return reinterpret_cast<Fn>(glXGetProcAddressARB(reinterpret_cast<const GLubyte*>(name)));
+}

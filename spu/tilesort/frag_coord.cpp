@@ -55,7 +55,7 @@ std::size_t after_directives(const std::string& s) {
 
 }  // namespace
 
-bool rewrite_frag_coord(const std::string& source, std::string* out) {
+bool rewrite_frag_coord(const std::string& source, std::string* out, bool es_context) {
   std::vector<std::size_t> at = uses(source);
   if (at.empty()) return false;
   // A redeclaration ("layout(origin_upper_left) in vec4 gl_FragCoord;") cannot be rewritten.
@@ -69,8 +69,9 @@ bool rewrite_frag_coord(const std::string& source, std::string* out) {
   std::size_t insert = after_directives(source);
   std::size_t version = source.find("#version");
   bool es =
-      version != std::string::npos &&
-      source.substr(version, source.find('\n', version) - version).find(" es") != std::string::npos;
+      es_context || (version != std::string::npos &&
+                     source.substr(version, source.find('\n', version) - version).find(" es") !=
+                         std::string::npos);
   std::string r;
   r.reserve(source.size() + at.size() * use.size() + 64);
   std::size_t from = 0;

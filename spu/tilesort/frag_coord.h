@@ -16,6 +16,8 @@ inline constexpr const char* kFragCoordUniform = "tessera_FragCoordOffset";
 
 // The rewritten source, or false (and *out untouched) when `source` does not use gl_FragCoord
 // or redeclares it (a layout qualifier for its origin or pixel centre: left alone).
-bool rewrite_frag_coord(const std::string& source, std::string* out);
+// `es_context`: the shader is compiled in an OpenGL ES context, so it is GLSL ES even without
+// a "#version ... es" line (GLSL ES 1.00 has none, or "#version 100").
+bool rewrite_frag_coord(const std::string& source, std::string* out, bool es_context = false);
 
 }  // namespace tessera::tilesort

@@ -2583,7 +2583,7 @@ class TilesortSpu : public Spu,
           joined.append(strings[i]);
       }
     }
-    if (!joined.empty() && rewrite_frag_coord(joined, &rewritten)) {
+    if (!joined.empty() && rewrite_frag_coord(joined, &rewritten, cur_->es)) {
       frag_coord_shaders_[shader] = joined;
       const GLchar* one = rewritten.c_str();
       next_.glShaderSource(shader, 1, &one, nullptr);
@@ -3233,6 +3233,9 @@ class TilesortSpu : public Spu,
     cur_ = &ctx.state;
     current_ctx_ = ctx_id(c);
     names_.core = !ctx.state.compat;
+    // OpenGL ES has no glBegin/glEnd to expand client-array draws into: they go to every
+    // server as scratch buffer objects of the range they read, drawn by GL's array path.
+    arrays_.upload_client_draws(ctx.state.es);
     bool resized = w.width != app_w_ || w.height != app_h_;
     app_w_ = w.width;
     app_h_ = w.height;

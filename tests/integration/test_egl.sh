@@ -7,9 +7,8 @@
 #   and ES, and no crash on the platforms Tessera does not serve (EGL_NO_DISPLAY);
 # - es2gears_x11 through one server for 5 frames (CR_FRAMES): exit 0, and the server's
 #   frames change from the first to the last (the gears are drawn and turn);
-# - glmark2-es2 --validate in a window and off-screen through one server: every scene's
-#   validation as directly.
-# OpenGL ES through the wall is limited (docs/architecture.md): glmark2-es2 is not run there.
+# - glmark2-es2 --validate in a window and off-screen through one server and through the
+#   wall: every scene's validation as directly.
 source "$(dirname "$0")/lib.sh"
 setup egl
 require_faker
@@ -56,4 +55,5 @@ else
 fi
 
 GLMARK2=glmark2-es2 glmark2_like_direct one "${one[@]}"
+GLMARK2=glmark2-es2 glmark2_like_direct wall "${wall[@]}"
 finish

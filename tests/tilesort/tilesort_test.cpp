@@ -243,6 +243,10 @@ TEST(FragCoord, ShadersWithoutItOrThatRedeclareItAreLeftAlone) {
   ASSERT_TRUE(
       rewrite_frag_coord("#version 300 es\nout vec4 c; void main() { c = gl_FragCoord; }", &out));
   EXPECT_NE(out.find("\nuniform highp vec4 tessera_FragCoordOffset;\n"), std::string::npos);
+  // GLSL ES 1.00 says nothing of ES in its source: the context does.
+  ASSERT_TRUE(rewrite_frag_coord(
+      "precision mediump float;\nvoid main() { gl_FragColor = gl_FragCoord; }", &out, true));
+  EXPECT_NE(out.find("uniform highp vec4 tessera_FragCoordOffset;"), std::string::npos) << out;
   // No #version: the declaration goes first.
   ASSERT_TRUE(rewrite_frag_coord("void main() { gl_FragColor = gl_FragCoord; }", &out));
   EXPECT_EQ(out.rfind("uniform vec4 tessera_FragCoordOffset;\n", 0), 0u);

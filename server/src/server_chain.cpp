@@ -71,7 +71,9 @@ bool probe_server_info(const ChainConfig& config, net::ServerInfo* info, std::st
   // An OpenGL ES 2.0 context (GLX_CONTEXT_ES2_PROFILE_BIT_EXT), which Mesa gives at the
   // highest ES version it has; a backend without ES contexts answers no "OpenGL ES" version.
   constexpr GLuint kEsCtx = kCtx - 2;
-  t.crCreateContext(kEsCtx, 0, 1 | 2 | 4 | 8, 2, 0, 4 /* ES2 */);
+  // Bit 30 marks the probe's request (overlay.toml): a backend that makes no ES contexts
+  // refuses it without an error message, and the core context stays current.
+  t.crCreateContext(kEsCtx, 0, 1 | 2 | 4 | 8, 2, 0, 4 /* ES2 */ | (1 << 30));
   t.crMakeCurrent(kWin, kWin, kEsCtx);
   std::string es_version = str(0x1F02);
   if (es_version.rfind("OpenGL ES ", 0) == 0) {

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <unordered_map>
 #include <vector>
@@ -26,6 +27,8 @@ namespace tessera::render {
 namespace {
 
 constexpr GLenum kGL_DOUBLEBUFFER = 0x0C32;
+// crCreateContext's profile bit for the server's own probe (dispatch/spec/overlay.toml).
+constexpr GLint kProbeBit = 1 << 30;
 constexpr GLenum kGL_DRAW_FRAMEBUFFER_BINDING = 0x8CA6;
 constexpr GLenum kGL_FEEDBACK_BUFFER_POINTER = 0x0DF0;
 constexpr GLenum kGL_SELECTION_BUFFER_POINTER = 0x0DF3;
@@ -294,6 +297,11 @@ class RenderSpuImpl final : public RenderSpu {
     req.profile = profile;
     std::string error;
     std::unique_ptr<BackendContext> impl = backend_->create_context(req, shared, &error);
+    if (!impl && (profile & kProbeBit)) {
+      // The server's probe of what its backend makes (server_chain.cpp): not an error.
+      probe_refused_.insert(id);
+      return;
+    }
     if (!impl) return log_error("render: " + what + ": " + error);
     auto c = std::make_shared<Context>();
     c->id = id;
@@ -304,7 +312,7 @@ class RenderSpuImpl final : public RenderSpu {
   void destroy_context(GLuint id) {
     std::lock_guard lock(mu_);
     // A binding that still holds it keeps it alive until it is released.
-    if (!contexts_.erase(id))
+    if (!contexts_.erase(id) && !probe_refused_.erase(id))
       log_error("render: crDestroyContext(ctx " + std::to_string(id) + "): no such context");
   }
 
@@ -402,6 +410,7 @@ class RenderSpuImpl final : public RenderSpu {
       return;  // `old` goes here: what was destroyed while current is freed now
     }
     auto c = contexts_.find(ctx);
+    if (c == contexts_.end() && probe_refused_.count(ctx)) return;
     if (c == contexts_.end())
       return log_error("render: " + what + ": no context " + std::to_string(ctx) +
                        "; the current binding is unchanged");
@@ -497,6 +506,9 @@ class RenderSpuImpl final : public RenderSpu {
   ImmediateFlush immediate_;
   mutable std::mutex mu_;
   std::unordered_map<GLuint, std::shared_ptr<Context>> contexts_;
+  // Contexts the server's probe asked for that the backend does not make (OpenGL ES on
+  // osmesa): their make-current and destroy are quietly nothing.
+  std::set<GLuint> probe_refused_;
   std::unordered_map<GLuint, std::shared_ptr<Window>> windows_;
   std::unordered_map<std::thread::id, Binding> current_;
 };

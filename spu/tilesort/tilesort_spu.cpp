@@ -378,28 +378,28 @@ class TilesortSpu : public Spu,
     info_ = infos_.empty() ? net::ServerInfo{} : infos_[0];
     extensions_ = common_extensions(&net::ServerInfo::extensions);
     info_.extensions = join(extensions_, " ");
-    // A core context's list, when every server's core contexts answer otherwise.
-    bool core = !infos_.empty();
-    for (const net::ServerInfo& i : infos_) core = core && !i.core_version.empty();
-    core_extensions_.clear();
-    if (core) {
-      core_extensions_ = common_extensions(&net::ServerInfo::core_extensions);
-      info_.core_extensions = join(core_extensions_, " ");
-    } else {
-      info_.core_version.clear();
-    }
-    // ES contexts, when every server makes them.
-    bool es = !infos_.empty();
-    for (const net::ServerInfo& i : infos_) es = es && !i.es_version.empty();
-    es_extensions_.clear();
-    if (es) {
-      es_extensions_ = common_extensions(&net::ServerInfo::es_extensions);
-      info_.es_extensions = join(es_extensions_, " ");
-    } else {
-      info_.es_version.clear();
-    }
+    // A core context's list, when every server's core contexts answer otherwise; ES
+    // contexts, when every server makes them.
+    core_extensions_ =
+        merge_kind(&net::ServerInfo::core_version, &net::ServerInfo::core_extensions);
+    es_extensions_ = merge_kind(&net::ServerInfo::es_version, &net::ServerInfo::es_extensions);
     program_uniform_ = std::find(extensions_.begin(), extensions_.end(),
                                  "GL_ARB_separate_shader_objects") != extensions_.end();
+  }
+  // The extensions of a kind of context (core, ES) every server names, when every server
+  // gave that kind's `version`; otherwise none, and the merged version is cleared (the kind
+  // then answers as compatibility contexts do, or is not offered).
+  std::vector<std::string> merge_kind(std::string net::ServerInfo::*version,
+                                      std::string net::ServerInfo::*list) {
+    bool all = !infos_.empty();
+    for (const net::ServerInfo& i : infos_) all = all && !(i.*version).empty();
+    if (!all) {
+      (info_.*version).clear();
+      return {};
+    }
+    std::vector<std::string> common = common_extensions(list);
+    info_.*list = join(common, " ");
+    return common;
   }
   // The extensions every server names in `list`, in the first server's order.
   std::vector<std::string> common_extensions(std::string net::ServerInfo::*list) const {

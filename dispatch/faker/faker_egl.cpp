@@ -13,34 +13,40 @@
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "faker_state.h"
+#include "tessera/log.h"
 
 #define TESSERA_EGL_EXPORT extern "C" __attribute__((visibility("default")))
 
-// The faker's own GLX entry points (faker_entrypoints.cpp), in the registry's types: the
-// system's GL/glx.h would declare those types a second time.
-extern "C" {
-GLXFBConfig* glXGetFBConfigs(Display* dpy, int screen, int* n);
-int glXGetFBConfigAttrib(Display* dpy, GLXFBConfig config, int attribute, int* value);
-const char* glXQueryExtensionsString(Display* dpy, int screen);
-GLXContext glXCreateContextAttribsARB(Display* dpy, GLXFBConfig config, GLXContext share,
-                                      Bool direct, const int* attribs);
-void glXDestroyContext(Display* dpy, GLXContext ctx);
-Bool glXMakeContextCurrent(Display* dpy, GLXDrawable draw, GLXDrawable read, GLXContext ctx);
-void glXSwapBuffers(Display* dpy, GLXDrawable drawable);
-void glXWaitGL(void);
-__GLXextFuncPtr glXGetProcAddressARB(const GLubyte* name);
-}
+// The faker's own GLX entry points (faker_entrypoints.cpp), in the registry's types (the
+// system's GL/glx.h would declare those types a second time), looked up in the faker itself:
+// a program may define GLX functions of its own (xscreensaver 6 implements glXSwapBuffers
+// on EGL), and the dynamic linker binds a call by name to the program's first.
+struct OwnGlx {
+  GLXFBConfig* (*GetFBConfigs)(Display*, int, int*);
+  int (*GetFBConfigAttrib)(Display*, GLXFBConfig, int, int*);
+  const char* (*QueryExtensionsString)(Display*, int);
+  GLXContext (*CreateContextAttribsARB)(Display*, GLXFBConfig, GLXContext, Bool, const int*);
+  void (*DestroyContext)(Display*, GLXContext);
+  Bool (*MakeContextCurrent)(Display*, GLXDrawable, GLXDrawable, GLXContext);
+  void (*SwapBuffers)(Display*, GLXDrawable);
+  void (*WaitGL)(void);
+  __GLXextFuncPtr (*GetProcAddressARB)(const GLubyte*);
+};
 
 namespace {
 
@@ -85,6 +91,37 @@ Registry& reg() {
   // Never destroyed: EGL objects may be used while the process exits.
   static Registry* r = new Registry;
   return *r;
+}
+
+const OwnGlx& glx() {
+  static const OwnGlx g = [] {
+    Dl_info info{};
+    dladdr(reinterpret_cast<void*>(&glx), &info);
+    // Already loaded: this only takes a handle on the faker, whose symbols dlsym then
+    // searches first.
+    void* self = info.dli_fname ? dlopen(info.dli_fname, RTLD_NOW | RTLD_NOLOAD) : nullptr;
+    auto get = [&](auto& fn, const char* name) {
+      fn = reinterpret_cast<std::remove_reference_t<decltype(fn)>>(self ? dlsym(self, name)
+                                                                        : nullptr);
+      if (!fn) {
+        tessera::log_error(std::string("EGL: the faker's own ") + name +
+                           " cannot be found; EGL cannot work");
+        std::abort();
+      }
+    };
+    OwnGlx o{};
+    get(o.GetFBConfigs, "glXGetFBConfigs");
+    get(o.GetFBConfigAttrib, "glXGetFBConfigAttrib");
+    get(o.QueryExtensionsString, "glXQueryExtensionsString");
+    get(o.CreateContextAttribsARB, "glXCreateContextAttribsARB");
+    get(o.DestroyContext, "glXDestroyContext");
+    get(o.MakeContextCurrent, "glXMakeContextCurrent");
+    get(o.SwapBuffers, "glXSwapBuffers");
+    get(o.WaitGL, "glXWaitGL");
+    get(o.GetProcAddressARB, "glXGetProcAddressARB");
+    return o;
+  }();
+  return g;
 }
 
 struct Current {
@@ -156,7 +193,7 @@ EGLDisplay display_for(Display* native) {
 
 int glx_attrib(const Dpy& d, int index, int attr) {
   int v = 0;
-  glXGetFBConfigAttrib(d.x, d.configs[std::size_t(index)], attr, &v);
+  glx().GetFBConfigAttrib(d.x, d.configs[std::size_t(index)], attr, &v);
   return v;
 }
 
@@ -375,19 +412,19 @@ TESSERA_EGL_EXPORT EGLBoolean eglInitialize(EGLDisplay dpy, EGLint* major, EGLin
   if (!d) return EGL_FALSE;
   if (!d->initialized) {
     int n = 0;
-    GLXFBConfig* all = glXGetFBConfigs(d->x, DefaultScreen(d->x), &n);
+    GLXFBConfig* all = glx().GetFBConfigs(d->x, DefaultScreen(d->x), &n);
     d->configs.clear();
     for (int i = 0; all && i < n; ++i) {
       int dbl = 0, drawable = 0, render = 0;
-      glXGetFBConfigAttrib(d->x, all[i], GLX_DOUBLEBUFFER, &dbl);
-      glXGetFBConfigAttrib(d->x, all[i], GLX_DRAWABLE_TYPE, &drawable);
-      glXGetFBConfigAttrib(d->x, all[i], GLX_RENDER_TYPE, &render);
+      glx().GetFBConfigAttrib(d->x, all[i], GLX_DOUBLEBUFFER, &dbl);
+      glx().GetFBConfigAttrib(d->x, all[i], GLX_DRAWABLE_TYPE, &drawable);
+      glx().GetFBConfigAttrib(d->x, all[i], GLX_RENDER_TYPE, &render);
       // EGL window surfaces are back-buffered; single-buffered GLX configs have no EGL form.
       if (dbl && (drawable & GLX_WINDOW_BIT) && (render & GLX_RGBA_BIT))
         d->configs.push_back(all[i]);
     }
     if (all) XFree(all);
-    const char* ext = glXQueryExtensionsString(d->x, DefaultScreen(d->x));
+    const char* ext = glx().QueryExtensionsString(d->x, DefaultScreen(d->x));
     d->es = ext && std::strstr(ext, "GLX_EXT_create_context_es2_profile");
     if (d->configs.empty()) return fail(EGL_NOT_INITIALIZED);
     d->initialized = true;
@@ -716,10 +753,10 @@ TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config,
                              kGlxContextFlags,
                              flags,
                              0};
-  GLXContext glx = glXCreateContextAttribsARB(d->x, d->configs[std::size_t(ci)],
-                                              shared ? shared->glx : nullptr, True, glx_attribs);
-  if (!glx) return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
-  auto* c = new Ctx{d, config, api, major, glx};
+  GLXContext made = glx().CreateContextAttribsARB(
+      d->x, d->configs[std::size_t(ci)], shared ? shared->glx : nullptr, True, glx_attribs);
+  if (!made) return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
+  auto* c = new Ctx{d, config, api, major, made};
   std::lock_guard lock(reg().mu);
   reg().contexts.insert(c);
   t_cur.error = EGL_SUCCESS;
@@ -730,7 +767,7 @@ TESSERA_EGL_EXPORT EGLBoolean eglDestroyContext(EGLDisplay dpy, EGLContext ctx) 
   Dpy* d = display(dpy);
   Ctx* c = d ? context(d, ctx) : nullptr;
   if (!c) return EGL_FALSE;
-  glXDestroyContext(d->x, c->glx);
+  glx().DestroyContext(d->x, c->glx);
   std::lock_guard lock(reg().mu);
   reg().contexts.erase(c);
   return ok();
@@ -742,7 +779,7 @@ TESSERA_EGL_EXPORT EGLBoolean eglMakeCurrent(EGLDisplay dpy, EGLSurface draw, EG
   if (!d) return EGL_FALSE;
   if (ctx == EGL_NO_CONTEXT) {
     if (draw != EGL_NO_SURFACE || read != EGL_NO_SURFACE) return fail(EGL_BAD_MATCH);
-    glXMakeContextCurrent(d->x, 0, 0, nullptr);
+    glx().MakeContextCurrent(d->x, 0, 0, nullptr);
     t_cur.ctx = nullptr;
     t_cur.draw = t_cur.read = nullptr;
     return ok();
@@ -755,7 +792,7 @@ TESSERA_EGL_EXPORT EGLBoolean eglMakeCurrent(EGLDisplay dpy, EGLSurface draw, EG
   Surf* rs = nullptr;
   if (draw != EGL_NO_SURFACE && (!(ds = surface(d, draw)) || !(rs = surface(d, read))))
     return EGL_FALSE;
-  if (!glXMakeContextCurrent(d->x, ds ? ds->window : 0, rs ? rs->window : 0, c->glx))
+  if (!glx().MakeContextCurrent(d->x, ds ? ds->window : 0, rs ? rs->window : 0, c->glx))
     return fail(EGL_BAD_ACCESS);
   t_cur.ctx = c;
   t_cur.draw = ds;
@@ -809,7 +846,7 @@ TESSERA_EGL_EXPORT EGLBoolean eglSwapBuffers(EGLDisplay dpy, EGLSurface s) {
   Surf* p = d ? surface(d, s) : nullptr;
   if (!p) return EGL_FALSE;
   if (!t_cur.ctx || t_cur.draw != p) return fail(EGL_BAD_SURFACE);
-  glXSwapBuffers(d->x, p->window);
+  glx().SwapBuffers(d->x, p->window);
   return ok();
 }
 
@@ -821,7 +858,7 @@ TESSERA_EGL_EXPORT EGLBoolean eglSwapInterval(EGLDisplay dpy, EGLint) {
 }
 
 TESSERA_EGL_EXPORT EGLBoolean eglWaitClient(void) {
-  if (t_cur.ctx) glXWaitGL();
+  if (t_cur.ctx) glx().WaitGL();
   return ok();
 }
 
@@ -915,5 +952,5 @@ TESSERA_EGL_EXPORT __eglMustCastToProperFunctionPointerType eglGetProcAddress(co
       if (!std::strcmp(p.name, name)) return reinterpret_cast<Fn>(p.fn);
     return nullptr;
   }
-  return reinterpret_cast<Fn>(glXGetProcAddressARB(reinterpret_cast<const GLubyte*>(name)));
+  return reinterpret_cast<Fn>(glx().GetProcAddressARB(reinterpret_cast<const GLubyte*>(name)));
 }

@@ -16,8 +16,9 @@ PACKAGES=(
   x11-apps
   # The software rasteriser behind Xvfb's GLX; named so a minimal image cannot lack it.
   libgl1-mesa-dri
-  # integration.egl: glmark2's OpenGL ES 2 build, which draws through EGL on X11.
-  glmark2-es2-x11
+  # integration.egl: glmark2's OpenGL ES 2 build and xscreensaver 6's GL hacks, which draw
+  # through EGL on X11.
+  glmark2-es2-x11 xscreensaver-gl
   # integration.vtk: a GL 3.2 core-profile scientific program (VTK 9 through GLX).
   python3-vtk9
   # integration.launch_ssh runs an sshd of its own on 127.0.0.2 (the service is not used).

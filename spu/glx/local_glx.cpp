@@ -23,6 +23,24 @@ const char* glx_string(int name) {
 
 }  // namespace
 
+void raise_error(Display* d, unsigned char minor, int glx_error, XID resource) {
+  if (!d) return;
+  int major = 0, event = 0, error = 0;
+  if (!XQueryExtension(d, "GLX", &major, &event, &error)) major = event = error = 0;
+  XErrorEvent ev{};
+  ev.type = 0;  // X_Error
+  ev.display = d;
+  ev.resourceid = resource;
+  ev.serial = NextRequest(d) - 1;
+  ev.error_code = static_cast<unsigned char>(error + glx_error);
+  ev.request_code = static_cast<unsigned char>(major);
+  ev.minor_code = minor;
+  // The handler in force: setting one returns the one before, which is put back.
+  XErrorHandler handler = XSetErrorHandler(nullptr);
+  XSetErrorHandler(handler);
+  if (handler) handler(d, &ev);
+}
+
 void install_identity(DispatchTable& t) {
   // No instance state: every answer is a constant.
   t.glXQueryVersion = {[](void*, Display*, int* maj, int* min) -> Bool {
@@ -31,9 +49,14 @@ void install_identity(DispatchTable& t) {
                          return True;
                        },
                        nullptr};
-  t.glXQueryExtension = {[](void*, Display*, int* e, int* v) -> Bool {
-                           if (e) *e = 0;
-                           if (v) *v = 0;
+  t.glXQueryExtension = {[](void*, Display* d, int* e, int* v) -> Bool {
+                           int major = 0, event = 0, error = 0;
+                           // The X server's GLX numbers, so that the errors raised here
+                           // read as GLX's; without GLX on the server, 0.
+                           if (!d || !XQueryExtension(d, "GLX", &major, &event, &error))
+                             event = error = 0;
+                           if (e) *e = error;
+                           if (v) *v = event;
                            return True;
                          },
                          nullptr};

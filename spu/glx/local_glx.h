@@ -15,6 +15,12 @@ inline constexpr const char* kExtensions =
 // glXQueryServerString, glXIsDirect and the swap-interval calls.
 void install_identity(DispatchTable& table);
 
+// GLX's error `glx_error` (GLXBadDrawable 2, GLXBadContext 0, ...) for request `minor`
+// (X_GLXGetDrawableAttributes 29, ...) on `resource`, delivered to the program's X error
+// handler as the X server would deliver it: the error code counts from the display's GLX
+// error base, which glXQueryExtension says too.
+void raise_error(Display* d, unsigned char minor, int glx_error, XID resource);
+
 // The screen's default-depth TrueColor visual, malloc'd (the program frees it with XFree), or
 // nullptr without a display.
 XVisualInfo* default_visual(Display* d, int screen);

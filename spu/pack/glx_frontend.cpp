@@ -5,7 +5,9 @@
 namespace tessera::pack {
 namespace {
 // GLX tokens (glx.h) answered here; the FBConfig ones are in fb_configs.cpp.
-constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E;
+constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E, kGLX_FBCONFIG_ID = 0x8013;
+constexpr unsigned char kX_GLXGetDrawableAttributes = 29;
+constexpr int kGLXBadDrawable = 2;
 constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
               kGLX_CONTEXT_PROFILE_MASK = 0x9126, kGLX_CONTEXT_FLAGS = 0x2094,
               kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT = 0x2, kCORE_BIT = 0x1;
@@ -132,14 +134,44 @@ void GlxFrontend::install_glx(DispatchTable& t) {
   t.glXGetCurrentDisplay = {[](void* s) -> Display* { return self(s)->cur_dpy_; }, this};
   t.glXWaitGL = {[](void* s) { self(s)->finish(); }, this};
   t.glXWaitX = {[](void*) {}, this};
-  t.glXCreateWindow = {
-      [](void*, Display*, GLXFBConfig, Window w, const int*) -> GLXWindow { return w; }, this};
-  t.glXDestroyWindow = {[](void*, Display*, GLXWindow) {}, this};
+  // A GLXWindow is the X window itself; its config is remembered for glXQueryDrawable.
+  t.glXCreateWindow = {[](void* s, Display*, GLXFBConfig c, Window w, const int*) -> GLXWindow {
+                         std::lock_guard lock(self(s)->drawables_mu_);
+                         self(s)->window_config_[w] = self(s)->config_of(c).id;
+                         return w;
+                       },
+                       this};
+  t.glXDestroyWindow = {[](void* s, Display*, GLXWindow w) {
+                          std::lock_guard lock(self(s)->drawables_mu_);
+                          self(s)->window_config_.erase(w);
+                        },
+                        this};
   t.glXQueryDrawable = {
-      [](void*, Display* d, GLXDrawable w, int attr, unsigned int* v) {
+      [](void* s, Display* d, GLXDrawable w, int attr, unsigned int* v) {
+        if (!w) return glx::raise_error(d, kX_GLXGetDrawableAttributes, kGLXBadDrawable, w);
         int width, height;
         drawable_size(d, w, &width, &height);
-        *v = attr == kGLX_WIDTH ? unsigned(width) : attr == kGLX_HEIGHT ? unsigned(height) : 0;
+        switch (attr) {
+          case kGLX_WIDTH:
+            *v = unsigned(width);
+            return;
+          case kGLX_HEIGHT:
+            *v = unsigned(height);
+            return;
+          case kGLX_FBCONFIG_ID: {
+            // A GLXWindow's config; a plain X window's is the first config of its visual
+            // (all configs here have the display's visual), as GLX finds it.
+            std::lock_guard lock(self(s)->drawables_mu_);
+            auto it = self(s)->window_config_.find(w);
+            int n = 0;
+            GLXFBConfig* all = self(s)->configs_.all(&n);
+            const FbConfig* first = n > 0 ? self(s)->configs_.find(all[0]) : nullptr;
+            XFree(all);
+            *v = unsigned(it != self(s)->window_config_.end() ? it->second : first ? first->id : 0);
+            return;
+          }
+        }
+        *v = 0;
       },
       this};
 }

@@ -7,6 +7,7 @@
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
 
+#include <map>
 #include <mutex>
 #include <string>
 
@@ -70,6 +71,8 @@ class GlxFrontend {
   const char* glx_extensions();
   std::once_flag extensions_once_;
   std::string extensions_;
+  std::mutex drawables_mu_;
+  std::map<GLXDrawable, int> window_config_;  // glXCreateWindow's: GLX_FBCONFIG_ID
 };
 
 }  // namespace tessera::pack

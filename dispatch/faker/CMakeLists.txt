@@ -1,6 +1,6 @@
 # libcrfaker.so: the program's libGL. Exports every gl*/glX* entry point of the API description,
 # and EGL 1.5 on X11 (faker_egl.cpp), emulated on those GLX entry points.
-add_library(crfaker SHARED faker.cpp faker_egl.cpp ${TESSERA_GEN_DIR}/faker_entrypoints.cpp)
+add_library(crfaker SHARED faker.cpp faker_egl.cpp faker_egl_configs.cpp ${TESSERA_GEN_DIR}/faker_entrypoints.cpp)
 set_source_files_properties(${TESSERA_GEN_DIR}/faker_entrypoints.cpp PROPERTIES GENERATED TRUE)
 add_dependencies(crfaker tessera_generated)
 target_include_directories(crfaker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -5,8 +5,6 @@
 
 #include "tessera/unpacker/pixel_decoders.h"
 
-#include <cstring>
-
 #include "tessera/packer/pixels.h"
 
 namespace tessera::unpacker {
@@ -56,8 +54,7 @@ bool read_image(Reader& r, GLenum format, GLenum type, GLsizei w, GLsizei h, GLs
 bool es_context(Reader& r, const DispatchTable& t) {
   StreamErrors* e = r.stream_errors();
   if (e && e->es_context >= 0) return e->es_context == 1;
-  const auto* v = reinterpret_cast<const char*>(t.glGetString(0x1F02 /* VERSION */));
-  const bool es = v && std::strncmp(v, "OpenGL ES", 9) == 0;
+  const bool es = is_es_version(reinterpret_cast<const char*>(t.glGetString(0x1F02 /* VERSION */)));
   if (e) e->es_context = es ? 1 : 0;
   return es;
 }

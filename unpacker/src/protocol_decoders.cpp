@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <cstring>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -105,7 +104,7 @@ std::string array_outside_buffers(const DispatchTable& t, bool core) {
 // (GL_CONTEXT_PROFILE_MASK, an error to ask before); earlier contexts are compatibility ones.
 bool is_core_profile(const DispatchTable& t) {
   const auto* version = reinterpret_cast<const char*>(t.glGetString(0x1F02 /* VERSION */));
-  if (version && std::strncmp(version, "OpenGL ES", 9) == 0) return true;
+  if (is_es_version(version)) return true;
   int major = 0, minor = 0;
   if (!version || std::sscanf(version, "%d.%d", &major, &minor) != 2) return false;
   if (major < 3 || (major == 3 && minor < 2)) return false;

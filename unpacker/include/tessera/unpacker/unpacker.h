@@ -18,6 +18,11 @@
 
 namespace tessera::unpacker {
 
+// Whether a GL_VERSION string is an OpenGL ES context's ("OpenGL ES 3.2 Mesa ...").
+inline bool is_es_version(const char* version) {
+  return version && std::strncmp(version, "OpenGL ES", 9) == 0;
+}
+
 // What a stream's commands raised that GL itself cannot: a command that decodes but that the
 // stream cannot carry out (a draw from arrays the server does not have, an offset without a
 // buffer bound) is skipped, and the program's glGetError reports `pending` first, as GL would

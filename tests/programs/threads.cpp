@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,6 +22,13 @@
 namespace {
 
 constexpr int kSize = 128;
+
+// GLX calls (set-up, swaps, tear-down) one thread at a time. Directly, on Debian 12's glvnd
+// and Mesa, three threads swapping and destroying their contexts at once corrupt the heap in
+// about 1 run of 14 (integration.threads' direct run aborted in glXDestroyContext with
+// "malloc_consolidate(): unaligned fastbin chunk detected"; 0 of 80 with this lock). The GL
+// drawing, which is what the threads test, stays concurrent.
+std::mutex g_glx_setup;
 
 [[noreturn]] void fail(const std::string& why) {
   std::fprintf(stderr, "tessera-threads: %s\n", why.c_str());
@@ -51,6 +59,7 @@ void draw(int index, int frame) {
 }
 
 void run(int index, int frames, const std::string& out, std::string* error) {
+  std::unique_lock setup(g_glx_setup);
   Display* dpy = XOpenDisplay(nullptr);
   if (!dpy) {
     *error = "cannot open the X display";
@@ -80,6 +89,7 @@ void run(int index, int frames, const std::string& out, std::string* error) {
     *error = "cannot make a context current";
     return;
   }
+  setup.unlock();
   for (int f = 0; f < frames; ++f) {
     draw(index, f);
     if (f + 1 == frames && !out.empty()) {
@@ -89,9 +99,13 @@ void run(int index, int frames, const std::string& out, std::string* error) {
       std::string file = out + "-" + std::to_string(index) + ".png";
       if (!tessera::png::write(file, img, tessera::png::Channels::kRgb, error)) return;
     }
-    glXSwapBuffers(dpy, win);
+    {
+      std::lock_guard swap(g_glx_setup);
+      glXSwapBuffers(dpy, win);
+    }
   }
   if (glGetError() != GL_NO_ERROR) *error = "a GL error";
+  setup.lock();
   glXMakeCurrent(dpy, None, nullptr);
   glXDestroyContext(dpy, ctx);
   XDestroyWindow(dpy, win);

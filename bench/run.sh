@@ -11,15 +11,20 @@ BUILD_DIR="${TESSERA_BUILD_DIR:-build}"
 bash tools/setup/build.sh
 
 shopt -s nullglob
-benches=("$BUILD_DIR"/bin/bench_*)
+# The compiled benchmarks, then the scripted ones (bench/bench_*.sh: whole programs).
+benches=("$BUILD_DIR"/bin/bench_* "$REPO_ROOT"/bench/bench_*.sh)
 if ((${#benches[@]} == 0)); then
   echo "bench/run.sh: no benchmark in $BUILD_DIR/bin" >&2
   exit 1
 fi
 status=0
 for b in "${benches[@]}"; do
-  [[ -x "$b" ]] || continue
   echo "== $(basename "$b")"
-  "$b" "$@" || status=$?
+  if [[ "$b" == *.sh ]]; then
+    TESSERA_BUILD_DIR="$BUILD_DIR" bash "$b" || status=$?
+  else
+    [[ -x "$b" ]] || continue
+    "$b" "$@" || status=$?
+  fi
 done
 exit "$status"

@@ -48,6 +48,13 @@ void SessionTable::install() {
   t.crMakeCurrent = {[](void* s, GLuint w, GLuint r, GLuint c) { self(s)->make_current(w, r, c); },
                      this};
   t.crSwapBuffers = {[](void* s, GLuint w, GLuint flags) { self(s)->swap(w, flags); }, this};
+  // A frame is read from the window the client's id names; one never shown has none.
+  t.crReadFrame = {[](void* s, GLuint id, GLsizei w, GLsizei h, GLuint* pixels) -> GLint {
+                     auto it = self(s)->windows_.find(id);
+                     if (it == self(s)->windows_.end() || !it->second.server) return 0;
+                     return self(s)->head_.crReadFrame(it->second.server, w, h, pixels);
+                   },
+                   this};
 
   t.glBegin = {[](void* s, GLenum mode) {
                  self(s)->in_begin_ = true;

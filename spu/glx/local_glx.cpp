@@ -32,7 +32,7 @@ void raise_error(Display* d, unsigned char minor, int glx_error, XID resource) {
   ev.display = d;
   ev.resourceid = resource;
   ev.serial = NextRequest(d) - 1;
-  ev.error_code = static_cast<unsigned char>(error + glx_error);
+  ev.error_code = static_cast<unsigned char>(glx_error < 0 ? -glx_error : error + glx_error);
   ev.request_code = static_cast<unsigned char>(major);
   ev.minor_code = minor;
   // The handler in force: setting one returns the one before, which is put back.

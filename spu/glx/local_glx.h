@@ -18,7 +18,8 @@ void install_identity(DispatchTable& table);
 // GLX's error `glx_error` (GLXBadDrawable 2, GLXBadContext 0, ...) for request `minor`
 // (X_GLXGetDrawableAttributes 29, ...) on `resource`, delivered to the program's X error
 // handler as the X server would deliver it: the error code counts from the display's GLX
-// error base, which glXQueryExtension says too.
+// error base, which glXQueryExtension says too. A negative `glx_error` is a core X error
+// (-BadAlloc, -BadMatch), delivered with that code.
 void raise_error(Display* d, unsigned char minor, int glx_error, XID resource);
 
 // The screen's default-depth TrueColor visual, malloc'd (the program frees it with XFree), or

@@ -13,7 +13,10 @@ constexpr int kUSE_GL = 1, kBUFFER_SIZE = 2, kLEVEL = 3, kRGBA = 4, kDOUBLEBUFFE
 constexpr int kCONFIG_CAVEAT = 0x20, kX_VISUAL_TYPE = 0x22, kTRANSPARENT_TYPE = 0x23,
               kVISUAL_ID = 0x800B, kDRAWABLE_TYPE = 0x8010, kRENDER_TYPE = 0x8011,
               kX_RENDERABLE = 0x8012, kFBCONFIG_ID = 0x8013, kSAMPLE_BUFFERS = 100000,
-              kSAMPLES = 100001;
+              kSAMPLES = 100001, kMAX_PBUFFER_WIDTH = 0x8016, kMAX_PBUFFER_HEIGHT = 0x8017,
+              kMAX_PBUFFER_PIXELS = 0x8018;
+// The render SPU's largest window (spu/render/render_spu.h, kMaxWindowSize).
+constexpr int kMaxPbufferSide = 16384;
 constexpr int kNONE = 0x8000, kTRUE_COLOR = 0x8002, kDONT_CARE = -1;
 constexpr int kWINDOW_BIT = 1, kPIXMAP_BIT = 2, kPBUFFER_BIT = 4, kRGBA_BIT = 1;
 
@@ -83,6 +86,11 @@ int FbConfig::attrib(int name, int visual_id) const {
       return visual_id;
     case kDRAWABLE_TYPE:
       return kWINDOW_BIT | kPBUFFER_BIT;
+    case kMAX_PBUFFER_WIDTH:
+    case kMAX_PBUFFER_HEIGHT:
+      return kMaxPbufferSide;
+    case kMAX_PBUFFER_PIXELS:
+      return kMaxPbufferSide * kMaxPbufferSide;
     case kRENDER_TYPE:
       return kRGBA_BIT;
     case kX_VISUAL_TYPE:

@@ -1,13 +1,24 @@
 #include "glx_frontend.h"
 
+#include <algorithm>
+#include <cstdlib>
+
 #include "local_glx.h"
 
 namespace tessera::pack {
 namespace {
 // GLX tokens (glx.h) answered here; the FBConfig ones are in fb_configs.cpp.
-constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E, kGLX_FBCONFIG_ID = 0x8013;
-constexpr unsigned char kX_GLXGetDrawableAttributes = 29;
-constexpr int kGLXBadDrawable = 2;
+constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E, kGLX_FBCONFIG_ID = 0x8013,
+              kGLX_PRESERVED_CONTENTS = 0x801B, kGLX_LARGEST_PBUFFER = 0x801C,
+              kGLX_PBUFFER_HEIGHT = 0x8040, kGLX_PBUFFER_WIDTH = 0x8041;
+constexpr unsigned char kX_GLXGetDrawableAttributes = 29, kX_GLXCreatePbuffer = 27,
+                        kX_GLXDestroyPbuffer = 28;
+constexpr int kGLX_SWAP_INTERVAL = 0x20F1, kGLX_MAX_SWAP_INTERVAL = 0x20F2,
+              kGLX_LATE_SWAPS_TEAR = 0x20F3, kGLX_BACK_BUFFER_AGE = 0x20F4, kGLX_EXTENSIONS = 3;
+constexpr int kMaxSwapInterval = 1000;
+constexpr int kGLXBadDrawable = 2, kGLXBadFBConfig = 9, kGLXBadPbuffer = 10;
+// The render SPU's largest window (spu/render/render_spu.h, kMaxWindowSize).
+constexpr int kMaxPbufferSide = 16384;
 constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
               kGLX_CONTEXT_PROFILE_MASK = 0x9126, kGLX_CONTEXT_FLAGS = 0x2094,
               kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT = 0x2, kCORE_BIT = 0x1;
@@ -15,7 +26,14 @@ constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
 
 const char* GlxFrontend::glx_extensions() {
   std::call_once(extensions_once_, [&] {
-    extensions_ = glx::kExtensions;
+    // What the frontend adds to the answers of spu/glx: multisample configs, pbuffers (also
+    // as SGIX's), a back buffer's age (always 0, "unknown": a server's back buffer is not
+    // the program's to keep) and negative swap intervals (kept and answered; a server does
+    // not wait for a vertical blank either way). Left out on purpose: docs/architecture.md,
+    // "GLX extensions".
+    extensions_ = std::string(glx::kExtensions) +
+                  " GLX_ARB_multisample GLX_EXT_buffer_age GLX_EXT_swap_control_tear"
+                  " GLX_SGIX_pbuffer";
     // GLX_EXT_create_context_es_profile names the ES 3.x versions too (es2_profile only 2.0).
     if (makes_es())
       extensions_ += " GLX_EXT_create_context_es2_profile GLX_EXT_create_context_es_profile";
@@ -24,12 +42,93 @@ const char* GlxFrontend::glx_extensions() {
 }
 
 void GlxFrontend::drawable_size(Display* d, GLXDrawable w, int* width, int* height) {
+  {
+    std::lock_guard lock(drawables_->mu);
+    auto it = drawables_->pbuffers.find(w);
+    if (it != drawables_->pbuffers.end()) {
+      *width = it->second.width;
+      *height = it->second.height;
+      return;
+    }
+  }
   int x, y;
   unsigned wd = 0, ht = 0, border, depth;
   ::Window root;
   if (d && w) XGetGeometry(d, w, &root, &x, &y, &wd, &ht, &border, &depth);
   *width = static_cast<int>(wd);
   *height = static_cast<int>(ht);
+}
+
+GLXPbuffer GlxFrontend::create_pbuffer(Display* d, GLXFBConfig config, int width, int height,
+                                       const int* a) {
+  const FbConfig* f = configs_.find(config);
+  if (!f) {
+    glx::raise_error(d, kX_GLXCreatePbuffer, kGLXBadFBConfig, 0);
+    return 0;
+  }
+  GlxDrawables::Pbuffer p;
+  p.width = width;
+  p.height = height;
+  p.config = f->id;
+  for (; a && a[0]; a += 2) {
+    if (a[0] == kGLX_PBUFFER_WIDTH) p.width = a[1];
+    if (a[0] == kGLX_PBUFFER_HEIGHT) p.height = a[1];
+    if (a[0] == kGLX_PRESERVED_CONTENTS) p.preserved = a[1] != 0;
+    if (a[0] == kGLX_LARGEST_PBUFFER) p.largest = a[1] != 0;
+  }
+  if (p.largest) {
+    p.width = std::min(p.width, kMaxPbufferSide);
+    p.height = std::min(p.height, kMaxPbufferSide);
+  }
+  if (p.width < 0 || p.height < 0 || p.width > kMaxPbufferSide || p.height > kMaxPbufferSide) {
+    glx::raise_error(d, kX_GLXCreatePbuffer, -BadAlloc, 0);
+    return 0;
+  }
+  // An id from the display's own range, as the X server's GLX would give out: it cannot
+  // be any window's or pixmap's of this client.
+  GLXPbuffer id = d ? XAllocID(d) : 0;
+  if (!id) return 0;
+  std::lock_guard lock(drawables_->mu);
+  drawables_->pbuffers[id] = p;
+  return id;
+}
+
+void GlxFrontend::destroy_pbuffer(Display* d, GLXPbuffer p) {
+  {
+    std::lock_guard lock(drawables_->mu);
+    if (!drawables_->pbuffers.erase(p)) {
+      glx::raise_error(d, kX_GLXDestroyPbuffer, kGLXBadPbuffer, p);
+      return;
+    }
+  }
+  drawable_destroyed(p);
+}
+
+bool GlxFrontend::pbuffer_attrib(GLXDrawable d, int attr, unsigned int* v) {
+  std::lock_guard lock(drawables_->mu);
+  auto it = drawables_->pbuffers.find(d);
+  if (it == drawables_->pbuffers.end()) return false;
+  const GlxDrawables::Pbuffer& p = it->second;
+  switch (attr) {
+    case kGLX_WIDTH:
+      *v = unsigned(p.width);
+      break;
+    case kGLX_HEIGHT:
+      *v = unsigned(p.height);
+      break;
+    case kGLX_FBCONFIG_ID:
+      *v = unsigned(p.config);
+      break;
+    case kGLX_PRESERVED_CONTENTS:
+      *v = p.preserved;
+      break;
+    case kGLX_LARGEST_PBUFFER:
+      *v = p.largest;
+      break;
+    default:
+      *v = 0;
+  }
+  return true;
 }
 
 int GlxFrontend::visual_id(Display* d) {
@@ -51,6 +150,25 @@ void GlxFrontend::install_glx(DispatchTable& t) {
   glx::install_identity(t);
   t.glXQueryExtensionsString = {
       [](void* s, Display*, int) -> const char* { return self(s)->glx_extensions(); }, this};
+  identity_client_string_ = t.glXGetClientString;
+  identity_server_string_ = t.glXQueryServerString;
+  t.glXGetClientString = {[](void* s, Display* d, int name) -> const char* {
+                            if (name == kGLX_EXTENSIONS) return self(s)->glx_extensions();
+                            return self(s)->identity_client_string_(d, name);
+                          },
+                          this};
+  t.glXQueryServerString = {[](void* s, Display* d, int screen, int name) -> const char* {
+                              if (name == kGLX_EXTENSIONS) return self(s)->glx_extensions();
+                              return self(s)->identity_server_string_(d, screen, name);
+                            },
+                            this};
+  // The interval is kept for glXQueryDrawable; the servers swap at once whatever it is.
+  t.glXSwapIntervalEXT = {[](void* s, Display*, GLXDrawable w, int interval) {
+                            std::lock_guard lock(self(s)->drawables_->mu);
+                            self(s)->drawables_->swap_interval[w] =
+                                std::clamp(interval, -kMaxSwapInterval, kMaxSwapInterval);
+                          },
+                          this};
   t.glXChooseVisual = {[](void*, Display* d, int screen, int*) -> XVisualInfo* {
                          return glx::default_visual(d, screen);
                        },
@@ -136,21 +254,59 @@ void GlxFrontend::install_glx(DispatchTable& t) {
   t.glXWaitX = {[](void*) {}, this};
   // A GLXWindow is the X window itself; its config is remembered for glXQueryDrawable.
   t.glXCreateWindow = {[](void* s, Display*, GLXFBConfig c, Window w, const int*) -> GLXWindow {
-                         std::lock_guard lock(self(s)->drawables_mu_);
-                         self(s)->window_config_[w] = self(s)->config_of(c).id;
+                         std::lock_guard lock(self(s)->drawables_->mu);
+                         self(s)->drawables_->window_config[w] = self(s)->config_of(c).id;
                          return w;
                        },
                        this};
   t.glXDestroyWindow = {[](void* s, Display*, GLXWindow w) {
-                          std::lock_guard lock(self(s)->drawables_mu_);
-                          self(s)->window_config_.erase(w);
+                          {
+                            std::lock_guard lock(self(s)->drawables_->mu);
+                            self(s)->drawables_->window_config.erase(w);
+                          }
+                          self(s)->drawable_destroyed(w);
                         },
                         this};
+  t.glXCreatePbuffer = {[](void* s, Display* d, GLXFBConfig c, const int* a) -> GLXPbuffer {
+                          return self(s)->create_pbuffer(d, c, 0, 0, a);
+                        },
+                        this};
+  t.glXDestroyPbuffer = {[](void* s, Display* d, GLXPbuffer p) { self(s)->destroy_pbuffer(d, p); },
+                         this};
+  t.glXCreateGLXPbufferSGIX = {
+      [](void* s, Display* d, GLXFBConfigSGIX c, unsigned int w, unsigned int h,
+         int* a) -> GLXPbufferSGIX { return self(s)->create_pbuffer(d, c, int(w), int(h), a); },
+      this};
+  t.glXDestroyGLXPbufferSGIX = {
+      [](void* s, Display* d, GLXPbufferSGIX p) { self(s)->destroy_pbuffer(d, p); }, this};
+  t.glXQueryGLXPbufferSGIX = {[](void* s, Display* d, GLXPbufferSGIX p, int attr, unsigned int* v) {
+                                if (!self(s)->pbuffer_attrib(p, attr, v))
+                                  glx::raise_error(d, kX_GLXGetDrawableAttributes, kGLXBadPbuffer,
+                                                   p);
+                              },
+                              this};
   t.glXQueryDrawable = {
       [](void* s, Display* d, GLXDrawable w, int attr, unsigned int* v) {
         if (!w) return glx::raise_error(d, kX_GLXGetDrawableAttributes, kGLXBadDrawable, w);
+        if (attr == kGLX_SWAP_INTERVAL || attr == kGLX_LATE_SWAPS_TEAR) {
+          std::lock_guard lock(self(s)->drawables_->mu);
+          auto it = self(s)->drawables_->swap_interval.find(w);
+          // GLX_EXT_swap_control: a drawable's interval is 1 until the program sets one.
+          const int interval = it == self(s)->drawables_->swap_interval.end() ? 1 : it->second;
+          *v = attr == kGLX_SWAP_INTERVAL ? unsigned(std::abs(interval)) : interval < 0;
+          return;
+        }
+        if (attr == kGLX_MAX_SWAP_INTERVAL) {
+          *v = kMaxSwapInterval;
+          return;
+        }
+        if (attr == kGLX_BACK_BUFFER_AGE) {
+          *v = 0;
+          return;
+        }
+        if (self(s)->pbuffer_attrib(w, attr, v)) return;
         int width, height;
-        drawable_size(d, w, &width, &height);
+        self(s)->drawable_size(d, w, &width, &height);
         switch (attr) {
           case kGLX_WIDTH:
             *v = unsigned(width);
@@ -161,13 +317,15 @@ void GlxFrontend::install_glx(DispatchTable& t) {
           case kGLX_FBCONFIG_ID: {
             // A GLXWindow's config; a plain X window's is the first config of its visual
             // (all configs here have the display's visual), as GLX finds it.
-            std::lock_guard lock(self(s)->drawables_mu_);
-            auto it = self(s)->window_config_.find(w);
+            std::lock_guard lock(self(s)->drawables_->mu);
+            auto it = self(s)->drawables_->window_config.find(w);
             int n = 0;
             GLXFBConfig* all = self(s)->configs_.all(&n);
             const FbConfig* first = n > 0 ? self(s)->configs_.find(all[0]) : nullptr;
             XFree(all);
-            *v = unsigned(it != self(s)->window_config_.end() ? it->second : first ? first->id : 0);
+            *v = unsigned(it != self(s)->drawables_->window_config.end() ? it->second
+                          : first                                        ? first->id
+                                                                         : 0);
             return;
           }
         }

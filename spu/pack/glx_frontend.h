@@ -16,6 +16,22 @@
 
 namespace tessera::pack {
 
+// The GLX drawables a program made that X does not know of as such (GLX windows' configs,
+// pbuffers), shared by the frontends of its threads: a pbuffer made in one thread is drawn in
+// by another.
+struct GlxDrawables {
+  // A pbuffer is a server window only: its id is an XID of the display's (XAllocID), which
+  // names nothing on the X server.
+  struct Pbuffer {
+    int width = 0, height = 0, config = 0;
+    bool preserved = true, largest = false;
+  };
+  std::mutex mu;
+  std::map<GLXDrawable, int> window_config;  // glXCreateWindow's: GLX_FBCONFIG_ID
+  std::map<GLXDrawable, Pbuffer> pbuffers;
+  std::map<GLXDrawable, int> swap_interval;  // glXSwapIntervalEXT's, for glXQueryDrawable
+};
+
 class GlxFrontend {
  public:
   virtual ~GlxFrontend() = default;
@@ -38,8 +54,8 @@ class GlxFrontend {
   static GLuint ctx_id(GLXContext c) {
     return static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(c));
   }
-  // The size of a drawable as X reports it (0x0 when there is none).
-  static void drawable_size(Display* d, GLXDrawable w, int* width, int* height);
+  // The size of a drawable: a pbuffer's own, else as X reports it (0x0 when there is none).
+  void drawable_size(Display* d, GLXDrawable w, int* width, int* height);
 
  protected:
   // A new context id for `config` (the handle is the id itself: the faker only compares
@@ -53,6 +69,12 @@ class GlxFrontend {
   virtual void finish() = 0;
   // Whether the servers make OpenGL ES contexts: GLX then offers them.
   virtual bool makes_es() const = 0;
+  // The drawable is gone (glXDestroyPbuffer, glXDestroyWindow): so is its server window,
+  // once no context has it current there.
+  virtual void drawable_destroyed(GLXDrawable drawable) = 0;
+
+  // Frontends of one program's threads share their drawables.
+  void share_drawables(GlxDrawables* shared) { drawables_ = shared; }
 
   const FbConfig& config_of(GLXFBConfig c) const {
     const FbConfig* f = configs_.find(c);
@@ -71,8 +93,16 @@ class GlxFrontend {
   const char* glx_extensions();
   std::once_flag extensions_once_;
   std::string extensions_;
-  std::mutex drawables_mu_;
-  std::map<GLXDrawable, int> window_config_;  // glXCreateWindow's: GLX_FBCONFIG_ID
+  GLXPbuffer create_pbuffer(Display* d, GLXFBConfig config, int width, int height,
+                            const int* attribs);
+  void destroy_pbuffer(Display* d, GLXPbuffer p);
+  // A GLX drawable attribute of a pbuffer; false when `p` is none.
+  bool pbuffer_attrib(GLXDrawable p, int attr, unsigned int* v);
+
+  decltype(DispatchTable::glXGetClientString) identity_client_string_{};
+  decltype(DispatchTable::glXQueryServerString) identity_server_string_{};
+  GlxDrawables own_drawables_;
+  GlxDrawables* drawables_ = &own_drawables_;
 };
 
 }  // namespace tessera::pack

@@ -1,7 +1,8 @@
 // pack: the app-side SPU for one server. GL commands are encoded into a buffer and sent as
 // COMMANDS messages; sync commands (they return values or write output) are round trips;
-// GLX is answered here: contexts and windows become Tessera's cr* commands, and the program's
-// X window is only measured (XGetGeometry), never drawn into.
+// GLX is answered here: contexts and windows become Tessera's cr* commands. The program's X
+// window is measured (XGetGeometry) and, after a swap, shows the frame the server drew
+// (window_show.h).
 //
 // Threads. Every thread that makes a context current has its own worker: its own buffer,
 // pixel-store state, client arrays and dispatch table (the faker keeps the current table
@@ -36,6 +37,7 @@
 #include "tessera/packer/generated.h"
 #include "tessera/spu/spu.h"
 #include "tessera/text.h"
+#include "window_show.h"
 
 namespace tessera::pack {
 namespace {
@@ -69,6 +71,9 @@ struct Shared {
   std::set<GLuint> core_contexts;
   std::set<GLuint> es_contexts;
   SpuHost* host = nullptr;
+  std::mutex show_mu;  // the program's windows are shown one thread at a time
+  std::unique_ptr<WindowShow> show;
+  GlxDrawables glx_drawables;
   // The connection failed or the server gave the stream up: say so once, and tell the host.
   void lost(const std::string& why) {
     if (broken) return;
@@ -93,6 +98,7 @@ class Worker : public PackTarget, public GlxFrontend {
  public:
   explicit Worker(Shared& sh) : sh_(sh), sink_(sh, *this), packer_(sink_) {
     PackTarget::packer_ = &packer_;
+    share_drawables(&sh_.glx_drawables);
     refuser_.raise_gl_errors();
     refuser_.fill(table);
     install_generated(table, this);
@@ -250,6 +256,25 @@ class Worker : public PackTarget, public GlxFrontend {
     } else {
       packer_.flush();
     }
+    show(d, drawable, w);
+  }
+
+  // The frame just swapped, read back and put into the program's window.
+  void show(Display* d, GLXDrawable drawable, GLuint window) {
+    std::lock_guard show_lock(sh_.show_mu);
+    if (!sh_.show || !sh_.show->due()) return;
+    int width, height;
+    {
+      std::lock_guard lock(sh_.mu);
+      if (!sh_.has_server || sh_.broken) return;
+      width = sh_.windows[drawable].width;
+      height = sh_.windows[drawable].height;
+    }
+    if (width < 1 || height < 1) return;
+    frame_.assign(std::size_t(width) * std::size_t(height), 0);
+    if (!below_guard_.crReadFrame(window, width, height, frame_.data())) return;
+    sh_.show->put(d ? DisplayString(d) : nullptr, std::uint32_t(drawable),
+                  reinterpret_cast<const std::uint8_t*>(frame_.data()), width, height);
   }
 
   void finish() override {
@@ -259,6 +284,20 @@ class Worker : public PackTarget, public GlxFrontend {
   }
 
   bool makes_es() const override { return server_makes_es(sh_.info, 2, 0); }
+
+  void drawable_destroyed(GLXDrawable drawable) override {
+    GLuint id;
+    {
+      std::lock_guard lock(sh_.mu);
+      auto it = sh_.windows.find(drawable);
+      if (it == sh_.windows.end()) return;  // never drawn in
+      id = it->second.id;
+      sh_.windows.erase(it);
+    }
+    // The server keeps it while a context has it current, as GLX does.
+    packer::pack_crWindowDestroy(packer_, id);
+    packer_.flush();
+  }
 
   Shared& sh_;
   WorkerSink sink_;
@@ -272,6 +311,7 @@ class Worker : public PackTarget, public GlxFrontend {
   PixelState pixels_;
   decltype(DispatchTable::glGetError) get_error_{};
   std::vector<std::byte> reply_copy_;
+  std::vector<GLuint> frame_;
 };
 
 // The switch to the sender's context, as encoded commands.
@@ -310,8 +350,10 @@ struct GlxEntry {
 
 class PackSpu : public Spu {
  public:
-  PackSpu(ServerStream stream, bool swap_sync, SpuHost& host) : owner_(std::this_thread::get_id()) {
+  PackSpu(ServerStream stream, bool swap_sync, std::unique_ptr<WindowShow> show, SpuHost& host)
+      : owner_(std::this_thread::get_id()) {
     sh_.host = &host;
+    sh_.show = std::move(show);
     sh_.conn = std::move(stream.conn);
     sh_.has_server = stream.has_server;
     sh_.info = std::move(stream.info);
@@ -399,6 +441,10 @@ const OptionSpec kOptions[] = {
      "auto|on|off"},
     {"swap_sync", OptionType::kBool, "true",
      "wait at every glXSwapBuffers until the server has drawn the frame"},
+    {"show", OptionType::kBool, "true",
+     "put every frame the server drew into the program's own X window after its swap"},
+    {"show_fps", OptionType::kInt, "0",
+     "with show: at most this many frames a second (a swap sooner is not shown); 0: all"},
 };
 
 std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
@@ -406,8 +452,14 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   if (!open_server_stream(args.options.get_string("server"), args.options.get_string("secret_file"),
                           args.options.get_string("compress"), "pack", &stream, error))
     return nullptr;
+  long long fps = args.options.get_int("show_fps");
+  if (fps < 0 || fps > 1000) {
+    *error = "pack: show_fps is " + std::to_string(fps) + "; it must be 0 (every swap) to 1000";
+    return nullptr;
+  }
+  auto show = std::make_unique<WindowShow>(args.options.get_bool("show"), int(fps));
   return std::make_unique<PackSpu>(std::move(stream), args.options.get_bool("swap_sync"),
-                                   args.host);
+                                   std::move(show), args.host);
 }
 
 const SpuDescriptor kDescriptor{kSpuAbi,

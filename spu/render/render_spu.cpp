@@ -106,6 +106,10 @@ class RenderSpuImpl final : public RenderSpu {
         [](void* s, GLuint w, GLuint read, GLuint ctx) { self(s)->make_current(w, read, ctx); },
         this};
     t.crSwapBuffers = {[](void* s, GLuint w, GLuint flags) { self(s)->swap(w, flags); }, this};
+    t.crReadFrame = {[](void* s, GLuint w, GLsizei width, GLsizei height, GLuint* pixels) -> GLint {
+                       return self(s)->read_frame(w, width, height, pixels);
+                     },
+                     this};
     t.crFeedbackBuffer = {
         [](void* s, GLsizei size, GLenum type) { self(s)->feedback_buffer(size, type); }, this};
     t.crSelectBuffer = {[](void* s, GLsizei size) { self(s)->select_buffer(size); }, this};
@@ -150,6 +154,20 @@ class RenderSpuImpl final : public RenderSpu {
     if (it == windows_.end() || !it->second->shown) return false;
     *out = it->second->front;
     return true;
+  }
+
+  // The client's copy for the program's own window: the frame is kept at every swap, so
+  // reading it costs a copy and never touches GL.
+  GLint read_frame(GLuint window, GLsizei width, GLsizei height, GLuint* pixels) const {
+    std::lock_guard lock(mu_);
+    auto it = windows_.find(window);
+    if (it == windows_.end() || !it->second->shown) return 0;
+    const png::Image& f = it->second->front;
+    if (width < 1 || height < 1 || f.width != std::uint32_t(width) ||
+        f.height != std::uint32_t(height))
+      return 0;
+    std::memcpy(pixels, f.rgba.data(), f.rgba.size());
+    return 1;
   }
 
   std::uint64_t swap_count(GLuint window) const override {

@@ -26,6 +26,7 @@
 #include "glx_frontend.h"
 #include "known_state.h"
 #include "level_formats.h"
+#include "mural_image.h"
 #include "pack_functions.h"
 #include "pixel_commands.h"
 #include "render_mode.h"
@@ -39,6 +40,7 @@
 #include "tessera/spu/spu.h"
 #include "tessera/text.h"
 #include "tiles.h"
+#include "window_show.h"
 
 namespace tessera::tilesort {
 namespace {
@@ -178,6 +180,8 @@ class OneServerSink : public packer::Sink {
 struct Options {
   std::string bucket, swap, stats_file;
   int frames_ahead = 1;
+  bool show = false;
+  int show_fps = 0;
 };
 
 class TilesortSpu : public Spu,
@@ -203,7 +207,8 @@ class TilesortSpu : public Spu,
         stripped_have_(links_.size()),
         list_rects_key_(links_.size()),
         stripped_rects_key_(links_.size()),
-        pending_finish_(links_.size()) {
+        pending_finish_(links_.size()),
+        show_(options_.show, options_.show_fps) {
     PackTarget::packer_ = &packer_;
     grid_ = options_.bucket == "uniform_grid";
     broadcast_ = options_.bucket == "broadcast";
@@ -3263,7 +3268,10 @@ class TilesortSpu : public Spu,
     packer::pack_crSwapBuffers(packer_, w.id, 0);
     flush_state();
     ++frames_;
-    if (!pipelined_) return finish();
+    if (!pipelined_) {
+      finish();
+      return show(d, drawable, w);
+    }
     // Up to frames_ahead swaps may be in flight: each swap asks every server for a finish
     // reply, and the oldest is waited for once there are more.
     std::uint64_t id = next_request_id();
@@ -3284,10 +3292,54 @@ class TilesortSpu : public Spu,
         wait(int(s), oldest, "glXSwapBuffers", &ignored);
       }
     }
+    show(d, drawable, w);
+  }
+
+  // The frame just swapped: every tile's part, read back, assembled and put into the
+  // program's window (scaled to it when the mural does not follow it).
+  void show(Display* d, GLXDrawable drawable, const AppWindow& w) {
+    if (!show_.due()) return;
+    const std::vector<Tile>& tiles = layout_.tiles();
+    const std::uint64_t id = next_request_id();
+    flush_state();
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      const Tile& t = tiles[s];
+      if (t.width < 1 || t.height < 1) continue;
+      emit_to(int(s), Traffic::kState, [&](packer::Packer& p) {
+        packer::pack_crReadFrame(p, id, w.id, t.width, t.height, nullptr);
+      });
+    }
+    router_.flush_all();
+    mural_.reset(layout_.mural_width(), layout_.mural_height());
+    for (std::size_t s = 0; s < links_.size(); ++s) {
+      const Tile& t = tiles[s];
+      if (t.width < 1 || t.height < 1) continue;
+      std::span<const std::byte> payload;
+      if (!wait(int(s), id, "crReadFrame", &payload)) continue;
+      packer::ReplyReader rr(payload, "crReadFrame");
+      GLint ok = 0;
+      rr.result(ok);
+      tile_frame_.assign(std::size_t(t.width) * std::size_t(t.height) * 4, 0);
+      rr.output(tile_frame_.data(), tile_frame_.size());
+      if (ok) mural_.place(t, tile_frame_.data());
+    }
+    show_.put(d ? DisplayString(d) : nullptr, std::uint32_t(drawable), mural_.rgba(),
+              mural_.width(), mural_.height());
   }
 
   bool makes_es() const override {
     return pack::server_makes_es(info_, 2, 0);
+  }
+
+  void drawable_destroyed(GLXDrawable drawable) override {
+    auto it = windows_.find(drawable);
+    if (it == windows_.end()) return;
+    const GLuint id = it->second.id;
+    windows_.erase(it);
+    if (!id) return;
+    flush_state();
+    packer::pack_crWindowDestroy(packer_, id);
+    flush_state();
   }
 
   void finish() override {
@@ -3478,6 +3530,9 @@ class TilesortSpu : public Spu,
   int app_w_ = 0, app_h_ = 0;
   std::uint64_t frames_ = 0;
   std::vector<std::vector<std::uint64_t>> pending_finish_;
+  pack::WindowShow show_;
+  MuralImage mural_;
+  std::vector<std::uint8_t> tile_frame_;
   std::vector<std::uint64_t> in_flight_;
   std::set<std::string> warned_;
 
@@ -3517,6 +3572,10 @@ const OptionSpec kOptions[] = {
     {"stats_file", OptionType::kString, "",
      "at exit, write the bytes sent to each tile by kind (state, geometry, texture, list, "
      "buffer) as JSON"},
+    {"show", OptionType::kBool, "false",
+     "after each swap, put the assembled wall into the program's own X window, scaled to it"},
+    {"show_fps", OptionType::kInt, "0",
+     "with show: at most this many frames a second (a swap sooner is not shown); 0: all"},
 };
 
 std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
@@ -3557,6 +3616,13 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   o.swap = args.options.get_string("swap");
   o.frames_ahead = int(args.options.get_int("frames_ahead"));
   o.stats_file = args.options.get_string("stats_file");
+  o.show = args.options.get_bool("show");
+  long long fps = args.options.get_int("show_fps");
+  if (fps < 0 || fps > 1000) {
+    *error = "option 'show_fps' must be 0 (every swap) to 1000, got " + std::to_string(fps);
+    return nullptr;
+  }
+  o.show_fps = int(fps);
   if (o.frames_ahead < 0) {
     *error = "option 'frames_ahead' must be >= 0, got " + std::to_string(o.frames_ahead);
     return nullptr;

@@ -32,7 +32,9 @@ done
 ADDR=$(cat server.port)
 say "crserver with perf,render on $ADDR"
 
-faked perf,pack "perf.file=$PWD/app.jsonl;pack.server=$ADDR;pack.swap_sync=true"
+# pack.show=false: the frames pack reads back for the program's window (crReadFrame) are
+# round trips the server's perf counts and the app's, in front of pack, never sees.
+faked perf,pack "perf.file=$PWD/app.jsonl;pack.server=$ADDR;pack.swap_sync=true;pack.show=false"
 timeout -k 5 150 "${FAKED[@]}" "$TESSERA_TESTDRAW" --scene perf --frames 3 >app.out 2>app.err
 check_exit $? ok "tessera-testdraw --scene perf through perf,pack" || show_tail app.err
 # pack cannot carry glChromiumParametervCR yet (docs/wire-format.md) and says so; perf has

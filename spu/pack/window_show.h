@@ -1,0 +1,66 @@
+#pragma once
+
+// The program's own X window shows what the servers drew: after a swap the client reads the
+// frame back (crReadFrame) and puts it into the window, scaled to the window's size.
+//
+// It talks to the X server over a connection of its own (XCB): the program's Display is
+// never used from here, and a window that is gone (or a drawable that is no window: a GLX
+// pixmap, a pbuffer) comes back as an error on that connection, never as an X error in the
+// program's error handler.
+
+#include <xcb/xcb.h>
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace tessera::pack {
+
+class WindowShow {
+ public:
+  // `max_fps` 0 shows every swap; otherwise a swap sooner than 1/max_fps after the last
+  // shown one is not shown (its picture comes with the next swap that is).
+  WindowShow(bool on, int max_fps) : on_(on), max_fps_(max_fps) {}
+  ~WindowShow();
+  WindowShow(const WindowShow&) = delete;
+  WindowShow& operator=(const WindowShow&) = delete;
+
+  bool on() const { return on_; }
+  // Whether the swap being made now is one to show; counts it as shown when it is.
+  bool due();
+  // Puts `rgba` (width x height, 4 bytes a pixel, the top row first) into X window `window`
+  // of the X display named `display`, scaled to the window's size. False (once said why
+  // in the log) when it cannot; the program goes on either way.
+  bool put(const char* display, std::uint32_t window, const std::uint8_t* rgba, int width,
+           int height);
+
+  std::uint64_t shown() const { return shown_; }
+
+ private:
+  struct Format {
+    std::uint8_t depth = 0, bits = 0, pad = 0;
+    std::uint32_t masks[3] = {};
+    int shifts[3] = {}, widths[3] = {};
+    bool lsb_first = true;
+  };
+  bool connect(const char* display);
+  bool format_of(std::uint32_t window, Format* f, int* width, int* height);
+  void encode(const Format& f, const std::uint8_t* rgba, int width, int height, int out_w,
+              int out_h);
+  void fail(const std::string& why);
+
+  bool on_;
+  int max_fps_;
+  std::chrono::steady_clock::time_point last_{};
+  bool shown_once_ = false;
+  xcb_connection_t* conn_ = nullptr;
+  std::string display_;
+  bool failed_ = false;
+  std::uint32_t gc_ = 0;
+  std::uint8_t gc_depth_ = 0;
+  std::vector<std::uint8_t> image_;
+  std::uint64_t shown_ = 0;
+};
+
+}  // namespace tessera::pack

@@ -390,6 +390,20 @@ std::vector<std::pair<std::string, std::string>> program_vars(const Options& o, 
   vars.emplace_back("CR_SPU_CHAIN", tessera::join(names, ","));
   vars.emplace_back("CR_SPU_OPTIONS", tessera::join(items, ";"));
   vars.emplace_back("CR_SPU_DIR", c.global.spu_dir);
+  // Besides LD_PRELOAD, the faker as glvnd's GLX and EGL vendor (docs/architecture.md, "How
+  // a program is caught"): calls that reach glvnd's libGLX or libEGL (a libGL opened by its
+  // full path) come to the faker too. Only for a chain that ends at servers: one that draws
+  // with the system's GL (passthrough) would be sent back into itself.
+  std::error_code ec;
+  const fs::path glvnd = fs::path(faker).parent_path() / "glvnd";
+  if (!c.servers.empty() && fs::exists(glvnd / "libGLX_tessera.so.0", ec)) {
+    std::string lib_path = env_or("LD_LIBRARY_PATH", "");
+    vars.emplace_back("LD_LIBRARY_PATH",
+                      lib_path.empty() ? glvnd.string() : glvnd.string() + ":" + lib_path);
+    vars.emplace_back("__GLX_VENDOR_LIBRARY_NAME", "tessera");
+    vars.emplace_back("__EGL_VENDOR_LIBRARY_FILENAMES",
+                      (glvnd / "egl_vendor.d" / "50_tessera.json").string());
+  }
   if (!c.global.log_level.empty()) vars.emplace_back("CR_LOG_LEVEL", c.global.log_level);
   vars.emplace_back("CR_RANK", std::to_string(rank));
   vars.emplace_back("CR_SIZE", std::to_string(c.application.processes));

@@ -622,6 +622,14 @@ const EglProc kEglProcs[] = {
     TESSERA_EGL_PROC(eglBindTexImage),
     TESSERA_EGL_PROC(eglReleaseTexImage),
     TESSERA_EGL_PROC(eglCopyBuffers),
+    TESSERA_EGL_PROC(eglCreateSync),
+    TESSERA_EGL_PROC(eglDestroySync),
+    TESSERA_EGL_PROC(eglClientWaitSync),
+    TESSERA_EGL_PROC(eglWaitSync),
+    TESSERA_EGL_PROC(eglGetSyncAttrib),
+    TESSERA_EGL_PROC(eglCreateImage),
+    TESSERA_EGL_PROC(eglDestroyImage),
+    TESSERA_EGL_PROC(eglCreatePbufferFromClientBuffer),
     TESSERA_EGL_PROC(eglGetProcAddress),
 };
 #undef TESSERA_EGL_PROC

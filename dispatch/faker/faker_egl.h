@@ -91,3 +91,20 @@ std::vector<std::pair<EGLint, EGLint>> pairs(const A* list) {
 }
 
 }  // namespace tessera::faker::egl
+
+// EGL 1.5's fence syncs, images and client-buffer pbuffers (faker_egl_sync.cpp), for
+// eglGetProcAddress's table in faker_egl.cpp.
+TESSERA_EGL_EXPORT EGLSync eglCreateSync(EGLDisplay dpy, EGLenum type, const EGLAttrib* attribs);
+TESSERA_EGL_EXPORT EGLBoolean eglDestroySync(EGLDisplay dpy, EGLSync sync);
+TESSERA_EGL_EXPORT EGLint eglClientWaitSync(EGLDisplay dpy, EGLSync sync, EGLint flags,
+                                            EGLTime timeout);
+TESSERA_EGL_EXPORT EGLBoolean eglWaitSync(EGLDisplay dpy, EGLSync sync, EGLint flags);
+TESSERA_EGL_EXPORT EGLBoolean eglGetSyncAttrib(EGLDisplay dpy, EGLSync sync, EGLint attribute,
+                                               EGLAttrib* value);
+TESSERA_EGL_EXPORT EGLImage eglCreateImage(EGLDisplay dpy, EGLContext ctx, EGLenum target,
+                                           EGLClientBuffer buffer, const EGLAttrib* attribs);
+TESSERA_EGL_EXPORT EGLBoolean eglDestroyImage(EGLDisplay dpy, EGLImage image);
+TESSERA_EGL_EXPORT EGLSurface eglCreatePbufferFromClientBuffer(EGLDisplay dpy, EGLenum buftype,
+                                                               EGLClientBuffer buffer,
+                                                               EGLConfig config,
+                                                               const EGLint* attribs);

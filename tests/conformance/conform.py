@@ -50,6 +50,9 @@ for e in ['arb_vertex_array_object', 'arb_sync', 'arb_framebuffer_object',
           'arb_draw_instanced', 'arb_draw_elements_base_vertex', 'arb_texture_storage',
           'arb_sampler_objects', 'arb_timer_query', 'khr_debug', 'arb_debug_output']:
     SUITES[e] = 'spec@' + e + '@'
+# piglit's GLX tests (the window-system issue): contexts, drawables, pbuffers, pixmaps, the
+# GLX extensions.
+SUITES['glx'] = 'glx@'
 
 # The sample (tests/conformance/README.md): a directory (the name's first three parts,
 # e.g. spec@glsl-1.10@execution) with more than SAMPLE_ABOVE tests runs every SAMPLE_EVERY-th

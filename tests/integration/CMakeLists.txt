@@ -15,6 +15,7 @@ set(TESSERA_IT_ENV
     TESSERA_CRWALL=$<TARGET_FILE:crwall>
     TESSERA_VOLREN=$<TARGET_FILE:tessera-volren>
     TESSERA_RANKS=$<TARGET_FILE:tessera-ranks>
+    TESSERA_GLVND_PROBE=$<TARGET_FILE:tessera-glvnd-probe>
     TESSERA_WORK_ROOT=${CMAKE_CURRENT_BINARY_DIR}/work)
 
 # Under a sanitizer our code runs a few times slower (Mesa, which is not instrumented, does not).
@@ -63,6 +64,8 @@ tessera_integration_test(multisample)
 tessera_integration_test(gles)
 tessera_integration_test(egl)
 tessera_integration_test(glx_query)
+# The faker as glvnd's GLX and EGL vendor, without LD_PRELOAD.
+tessera_integration_test(glvnd)
 tessera_integration_test(perf)
 tessera_integration_test(sync)
 tessera_integration_test(crwall)
@@ -90,12 +93,14 @@ tessera_integration_test(wall_queries)
 tessera_integration_test(wall_barrier)
 tessera_integration_test(vtk)
 tessera_integration_test(gliv)
+# glxdemo's and glxgears' own windows (xwd) through one server and the wall.
+tessera_integration_test(window_show)
 # The heaviest tests each keep both cores busy (a wall of four servers and a program, over
 # and over): one at a time, so that none of them runs on a machine the others have loaded.
 set_tests_properties(integration.piglit_stream integration.piglit_wall integration.piglit_modern
                      integration.launch_programs_one integration.launch_programs_wall
                      integration.wall_programs integration.volren_wall integration.vtk
-                     integration.gliv
+                     integration.gliv integration.window_show
                      PROPERTIES RESOURCE_LOCK both_cores)
 # A fixed slice of the conformance run (tests/conformance/slice.txt) in three runs, in the
 # default run (measured: 106 s); it runs two piglit tests at once itself, so it runs alone.

@@ -82,7 +82,8 @@ check_exit $RC ok "crlaunch --dry-run" || show_tail dry.err
 expect_lines dry.out "crserver --config $PWD/dry-one.toml --name server0 --port-file" \
   "LD_PRELOAD=$TESSERA_PRELOAD" "CR_SPU_CHAIN=pack" \
   "CR_SPU_OPTIONS=0.server=tcp://127.0.0.1:<port of server0>" "CR_FRAMES=3" "CR_RANK=0" \
-  "CR_SIZE=1" "tessera-testdraw --scene basic"
+  "CR_SIZE=1" "tessera-testdraw --scene basic" "__GLX_VENDOR_LIBRARY_NAME=tessera" \
+  "__EGL_VENDOR_LIBRARY_FILENAMES=.*/glvnd/egl_vendor.d/50_tessera.json" "LD_LIBRARY_PATH=.*/glvnd"
 launch dry-wall "$conf/wall-2x2.toml" --dry-run -- glxgears
 check_exit $RC ok "crlaunch wall-2x2.toml --dry-run" || show_tail dry-wall.err
 # perf first, then tilesort (chain position 1) with the wall crlaunch filled in.

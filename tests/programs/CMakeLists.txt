@@ -16,3 +16,9 @@ target_link_libraries(tessera-threads PRIVATE GL X11::X11 tessera_png Threads::T
 add_executable(tessera-ranks ranks.cpp)
 target_link_libraries(tessera-ranks PRIVATE GL X11::X11)
 target_include_directories(tessera-ranks PRIVATE ${CMAKE_SOURCE_DIR}/sdk/include)
+
+# Linked the other way on purpose: to glvnd's libOpenGL.so.0 and libGLX.so.0 only, never
+# libGL.so.1 (integration.glvnd: the faker as a glvnd vendor library).
+add_executable(tessera-glvnd-probe glvnd_probe.cpp)
+target_link_libraries(tessera-glvnd-probe PRIVATE OpenGL GLX X11::X11 tessera_png
+                                                  ${CMAKE_DL_LIBS})

@@ -8,6 +8,9 @@ PACKAGES=(
   khronos-api libgl-dev libegl-dev libx11-dev libosmesa6-dev libglm-dev
   libffi-dev libgtest-dev libzstd-dev libtomlplusplus-dev libpng-dev
   xvfb x11-utils mesa-utils glmark2-x11 apitrace piglit python3-pil clang-format
+  # The program's window shows the picture over an XCB connection of the client's own
+  # (spu/pack/window_show.cpp); glvnd's vendor ABI headers for the faker as a vendor library.
+  libxcb1-dev libglvnd-core-dev
   # integration.gliv: a GTK2 GtkGLExt image viewer (its texture queries once crashed crserver).
   gliv
   # CMake's default generator; only a Recommends of cmake, which this script does not install.

@@ -427,7 +427,11 @@ TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config,
     return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
   }
   // EGL's default GL profile is core for 3.2 and later, as GLX's is.
-  if (profile < 0) profile = major > 3 || (major == 3 && minor >= 2) ? kGlxCoreBit : 0;
+  if (profile < 0)
+    profile = major > 3 || (major == 3 && minor >= 2) ? kGlxCoreBit : kGlxCompatibilityBit;
+  // Robust access is not offered through GLX here (docs/architecture.md, "GLX extensions"):
+  // asked of GLX it would be its BadValue.
+  flags &= 3;
   const int glx_attribs[] = {kGlxContextMajor,
                              major,
                              kGlxContextMinor,
@@ -437,8 +441,12 @@ TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config,
                              kGlxContextFlags,
                              flags,
                              0};
+  // A context GLX cannot make is its X error (BadMatch, GLXBadProfileARB); EGL's is
+  // EGL_BAD_MATCH and no X error, so none reaches the program's handler meanwhile.
+  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
   GLXContext made = glx().CreateContextAttribsARB(
       d->x, d->configs[std::size_t(ci)], shared ? shared->glx : nullptr, True, glx_attribs);
+  XSetErrorHandler(program_handler);
   if (!made) return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
   auto* c = new Ctx{d, config, api, major, made};
   std::lock_guard lock(reg().mu);

@@ -21,7 +21,11 @@ constexpr int kGLXBadDrawable = 2, kGLXBadFBConfig = 9, kGLXBadPbuffer = 10;
 constexpr int kMaxPbufferSide = 16384;
 constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
               kGLX_CONTEXT_PROFILE_MASK = 0x9126, kGLX_CONTEXT_FLAGS = 0x2094,
-              kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT = 0x2, kCORE_BIT = 0x1;
+              kGLX_RENDER_TYPE = 0x8011, kGLX_RGBA_TYPE = 0x8014, kGLX_COLOR_INDEX_TYPE = 0x8015,
+              kGLX_CONTEXT_DEBUG_BIT = 0x1, kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT = 0x2,
+              kCORE_BIT = 0x1, kCOMPATIBILITY_BIT = 0x2;
+constexpr unsigned char kX_GLXCreateContextAttribsARB = 34, kX_GLXCreateNewContext = 24;
+constexpr int kGLXBadProfileARB = 13;
 }  // namespace
 
 const char* GlxFrontend::glx_extensions() {
@@ -131,6 +135,73 @@ bool GlxFrontend::pbuffer_attrib(GLXDrawable d, int attr, unsigned int* v) {
   return true;
 }
 
+GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXContext share,
+                                               const int* a) {
+  // GLX_ARB_create_context(_profile) and GLX_EXT_create_context_es(2)_profile: what they
+  // define is checked here, with the X error each names, before the servers are asked.
+  auto refuse = [d](int error) -> GLXContext {
+    glx::raise_error(d, kX_GLXCreateContextAttribsARB, error, 0);
+    return nullptr;
+  };
+  const FbConfig* config = configs_.find(c);
+  if (!config) return refuse(kGLXBadFBConfig);
+  int major = 1, minor = 0, profile = -1, flags = 0, render_type = kGLX_RGBA_TYPE;
+  for (; a && a[0]; a += 2) {
+    switch (a[0]) {
+      case kGLX_CONTEXT_MAJOR:
+        major = a[1];
+        break;
+      case kGLX_CONTEXT_MINOR:
+        minor = a[1];
+        break;
+      case kGLX_CONTEXT_PROFILE_MASK:
+        profile = a[1];
+        break;
+      case kGLX_CONTEXT_FLAGS:
+        flags = a[1];
+        break;
+      case kGLX_RENDER_TYPE:
+        render_type = a[1];
+        break;
+      default:  // robustness, no_error, flush control: not offered (docs/architecture.md)
+        return refuse(-BadValue);
+    }
+  }
+  if (render_type != kGLX_RGBA_TYPE && render_type != kGLX_COLOR_INDEX_TYPE)
+    return refuse(-BadValue);
+  if (flags & ~(kGLX_CONTEXT_DEBUG_BIT | kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT))
+    return refuse(-BadValue);
+  const bool es_offered = makes_es();
+  if (profile >= 0 && profile != kCORE_BIT && profile != kCOMPATIBILITY_BIT &&
+      !(profile == kES_BIT && es_offered))
+    return refuse(kGLXBadProfileARB);
+  if (profile == kES_BIT) {
+    // ES 2.0 and 3.0-3.2; any other version is a profile the implementation lacks.
+    if (!((major == 2 && minor == 0) || (major == 3 && minor >= 0 && minor <= 2)))
+      return refuse(kGLXBadProfileARB);
+  } else {
+    static constexpr int kLastMinor[] = {-1, 5, 1, 3, 6};  // GL 1.0-1.5, 2.0-2.1, 3.0-3.3, 4.0-4.6
+    if (major < 1 || major > 4 || minor < 0 || minor > kLastMinor[major]) return refuse(-BadMatch);
+    if ((flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major < 3) return refuse(-BadMatch);
+  }
+  // No config here has color index; GL 3.0 and later have none at all.
+  if (render_type == kGLX_COLOR_INDEX_TYPE) return refuse(-BadMatch);
+  // GLX_ARB_create_context_profile: the default profile is core (for 3.2 and later, where
+  // profiles exist). A forward-compatible GL 3.1 has no ARB_compatibility: the core of its
+  // day, and what a core profile of 3.2 or later gives it on the server.
+  if (profile < 0) profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
+  if (profile == kCOMPATIBILITY_BIT) profile = 0;
+  if (!es_profile(profile) && (flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 &&
+      minor == 1)
+    profile = kCORE_BIT;
+  // The flags travel in the profile's high 16 bits (overlay.toml, crCreateContext).
+  const int wire = (profile & 0xFFFF) | int(unsigned(flags & 0xFFFF) << 16);
+  GLXContext ctx = create_context(*config, share, major, minor, wire);
+  // A version and profile the servers cannot make: GLX's BadMatch.
+  if (!ctx) return refuse(-BadMatch);
+  return ctx;
+}
+
 int GlxFrontend::visual_id(Display* d) {
   XVisualInfo* vi = glx::default_visual(d, d ? DefaultScreen(d) : 0);
   int id = vi ? static_cast<int>(vi->visualid) : 0;
@@ -202,34 +273,18 @@ void GlxFrontend::install_glx(DispatchTable& t) {
                         },
                         this};
   t.glXCreateNewContext = {
-      [](void* s, Display*, GLXFBConfig c, int, GLXContext share, Bool) -> GLXContext {
-        return self(s)->create_context(self(s)->config_of(c), share, 0, 0, 0);
+      [](void* s, Display* d, GLXFBConfig c, int, GLXContext share, Bool) -> GLXContext {
+        const FbConfig* f = self(s)->configs_.find(c);
+        if (!f) {
+          glx::raise_error(d, kX_GLXCreateNewContext, kGLXBadFBConfig, 0);
+          return nullptr;
+        }
+        return self(s)->create_context(*f, share, 0, 0, 0);
       },
       this};
   t.glXCreateContextAttribsARB = {
-      [](void* s, Display*, GLXFBConfig c, GLXContext share, Bool, const int* a) -> GLXContext {
-        int major = 0, minor = 0, profile = -1, flags = 0;
-        for (; a && a[0]; a += 2) {
-          if (a[0] == kGLX_CONTEXT_MAJOR) major = a[1];
-          if (a[0] == kGLX_CONTEXT_MINOR) minor = a[1];
-          if (a[0] == kGLX_CONTEXT_PROFILE_MASK) profile = a[1];
-          if (a[0] == kGLX_CONTEXT_FLAGS) flags = a[1];
-        }
-        // GLX_ARB_create_context_profile: the default profile is core (for 3.2 and later,
-        // where profiles exist). A forward-compatible GL 3.1 has no ARB_compatibility: the
-        // core of its day, and what a core profile of 3.2 or later gives it on the server.
-        if (profile >= 0 && es_profile(profile)) {
-          // The server makes it as asked, or there is none (server_makes_es).
-          profile = kES_BIT;
-        } else if (profile < 0) {
-          profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
-        }
-        if (!es_profile(profile) && (flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 &&
-            minor == 1)
-          profile = kCORE_BIT;
-        // The flags travel in the profile's high 16 bits (overlay.toml, crCreateContext).
-        profile = (profile & 0xFFFF) | int(unsigned(flags & 0xFFFF) << 16);
-        return self(s)->create_context(self(s)->config_of(c), share, major, minor, profile);
+      [](void* s, Display* d, GLXFBConfig c, GLXContext share, Bool, const int* a) -> GLXContext {
+        return self(s)->create_context_attribs(d, c, share, a);
       },
       this};
   t.glXDestroyContext = {[](void* s, Display*, GLXContext c) { self(s)->destroy_context(c); },

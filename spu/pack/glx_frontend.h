@@ -73,6 +73,11 @@ class GlxFrontend {
   // once no context has it current there.
   virtual void drawable_destroyed(GLXDrawable drawable) = 0;
 
+  // Whether `d` is one of the program's pbuffers (no X window shows it).
+  bool is_pbuffer(GLXDrawable d) {
+    std::lock_guard lock(drawables_->mu);
+    return drawables_->pbuffers.count(d) != 0;
+  }
   // Frontends of one program's threads share their drawables.
   void share_drawables(GlxDrawables* shared) { drawables_ = shared; }
 
@@ -93,6 +98,8 @@ class GlxFrontend {
   const char* glx_extensions();
   std::once_flag extensions_once_;
   std::string extensions_;
+  GLXContext create_context_attribs(Display* d, GLXFBConfig config, GLXContext share,
+                                    const int* attribs);
   GLXPbuffer create_pbuffer(Display* d, GLXFBConfig config, int width, int height,
                             const int* attribs);
   void destroy_pbuffer(Display* d, GLXPbuffer p);

@@ -262,7 +262,7 @@ class Worker : public PackTarget, public GlxFrontend {
   // The frame just swapped, read back and put into the program's window.
   void show(Display* d, GLXDrawable drawable, GLuint window) {
     std::lock_guard show_lock(sh_.show_mu);
-    if (!sh_.show || !sh_.show->due()) return;
+    if (!sh_.show || is_pbuffer(drawable) || !sh_.show->due()) return;
     int width, height;
     {
       std::lock_guard lock(sh_.mu);

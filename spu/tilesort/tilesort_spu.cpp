@@ -3298,7 +3298,7 @@ class TilesortSpu : public Spu,
   // The frame just swapped: every tile's part, read back, assembled and put into the
   // program's window (scaled to it when the mural does not follow it).
   void show(Display* d, GLXDrawable drawable, const AppWindow& w) {
-    if (!show_.due()) return;
+    if (is_pbuffer(drawable) || !show_.due()) return;
     const std::vector<Tile>& tiles = layout_.tiles();
     const std::uint64_t id = next_request_id();
     flush_state();

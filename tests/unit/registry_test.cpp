@@ -84,8 +84,8 @@ TEST(Registry, CommandCountMatchesRegistryAndOverlay) {
     return n;
   };
   // gl.xml and glx.xml, less the 3 SGI-header commands the overlay skips, plus the overlay's
-  // 11 GL_CR_*, 5 glvnd-only GLX and 28 cr* wire-level commands.
-  EXPECT_EQ(tessera::kCommandCount, count(gl_xml()) + count(glx) - 3 + 11 + 5 + 28);
+  // 11 GL_CR_*, 5 glvnd-only GLX and 29 cr* wire-level commands.
+  EXPECT_EQ(tessera::kCommandCount, count(gl_xml()) + count(glx) - 3 + 11 + 5 + 29);
 }
 
 TEST(Registry, EveryGlVersionCommandHasASlot) {

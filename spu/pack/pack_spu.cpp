@@ -271,10 +271,12 @@ class Worker : public PackTarget, public GlxFrontend {
       height = sh_.windows[drawable].height;
     }
     if (width < 1 || height < 1) return;
-    frame_.assign(std::size_t(width) * std::size_t(height), 0);
+    frame_.resize(std::size_t(width) * std::size_t(height));
     if (!below_guard_.crReadFrame(window, width, height, frame_.data())) return;
+    // The server's window has the program's window's size (window_for keeps them equal).
     sh_.show->put(d ? DisplayString(d) : nullptr, std::uint32_t(drawable),
-                  reinterpret_cast<const std::uint8_t*>(frame_.data()), width, height);
+                  reinterpret_cast<const std::uint8_t*>(frame_.data()), width, height, width,
+                  height);
   }
 
   void finish() override {

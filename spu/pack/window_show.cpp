@@ -82,6 +82,7 @@ bool WindowShow::connect(const char* display) {
   display_ = display ? display : "";
   conn_ = xcb_connect(display, nullptr);
   gc_ = 0;
+  formats_.clear();
   if (xcb_connection_has_error(conn_)) {
     xcb_disconnect(conn_);
     conn_ = nullptr;
@@ -91,7 +92,7 @@ bool WindowShow::connect(const char* display) {
   return true;
 }
 
-bool WindowShow::format_of(std::uint32_t window, Format* f, int* width, int* height) {
+bool WindowShow::format_of(std::uint32_t window, Format* f) {
   auto attr_cookie = xcb_get_window_attributes(conn_, window);
   auto geo_cookie = xcb_get_geometry(conn_, window);
   xcb_generic_error_t* err = nullptr;
@@ -104,8 +105,6 @@ bool WindowShow::format_of(std::uint32_t window, Format* f, int* width, int* hei
   // Not a window (a GLX pixmap, a pbuffer) or one that is gone: nothing to show it in.
   bool ok = attr && geo && attr->_class == XCB_WINDOW_CLASS_INPUT_OUTPUT;
   if (ok) {
-    *width = geo->width;
-    *height = geo->height;
     f->depth = geo->depth;
     const xcb_setup_t* setup = xcb_get_setup(conn_);
     f->lsb_first = setup->image_byte_order == XCB_IMAGE_ORDER_LSB_FIRST;
@@ -151,7 +150,22 @@ void WindowShow::encode(const Format& f, const std::uint8_t* rgba, int width, in
   const int bytes = f.bits / 8;
   const std::size_t stride =
       (std::size_t(out_w) * bytes + f.pad / 8 - 1) / (f.pad / 8) * (f.pad / 8);
-  image_.assign(stride * std::size_t(out_h), 0);
+  image_.resize(stride * std::size_t(out_h));
+  if (width == out_w && height == out_h && f.bits == 32 && f.lsb_first && f.masks[0] == 0xFF0000u &&
+      f.masks[1] == 0xFF00u && f.masks[2] == 0xFFu) {
+    // The common case (a 24-bit TrueColor window, no scaling): bytes B, G, R, X.
+    for (int y = 0; y < out_h; ++y) {
+      const std::uint8_t* src = rgba + std::size_t(y) * std::size_t(width) * 4;
+      std::uint8_t* row = image_.data() + stride * std::size_t(y);
+      for (int x = 0; x < out_w; ++x, src += 4, row += 4) {
+        row[0] = src[2];
+        row[1] = src[1];
+        row[2] = src[0];
+        row[3] = 0;
+      }
+    }
+    return;
+  }
   for (int y = 0; y < out_h; ++y) {
     std::uint8_t* row = image_.data() + stride * std::size_t(y);
     for (int x = 0; x < out_w; ++x) {
@@ -168,12 +182,20 @@ void WindowShow::encode(const Format& f, const std::uint8_t* rgba, int width, in
 }
 
 bool WindowShow::put(const char* display, std::uint32_t window, const std::uint8_t* rgba, int width,
-                     int height) {
-  if (!on_ || failed_ || width < 1 || height < 1 || !window) return false;
+                     int height, int win_w, int win_h) {
+  if (!on_ || failed_ || width < 1 || height < 1 || !window || win_w < 1 || win_h < 1) return false;
   if (!connect(display)) return false;
-  Format f;
-  int win_w = 0, win_h = 0;
-  if (!format_of(window, &f, &win_w, &win_h) || win_w < 1 || win_h < 1) return false;
+  drop_errors();
+  // A window's visual never changes: asked once (two round trips), then every frame is
+  // requests only.
+  auto it = formats_.find(window);
+  if (it == formats_.end()) {
+    Format f;
+    if (!format_of(window, &f)) return false;
+    if (formats_.size() > 64) formats_.clear();  // windows long gone
+    it = formats_.emplace(window, f).first;
+  }
+  const Format& f = it->second;
   if (!gc_ || gc_depth_ != f.depth) {
     // A GC serves every drawable of its depth (and root), so one does for all windows.
     if (gc_) xcb_free_gc(conn_, gc_);
@@ -193,16 +215,25 @@ bool WindowShow::put(const char* display, std::uint32_t window, const std::uint8
                   std::uint16_t(n), 0, std::int16_t(y), 0, f.depth,
                   std::uint32_t(stride * std::size_t(n)), image_.data() + stride * std::size_t(y));
   }
-  // A round trip: the picture is in the window when the swap returns, and the errors of the
-  // requests above (the window went away meanwhile) have arrived to be dropped.
-  std::free(xcb_get_input_focus_reply(conn_, xcb_get_input_focus(conn_), nullptr));
-  while (xcb_generic_event_t* e = xcb_poll_for_event(conn_)) std::free(e);
+  // No round trip: the X server takes the picture in order, before anything the program
+  // asks of it after the swap (a screenshot included), and a full socket holds the program
+  // back. The errors of a window gone meanwhile are dropped at the next put.
+  xcb_flush(conn_);
   if (xcb_connection_has_error(conn_)) {
     fail("the connection to X display '" + display_ + "' broke");
     return false;
   }
   ++shown_;
   return true;
+}
+
+void WindowShow::drop_errors() {
+  while (xcb_generic_event_t* e = xcb_poll_for_event(conn_)) {
+    // An error names the window it was about: its format is asked again if it comes back.
+    if (e->response_type == 0)
+      formats_.erase(reinterpret_cast<xcb_generic_error_t*>(e)->resource_id);
+    std::free(e);
+  }
 }
 
 }  // namespace tessera::pack

@@ -5,13 +5,14 @@
 //
 // It talks to the X server over a connection of its own (XCB): the program's Display is
 // never used from here, and a window that is gone (or a drawable that is no window: a GLX
-// pixmap, a pbuffer) comes back as an error on that connection, never as an X error in the
-// program's error handler.
+// pixmap) comes back as an error on that connection, never as an X error in the program's
+// error handler. A window's visual is asked once; after that a frame is requests only.
 
 #include <xcb/xcb.h>
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -30,10 +31,11 @@ class WindowShow {
   // Whether the swap being made now is one to show; counts it as shown when it is.
   bool due();
   // Puts `rgba` (width x height, 4 bytes a pixel, the top row first) into X window `window`
-  // of the X display named `display`, scaled to the window's size. False (once said why
-  // in the log) when it cannot; the program goes on either way.
+  // of the X display named `display`, scaled to the window's size win_w x win_h (as the
+  // caller measured it at the swap). False (once said why in the log) when it cannot; the
+  // program goes on either way.
   bool put(const char* display, std::uint32_t window, const std::uint8_t* rgba, int width,
-           int height);
+           int height, int win_w, int win_h);
 
   std::uint64_t shown() const { return shown_; }
 
@@ -45,7 +47,8 @@ class WindowShow {
     bool lsb_first = true;
   };
   bool connect(const char* display);
-  bool format_of(std::uint32_t window, Format* f, int* width, int* height);
+  bool format_of(std::uint32_t window, Format* f);
+  void drop_errors();
   void encode(const Format& f, const std::uint8_t* rgba, int width, int height, int out_w,
               int out_h);
   void fail(const std::string& why);
@@ -59,6 +62,7 @@ class WindowShow {
   bool failed_ = false;
   std::uint32_t gc_ = 0;
   std::uint8_t gc_depth_ = 0;
+  std::map<std::uint32_t, Format> formats_;  // by window
   std::vector<std::uint8_t> image_;
   std::uint64_t shown_ = 0;
 };

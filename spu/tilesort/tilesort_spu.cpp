@@ -3324,7 +3324,7 @@ class TilesortSpu : public Spu,
       if (ok) mural_.place(t, tile_frame_.data());
     }
     show_.put(d ? DisplayString(d) : nullptr, std::uint32_t(drawable), mural_.rgba(),
-              mural_.width(), mural_.height());
+              mural_.width(), mural_.height(), w.width, w.height);
   }
 
   bool makes_es() const override {

@@ -146,6 +146,7 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
   const FbConfig* config = configs_.find(c);
   if (!config) return refuse(kGLXBadFBConfig);
   int major = 1, minor = 0, profile = -1, flags = 0, render_type = kGLX_RGBA_TYPE;
+  bool profile_given = false;  // any value, negative ones (bit 31) included
   for (; a && a[0]; a += 2) {
     switch (a[0]) {
       case kGLX_CONTEXT_MAJOR:
@@ -156,6 +157,7 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
         break;
       case kGLX_CONTEXT_PROFILE_MASK:
         profile = a[1];
+        profile_given = true;
         break;
       case kGLX_CONTEXT_FLAGS:
         flags = a[1];
@@ -172,7 +174,7 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
   if (flags & ~(kGLX_CONTEXT_DEBUG_BIT | kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT))
     return refuse(-BadValue);
   const bool es_offered = makes_es();
-  if (profile >= 0 && profile != kCORE_BIT && profile != kCOMPATIBILITY_BIT &&
+  if (profile_given && profile != kCORE_BIT && profile != kCOMPATIBILITY_BIT &&
       !(profile == kES_BIT && es_offered))
     return refuse(kGLXBadProfileARB);
   if (profile == kES_BIT) {
@@ -189,7 +191,7 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
   // GLX_ARB_create_context_profile: the default profile is core (for 3.2 and later, where
   // profiles exist). A forward-compatible GL 3.1 has no ARB_compatibility: the core of its
   // day, and what a core profile of 3.2 or later gives it on the server.
-  if (profile < 0) profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
+  if (!profile_given) profile = major > 3 || (major == 3 && minor >= 2) ? kCORE_BIT : 0;
   if (profile == kCOMPATIBILITY_BIT) profile = 0;
   if (!es_profile(profile) && (flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 &&
       minor == 1)

@@ -391,7 +391,7 @@ std::vector<std::pair<std::string, std::string>> program_vars(const Options& o, 
   vars.emplace_back("CR_SPU_OPTIONS", tessera::join(items, ";"));
   vars.emplace_back("CR_SPU_DIR", c.global.spu_dir);
   // Besides LD_PRELOAD, the faker as glvnd's GLX and EGL vendor (docs/architecture.md, "How
-  // a program is caught"): calls that reach glvnd's libGLX or libEGL (a libGL opened by its
+  // programs reach the faker"): calls that reach glvnd's libGLX or libEGL (a libGL opened by its
   // full path) come to the faker too. Only for a chain that ends at servers: one that draws
   // with the system's GL (passthrough) would be sent back into itself.
   std::error_code ec;

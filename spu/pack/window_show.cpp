@@ -131,7 +131,7 @@ bool WindowShow::format_of(std::uint32_t window, Format* f) {
       f->masks[2] = visual->blue_mask;
       for (int c = 0; c < 3; ++c) mask_shape(f->masks[c], &f->shifts[c], &f->widths[c]);
     }
-    if (!ok || (f->bits != 16 && f->bits != 24 && f->bits != 32) || f->pad % 8) {
+    if (!ok || (f->bits != 16 && f->bits != 24 && f->bits != 32) || f->pad < 8 || f->pad % 8) {
       fail("window 0x" + [&] {
         char b[16];
         std::snprintf(b, sizeof b, "%x", window);

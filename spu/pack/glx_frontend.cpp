@@ -16,6 +16,8 @@ constexpr unsigned char kX_GLXGetDrawableAttributes = 29, kX_GLXCreatePbuffer = 
 constexpr int kGLX_SWAP_INTERVAL = 0x20F1, kGLX_MAX_SWAP_INTERVAL = 0x20F2,
               kGLX_LATE_SWAPS_TEAR = 0x20F3, kGLX_BACK_BUFFER_AGE = 0x20F4, kGLX_EXTENSIONS = 3;
 constexpr int kMaxSwapInterval = 1000;
+constexpr unsigned char kX_GLXDestroyWindow = 32;
+constexpr int kGLXBadWindow = 12;
 constexpr int kGLXBadDrawable = 2, kGLXBadFBConfig = 9, kGLXBadPbuffer = 10;
 // The render SPU's largest window (spu/render/render_spu.h, kMaxWindowSize).
 constexpr int kMaxPbufferSide = 16384;
@@ -204,6 +206,18 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
   return ctx;
 }
 
+bool GlxFrontend::window_exists(Display* d, Window w) {
+  if (!d || !w) return false;
+  // Asked with the program's error handler set aside: a window that is gone is X's BadWindow,
+  // which is not the program's to see (GLXBadWindow is what it gets).
+  XSync(d, False);
+  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
+  XWindowAttributes a;
+  const bool exists = XGetWindowAttributes(d, w, &a) != 0;
+  XSetErrorHandler(program_handler);
+  return exists;
+}
+
 int GlxFrontend::visual_id(Display* d) {
   XVisualInfo* vi = glx::default_visual(d, d ? DefaultScreen(d) : 0);
   int id = vi ? static_cast<int>(vi->visualid) : 0;
@@ -316,11 +330,16 @@ void GlxFrontend::install_glx(DispatchTable& t) {
                          return w;
                        },
                        this};
-  t.glXDestroyWindow = {[](void* s, Display*, GLXWindow w) {
+  t.glXDestroyWindow = {[](void* s, Display* d, GLXWindow w) {
+                          bool known;
                           {
                             std::lock_guard lock(self(s)->drawables_->mu);
-                            self(s)->drawables_->window_config.erase(w);
+                            known = self(s)->drawables_->window_config.erase(w) != 0;
                           }
+                          // GLX: a GLX window never made, or whose X window is gone, is
+                          // GLXBadWindow (the server window goes either way).
+                          if (!known || !window_exists(d, w))
+                            glx::raise_error(d, kX_GLXDestroyWindow, kGLXBadWindow, w);
                           self(s)->drawable_destroyed(w);
                         },
                         this};

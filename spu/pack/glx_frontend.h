@@ -95,6 +95,7 @@ class GlxFrontend {
   static GlxFrontend* self(void* s) { return static_cast<GlxFrontend*>(s); }
   void make_current(Display* d, GLXDrawable w, GLXDrawable r, GLXContext c);
   static int visual_id(Display* d);
+  static bool window_exists(Display* d, Window w);
   const char* glx_extensions();
   std::once_flag extensions_once_;
   std::string extensions_;

@@ -15,8 +15,6 @@ constexpr int kCONFIG_CAVEAT = 0x20, kX_VISUAL_TYPE = 0x22, kTRANSPARENT_TYPE = 
               kX_RENDERABLE = 0x8012, kFBCONFIG_ID = 0x8013, kSAMPLE_BUFFERS = 100000,
               kSAMPLES = 100001, kMAX_PBUFFER_WIDTH = 0x8016, kMAX_PBUFFER_HEIGHT = 0x8017,
               kMAX_PBUFFER_PIXELS = 0x8018;
-// The render SPU's largest window (spu/render/render_spu.h, kMaxWindowSize).
-constexpr int kMaxPbufferSide = 16384;
 constexpr int kNONE = 0x8000, kTRUE_COLOR = 0x8002, kDONT_CARE = -1;
 constexpr int kWINDOW_BIT = 1, kPIXMAP_BIT = 2, kPBUFFER_BIT = 4, kRGBA_BIT = 1;
 

@@ -13,6 +13,9 @@
 namespace tessera::pack {
 
 inline constexpr int kMultisampleSamples = 4;
+// A pbuffer's largest side: the render SPU's largest window (spu/render/render_spu.h,
+// kMaxWindowSize).
+inline constexpr int kMaxPbufferSide = 16384;
 
 struct FbConfig {
   int id = 0;

@@ -19,8 +19,6 @@ constexpr int kMaxSwapInterval = 1000;
 constexpr unsigned char kX_GLXDestroyWindow = 32;
 constexpr int kGLXBadWindow = 12;
 constexpr int kGLXBadDrawable = 2, kGLXBadFBConfig = 9, kGLXBadPbuffer = 10;
-// The render SPU's largest window (spu/render/render_spu.h, kMaxWindowSize).
-constexpr int kMaxPbufferSide = 16384;
 constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
               kGLX_CONTEXT_PROFILE_MASK = 0x9126, kGLX_CONTEXT_FLAGS = 0x2094,
               kGLX_RENDER_TYPE = 0x8011, kGLX_RGBA_TYPE = 0x8014, kGLX_COLOR_INDEX_TYPE = 0x8015,

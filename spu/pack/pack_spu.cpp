@@ -455,8 +455,9 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
                           args.options.get_string("compress"), "pack", &stream, error))
     return nullptr;
   long long fps = args.options.get_int("show_fps");
-  if (fps < 0 || fps > 1000) {
-    *error = "pack: show_fps is " + std::to_string(fps) + "; it must be 0 (every swap) to 1000";
+  if (fps < 0 || fps > WindowShow::kMaxFps) {
+    *error = "pack: show_fps is " + std::to_string(fps) + "; it must be 0 (every swap) to " +
+             std::to_string(WindowShow::kMaxFps);
     return nullptr;
   }
   auto show = std::make_unique<WindowShow>(args.options.get_bool("show"), int(fps));

@@ -93,56 +93,51 @@ bool WindowShow::connect(const char* display) {
 }
 
 bool WindowShow::format_of(std::uint32_t window, Format* f) {
-  auto attr_cookie = xcb_get_window_attributes(conn_, window);
-  auto geo_cookie = xcb_get_geometry(conn_, window);
   xcb_generic_error_t* err = nullptr;
   xcb_get_window_attributes_reply_t* attr =
-      xcb_get_window_attributes_reply(conn_, attr_cookie, &err);
+      xcb_get_window_attributes_reply(conn_, xcb_get_window_attributes(conn_, window), &err);
   std::free(err);
-  err = nullptr;
-  xcb_get_geometry_reply_t* geo = xcb_get_geometry_reply(conn_, geo_cookie, &err);
-  std::free(err);
-  // Not a window (a GLX pixmap, a pbuffer) or one that is gone: nothing to show it in.
-  bool ok = attr && geo && attr->_class == XCB_WINDOW_CLASS_INPUT_OUTPUT;
-  if (ok) {
-    f->depth = geo->depth;
-    const xcb_setup_t* setup = xcb_get_setup(conn_);
-    f->lsb_first = setup->image_byte_order == XCB_IMAGE_ORDER_LSB_FIRST;
-    f->bits = 0;
-    for (auto it = xcb_setup_pixmap_formats_iterator(setup); it.rem; xcb_format_next(&it))
-      if (it.data->depth == f->depth) {
-        f->bits = it.data->bits_per_pixel;
-        f->pad = it.data->scanline_pad;
-      }
-    const xcb_visualtype_t* visual = nullptr;
-    for (auto s = xcb_setup_roots_iterator(setup); s.rem && !visual; xcb_screen_next(&s))
-      for (auto d = xcb_screen_allowed_depths_iterator(s.data); d.rem && !visual;
-           xcb_depth_next(&d))
-        for (auto v = xcb_depth_visuals_iterator(d.data); v.rem; xcb_visualtype_next(&v))
-          if (v.data->visual_id == attr->visual) {
-            visual = v.data;
-            break;
-          }
-    ok = visual && (visual->_class == XCB_VISUAL_CLASS_TRUE_COLOR ||
-                    visual->_class == XCB_VISUAL_CLASS_DIRECT_COLOR);
-    if (ok) {
-      f->masks[0] = visual->red_mask;
-      f->masks[1] = visual->green_mask;
-      f->masks[2] = visual->blue_mask;
-      for (int c = 0; c < 3; ++c) mask_shape(f->masks[c], &f->shifts[c], &f->widths[c]);
-    }
-    if (!ok || (f->bits != 16 && f->bits != 24 && f->bits != 32) || f->pad < 8 || f->pad % 8) {
-      fail("window 0x" + [&] {
-        char b[16];
-        std::snprintf(b, sizeof b, "%x", window);
-        return std::string(b);
-      }() + " has a visual that is not TrueColor at 16, 24 or 32 bits a pixel");
-      ok = false;
-    }
+  // Not a window (a GLX pixmap) or one that is gone: nothing to show it in.
+  if (!attr || attr->_class != XCB_WINDOW_CLASS_INPUT_OUTPUT) {
+    std::free(attr);
+    return false;
   }
+  // The window's visual, and its depth: the setup lists each visual under its depth.
+  const xcb_setup_t* setup = xcb_get_setup(conn_);
+  const xcb_visualtype_t* visual = nullptr;
+  for (auto s = xcb_setup_roots_iterator(setup); s.rem && !visual; xcb_screen_next(&s))
+    for (auto d = xcb_screen_allowed_depths_iterator(s.data); d.rem && !visual; xcb_depth_next(&d))
+      for (auto v = xcb_depth_visuals_iterator(d.data); v.rem; xcb_visualtype_next(&v))
+        if (v.data->visual_id == attr->visual) {
+          visual = v.data;
+          f->depth = d.data->depth;
+          break;
+        }
   std::free(attr);
-  std::free(geo);
-  return ok;
+  f->lsb_first = setup->image_byte_order == XCB_IMAGE_ORDER_LSB_FIRST;
+  f->bits = 0;
+  for (auto it = xcb_setup_pixmap_formats_iterator(setup); it.rem; xcb_format_next(&it))
+    if (visual && it.data->depth == f->depth) {
+      f->bits = it.data->bits_per_pixel;
+      f->pad = it.data->scanline_pad;
+    }
+  const bool ok = visual &&
+                  (visual->_class == XCB_VISUAL_CLASS_TRUE_COLOR ||
+                   visual->_class == XCB_VISUAL_CLASS_DIRECT_COLOR) &&
+                  (f->bits == 16 || f->bits == 24 || f->bits == 32) && f->pad >= 8 &&
+                  f->pad % 8 == 0;
+  if (!ok) {
+    char id[16];
+    std::snprintf(id, sizeof id, "%x", window);
+    fail(std::string("window 0x") + id +
+         " has a visual that is not TrueColor at 16, 24 or 32 bits a pixel");
+    return false;
+  }
+  f->masks[0] = visual->red_mask;
+  f->masks[1] = visual->green_mask;
+  f->masks[2] = visual->blue_mask;
+  for (int c = 0; c < 3; ++c) mask_shape(f->masks[c], &f->shifts[c], &f->widths[c]);
+  return true;
 }
 
 void WindowShow::encode(const Format& f, const std::uint8_t* rgba, int width, int height, int out_w,

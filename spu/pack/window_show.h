@@ -22,6 +22,8 @@ class WindowShow {
  public:
   // `max_fps` 0 shows every swap; otherwise a swap sooner than 1/max_fps after the last
   // shown one is not shown (its picture comes with the next swap that is).
+  // The largest `show_fps` an SPU option may give.
+  static constexpr long long kMaxFps = 1000;
   WindowShow(bool on, int max_fps) : on_(on), max_fps_(max_fps) {}
   ~WindowShow();
   WindowShow(const WindowShow&) = delete;

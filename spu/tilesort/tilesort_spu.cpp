@@ -3618,8 +3618,9 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   o.stats_file = args.options.get_string("stats_file");
   o.show = args.options.get_bool("show");
   long long fps = args.options.get_int("show_fps");
-  if (fps < 0 || fps > 1000) {
-    *error = "option 'show_fps' must be 0 (every swap) to 1000, got " + std::to_string(fps);
+  if (fps < 0 || fps > pack::WindowShow::kMaxFps) {
+    *error = "option 'show_fps' must be 0 (every swap) to " +
+             std::to_string(pack::WindowShow::kMaxFps) + ", got " + std::to_string(fps);
     return nullptr;
   }
   o.show_fps = int(fps);

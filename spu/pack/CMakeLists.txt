@@ -3,7 +3,7 @@
 add_library(tessera_pack_client STATIC client_side.cpp glx_frontend.cpp server_connect.cpp
             client_arrays.cpp client_arrays_instanced.cpp client_arrays_queries.cpp fb_configs.cpp pixel_commands.cpp render_mode.cpp sync_objects.cpp
             client_queries.cpp mapped_buffers.cpp persistent_maps.cpp begin_end.cpp debug_strings.cpp
-            window_show.cpp
+            window_show.cpp glx_pixmaps.cpp glx_query_renderer.cpp
             ${TESSERA_GEN_DIR}/pack_functions.cpp)
 set_source_files_properties(${TESSERA_GEN_DIR}/pack_functions.cpp PROPERTIES GENERATED TRUE)
 add_dependencies(tessera_pack_client tessera_generated)

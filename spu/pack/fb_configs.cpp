@@ -83,7 +83,7 @@ int FbConfig::attrib(int name, int visual_id) const {
     case kVISUAL_ID:
       return visual_id;
     case kDRAWABLE_TYPE:
-      return kWINDOW_BIT | kPBUFFER_BIT;
+      return kWINDOW_BIT | kPIXMAP_BIT | kPBUFFER_BIT;
     case kMAX_PBUFFER_WIDTH:
     case kMAX_PBUFFER_HEIGHT:
       return kMaxPbufferSide;
@@ -143,7 +143,6 @@ GLXFBConfig* FbConfigs::choose(const int* attribs, int* n) const {
           break;  // attributes we do not model constrain nothing
       }
     }
-    (void)kPIXMAP_BIT;
     if (ok) hits.push_back(&c);
   }
   if (n) *n = static_cast<int>(hits.size());

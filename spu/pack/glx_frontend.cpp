@@ -33,11 +33,11 @@ const char* GlxFrontend::glx_extensions() {
     // What the frontend adds to the answers of spu/glx: multisample configs, pbuffers (also
     // as SGIX's), a back buffer's age (always 0, "unknown": a server's back buffer is not
     // the program's to keep) and negative swap intervals (kept and answered; a server does
-    // not wait for a vertical blank either way). Left out on purpose: docs/architecture.md,
-    // "GLX extensions".
+    // not wait for a vertical blank either way) and the servers' renderer. Left out on
+    // purpose: docs/architecture.md, "GLX extensions".
     extensions_ = std::string(glx::kExtensions) +
                   " GLX_ARB_multisample GLX_EXT_buffer_age GLX_EXT_swap_control_tear"
-                  " GLX_SGIX_pbuffer";
+                  " GLX_MESA_query_renderer GLX_SGIX_pbuffer";
     // GLX_EXT_create_context_es_profile names the ES 3.x versions too (es2_profile only 2.0).
     if (makes_es())
       extensions_ += " GLX_EXT_create_context_es2_profile GLX_EXT_create_context_es_profile";
@@ -52,6 +52,12 @@ void GlxFrontend::drawable_size(Display* d, GLXDrawable w, int* width, int* heig
     if (it != drawables_->pbuffers.end()) {
       *width = it->second.width;
       *height = it->second.height;
+      return;
+    }
+    auto px = drawables_->pixmaps.find(w);
+    if (px != drawables_->pixmaps.end()) {
+      *width = px->second.width;
+      *height = px->second.height;
       return;
     }
   }
@@ -224,6 +230,8 @@ int GlxFrontend::visual_id(Display* d) {
 }
 
 void GlxFrontend::make_current(Display* d, GLXDrawable w, GLXDrawable r, GLXContext c) {
+  // A GLX pixmap the context lets go of gets its picture first, from the old binding.
+  if (cur_ctx_ && (w != cur_draw_ || c != cur_ctx_)) pixmap_done(cur_draw_);
   make_current_on_wire(d, w, r, c);
   cur_dpy_ = d;
   cur_draw_ = c ? w : 0;
@@ -314,12 +322,22 @@ void GlxFrontend::install_glx(DispatchTable& t) {
         return True;
       },
       this};
-  t.glXSwapBuffers = {[](void* s, Display* d, GLXDrawable w) { self(s)->swap(d, w); }, this};
+  // GLX: a swap of a GLX pixmap exchanges no buffers; its implied flush gives the X pixmap
+  // the picture.
+  t.glXSwapBuffers = {[](void* s, Display* d, GLXDrawable w) {
+                        if (!self(s)->is_pixmap(w)) return self(s)->swap(d, w);
+                        if (self(s)->cur_ctx_ && w == self(s)->cur_draw_) self(s)->pixmap_done(w);
+                      },
+                      this};
   t.glXGetCurrentContext = {[](void* s) -> GLXContext { return self(s)->cur_ctx_; }, this};
   t.glXGetCurrentDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_draw_; }, this};
   t.glXGetCurrentReadDrawable = {[](void* s) -> GLXDrawable { return self(s)->cur_read_; }, this};
   t.glXGetCurrentDisplay = {[](void* s) -> Display* { return self(s)->cur_dpy_; }, this};
-  t.glXWaitGL = {[](void* s) { self(s)->finish(); }, this};
+  t.glXWaitGL = {[](void* s) {
+                   self(s)->finish();
+                   if (self(s)->cur_ctx_) self(s)->pixmap_done(self(s)->cur_draw_);
+                 },
+                 this};
   t.glXWaitX = {[](void*) {}, this};
   // A GLXWindow is the X window itself; its config is remembered for glXQueryDrawable.
   t.glXCreateWindow = {[](void* s, Display*, GLXFBConfig c, Window w, const int*) -> GLXWindow {
@@ -341,6 +359,8 @@ void GlxFrontend::install_glx(DispatchTable& t) {
                           self(s)->drawable_destroyed(w);
                         },
                         this};
+  install_pixmaps(t);
+  install_query_renderer(t);
   t.glXCreatePbuffer = {[](void* s, Display* d, GLXFBConfig c, const int* a) -> GLXPbuffer {
                           return self(s)->create_pbuffer(d, c, 0, 0, a);
                         },
@@ -378,7 +398,7 @@ void GlxFrontend::install_glx(DispatchTable& t) {
           *v = 0;
           return;
         }
-        if (self(s)->pbuffer_attrib(w, attr, v)) return;
+        if (self(s)->pbuffer_attrib(w, attr, v) || self(s)->pixmap_attrib(w, attr, v)) return;
         int width, height;
         self(s)->drawable_size(d, w, &width, &height);
         switch (attr) {

@@ -13,6 +13,7 @@
 
 #include "fb_configs.h"
 #include "tessera/dispatch/command_info.h"
+#include "tessera/net/handshake.h"
 
 namespace tessera::pack {
 
@@ -26,7 +27,14 @@ struct GlxDrawables {
     int width = 0, height = 0, config = 0;
     bool preserved = true, largest = false;
   };
+  // A GLX pixmap is a server window too; the X pixmap is its front buffer, which the SPU
+  // fills from the server's when GL says the rendering is done (GlxFrontend::pixmap_done).
+  struct Pixmap {
+    unsigned long x = 0;  // the X Pixmap
+    int width = 0, height = 0, config = 0;
+  };
   std::mutex mu;
+  std::map<GLXDrawable, Pixmap> pixmaps;     // by GLX pixmap id
   std::map<GLXDrawable, int> window_config;  // glXCreateWindow's: GLX_FBCONFIG_ID
   std::map<GLXDrawable, Pbuffer> pbuffers;
   std::map<GLXDrawable, int> swap_interval;  // glXSwapIntervalEXT's, for glXQueryDrawable
@@ -37,6 +45,10 @@ class GlxFrontend {
   virtual ~GlxFrontend() = default;
   // Overrides the GLX slots of `table`.
   void install_glx(DispatchTable& table);
+  // Wraps the table's glFinish and glFlush, once the SPU's own are in it: after either, a
+  // GLX pixmap current for drawing gets the picture (GLX: its contents are defined after
+  // glFinish and glXWaitGL; a flush is where Mesa's own pixmaps get it too).
+  void wrap_pixmap_flushes(DispatchTable& table);
 
   // Whether a context of this version and profile (GLX_CONTEXT_PROFILE_MASK_ARB, as
   // glXCreateContextAttribsARB here settles it) is a core profile: the server makes one
@@ -67,17 +79,28 @@ class GlxFrontend {
                                     GLXContext c) = 0;
   virtual void swap(Display* d, GLXDrawable drawable) = 0;
   virtual void finish() = 0;
+  // What the servers said of themselves (GLX_MESA_query_renderer answers from it).
+  virtual const net::ServerInfo& server_info() const = 0;
   // Whether the servers make OpenGL ES contexts: GLX then offers them.
   virtual bool makes_es() const = 0;
   // The drawable is gone (glXDestroyPbuffer, glXDestroyWindow): so is its server window,
   // once no context has it current there.
   virtual void drawable_destroyed(GLXDrawable drawable) = 0;
+  // Fills X pixmap `pixmap.x` with what GLX pixmap `drawable`'s server window holds.
+  virtual void put_pixmap(Display* d, GLXDrawable drawable, const GlxDrawables::Pixmap& pixmap) = 0;
 
   // Whether `d` is one of the program's pbuffers (no X window shows it).
   bool is_pbuffer(GLXDrawable d) {
     std::lock_guard lock(drawables_->mu);
     return drawables_->pbuffers.count(d) != 0;
   }
+  bool is_pixmap(GLXDrawable d) {
+    std::lock_guard lock(drawables_->mu);
+    return drawables_->pixmaps.count(d) != 0;
+  }
+  // The visual bits of `drawable`'s server window for a context of `visual`: a GLX pixmap's
+  // has one colour buffer, the X pixmap's picture (swaps of it are ignored).
+  GLuint server_visual(GLXDrawable drawable, GLuint visual);
   // Frontends of one program's threads share their drawables.
   void share_drawables(GlxDrawables* shared) { drawables_ = shared; }
 
@@ -106,6 +129,19 @@ class GlxFrontend {
   void destroy_pbuffer(Display* d, GLXPbuffer p);
   // A GLX drawable attribute of a pbuffer; false when `p` is none.
   bool pbuffer_attrib(GLXDrawable p, int attr, unsigned int* v);
+  // glx_pixmaps.cpp. `minor` is the GLX request whose X error a failure raises.
+  GLXPixmap create_pixmap(Display* d, const FbConfig& config, Pixmap pixmap, unsigned char minor);
+  void destroy_pixmap(Display* d, GLXPixmap p, unsigned char minor);
+  bool pixmap_attrib(GLXDrawable p, int attr, unsigned int* v);
+  void install_pixmaps(DispatchTable& t);
+  // glx_query_renderer.cpp: GLX_MESA_query_renderer.
+  void install_query_renderer(DispatchTable& t);
+  bool renderer_integer(int attribute, unsigned* value);
+  const char* renderer_string(int attribute);
+  // GL is done drawing into `drawable` for now: a GLX pixmap gets its picture.
+  void pixmap_done(GLXDrawable drawable);
+  decltype(DispatchTable::glFinish) pixmap_finish_{};
+  decltype(DispatchTable::glFlush) pixmap_flush_{};
 
   decltype(DispatchTable::glXGetClientString) identity_client_string_{};
   decltype(DispatchTable::glXQueryServerString) identity_server_string_{};

@@ -73,6 +73,8 @@ struct Shared {
   SpuHost* host = nullptr;
   std::mutex show_mu;  // the program's windows are shown one thread at a time
   std::unique_ptr<WindowShow> show;
+  // GLX pixmaps' pictures go into their X pixmaps whatever `show` says: that is GL's meaning.
+  WindowShow pixmaps{true, 0, "a GLX pixmap"};
   GlxDrawables glx_drawables;
   // The connection failed or the server gave the stream up: say so once, and tell the host.
   void lost(const std::string& why) {
@@ -110,6 +112,7 @@ class Worker : public PackTarget, public GlxFrontend {
     render_mode_.install(table, &table, [this] { return bound_ctx; });
     install_persistent_flush(table, &names_);
     install_glx(table);
+    wrap_pixmap_flushes(table);
     refuser_.alias_refused(table);
     below_guard_ = table;
     arrays_.output_to(&below_guard_);
@@ -207,6 +210,7 @@ class Worker : public PackTarget, public GlxFrontend {
   }
 
   GLuint window_for(Display* d, GLXDrawable drawable, GLuint visual) {
+    visual = server_visual(drawable, visual);
     int width = 0, height = 0;
     drawable_size(d, drawable, &width, &height);
     std::lock_guard lock(sh_.mu);
@@ -279,6 +283,26 @@ class Worker : public PackTarget, public GlxFrontend {
                   height);
   }
 
+  void put_pixmap(Display* d, GLXDrawable drawable, const GlxDrawables::Pixmap& px) override {
+    GLuint window;
+    {
+      std::lock_guard lock(sh_.mu);
+      auto it = sh_.windows.find(drawable);
+      if (it == sh_.windows.end() || !sh_.has_server || sh_.broken) return;
+      window = it->second.id;
+    }
+    // A swap of the pixmap's single-buffered server window keeps its one buffer as the
+    // window's picture; crReadFrame (a round trip) brings it after everything drawn before.
+    packer::pack_crSwapBuffers(packer_, window, 0);
+    frame_.resize(std::size_t(px.width) * std::size_t(px.height));
+    if (frame_.empty() || !below_guard_.crReadFrame(window, px.width, px.height, frame_.data()))
+      return;
+    std::lock_guard show_lock(sh_.show_mu);
+    sh_.pixmaps.put_pixmap(d ? DisplayString(d) : nullptr, std::uint32_t(px.x),
+                           reinterpret_cast<const std::uint8_t*>(frame_.data()), px.width,
+                           px.height, px.width, px.height);
+  }
+
   void finish() override {
     std::uint64_t id = next_request_id();
     packer::pack_glFinish(packer_, id);
@@ -286,6 +310,7 @@ class Worker : public PackTarget, public GlxFrontend {
   }
 
   bool makes_es() const override { return server_makes_es(sh_.info, 2, 0); }
+  const net::ServerInfo& server_info() const override { return sh_.info; }
 
   void drawable_destroyed(GLXDrawable drawable) override {
     GLuint id;

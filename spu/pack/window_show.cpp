@@ -73,7 +73,7 @@ bool WindowShow::due() {
 
 void WindowShow::fail(const std::string& why) {
   failed_ = true;
-  log_warn("the program's window will not show the picture: " + why);
+  log_warn(what_ + " will not show the picture: " + why);
 }
 
 bool WindowShow::connect(const char* display) {
@@ -114,6 +114,37 @@ bool WindowShow::format_of(std::uint32_t window, Format* f) {
           break;
         }
   std::free(attr);
+  return visual_format(visual, window, f);
+}
+
+bool WindowShow::pixmap_format_of(std::uint32_t pixmap, Format* f) {
+  xcb_generic_error_t* err = nullptr;
+  xcb_get_geometry_reply_t* geo =
+      xcb_get_geometry_reply(conn_, xcb_get_geometry(conn_, pixmap), &err);
+  std::free(err);
+  if (!geo) return false;  // freed by the program: nothing to put the picture into
+  f->depth = geo->depth;
+  const xcb_window_t root = geo->root;
+  std::free(geo);
+  // A pixmap has no visual; its pixels mean what the screen's TrueColor visual of its depth
+  // says (the root window's when it has that depth).
+  const xcb_setup_t* setup = xcb_get_setup(conn_);
+  const xcb_visualtype_t* visual = nullptr;
+  for (auto s = xcb_setup_roots_iterator(setup); s.rem && !visual; xcb_screen_next(&s)) {
+    if (s.data->root != root) continue;
+    for (auto d = xcb_screen_allowed_depths_iterator(s.data); d.rem; xcb_depth_next(&d)) {
+      if (d.data->depth != f->depth) continue;
+      for (auto v = xcb_depth_visuals_iterator(d.data); v.rem; xcb_visualtype_next(&v)) {
+        const bool true_color = v.data->_class == XCB_VISUAL_CLASS_TRUE_COLOR;
+        if (v.data->visual_id == s.data->root_visual || (true_color && !visual)) visual = v.data;
+      }
+    }
+  }
+  return visual_format(visual, pixmap, f);
+}
+
+bool WindowShow::visual_format(const xcb_visualtype_t* visual, std::uint32_t drawable, Format* f) {
+  const xcb_setup_t* setup = xcb_get_setup(conn_);
   f->lsb_first = setup->image_byte_order == XCB_IMAGE_ORDER_LSB_FIRST;
   f->bits = 0;
   for (auto it = xcb_setup_pixmap_formats_iterator(setup); it.rem; xcb_format_next(&it))
@@ -128,8 +159,8 @@ bool WindowShow::format_of(std::uint32_t window, Format* f) {
                   f->pad % 8 == 0;
   if (!ok) {
     char id[16];
-    std::snprintf(id, sizeof id, "%x", window);
-    fail(std::string("window 0x") + id +
+    std::snprintf(id, sizeof id, "%x", drawable);
+    fail(std::string("drawable 0x") + id +
          " has a visual that is not TrueColor at 16, 24 or 32 bits a pixel");
     return false;
   }
@@ -190,29 +221,49 @@ bool WindowShow::put(const char* display, std::uint32_t window, const std::uint8
     if (formats_.size() > 64) formats_.clear();  // windows long gone
     it = formats_.emplace(window, f).first;
   }
-  const Format& f = it->second;
+  // No round trip: the X server takes the picture in order, before anything the program
+  // asks of it after the swap (a screenshot included), and a full socket holds the program
+  // back. The errors of a window gone meanwhile are dropped at the next put.
+  return put_image(window, it->second, rgba, width, height, win_w, win_h);
+}
+
+bool WindowShow::put_pixmap(const char* display, std::uint32_t pixmap, const std::uint8_t* rgba,
+                            int width, int height, int pix_w, int pix_h) {
+  if (!on_ || failed_ || width < 1 || height < 1 || !pixmap || pix_w < 1 || pix_h < 1) return false;
+  if (!connect(display)) return false;
+  drop_errors();
+  // Asked every time: a pixmap id may be freed and given out again with another depth, and
+  // GL's updates of a pixmap are rare (glFinish, glXWaitGL, a release).
+  Format f;
+  if (!pixmap_format_of(pixmap, &f)) return false;
+  if (!put_image(pixmap, f, rgba, width, height, pix_w, pix_h)) return false;
+  xcb_get_input_focus_reply_t* sync =
+      xcb_get_input_focus_reply(conn_, xcb_get_input_focus(conn_), nullptr);
+  std::free(sync);
+  return true;
+}
+
+bool WindowShow::put_image(std::uint32_t drawable, const Format& f, const std::uint8_t* rgba,
+                           int width, int height, int out_w, int out_h) {
   if (!gc_ || gc_depth_ != f.depth) {
-    // A GC serves every drawable of its depth (and root), so one does for all windows.
+    // A GC serves every drawable of its depth (and root), so one does for all of them.
     if (gc_) xcb_free_gc(conn_, gc_);
     gc_ = xcb_generate_id(conn_);
-    xcb_create_gc(conn_, gc_, window, 0, nullptr);
+    xcb_create_gc(conn_, gc_, drawable, 0, nullptr);
     gc_depth_ = f.depth;
   }
-  encode(f, rgba, width, height, win_w, win_h);
-  const std::size_t stride = image_.size() / std::size_t(win_h);
+  encode(f, rgba, width, height, out_w, out_h);
+  const std::size_t stride = image_.size() / std::size_t(out_h);
   // A request carries at most the server's maximum length (in 4-byte units), header
   // included: the picture goes in strips of whole rows.
   const std::size_t max_bytes = std::size_t(xcb_get_maximum_request_length(conn_)) * 4;
   const int rows = int(std::max<std::size_t>(1, (max_bytes - 64) / stride));
-  for (int y = 0; y < win_h; y += rows) {
-    int n = std::min(rows, win_h - y);
-    xcb_put_image(conn_, XCB_IMAGE_FORMAT_Z_PIXMAP, window, gc_, std::uint16_t(win_w),
+  for (int y = 0; y < out_h; y += rows) {
+    int n = std::min(rows, out_h - y);
+    xcb_put_image(conn_, XCB_IMAGE_FORMAT_Z_PIXMAP, drawable, gc_, std::uint16_t(out_w),
                   std::uint16_t(n), 0, std::int16_t(y), 0, f.depth,
                   std::uint32_t(stride * std::size_t(n)), image_.data() + stride * std::size_t(y));
   }
-  // No round trip: the X server takes the picture in order, before anything the program
-  // asks of it after the swap (a screenshot included), and a full socket holds the program
-  // back. The errors of a window gone meanwhile are dropped at the next put.
   xcb_flush(conn_);
   if (xcb_connection_has_error(conn_)) {
     fail("the connection to X display '" + display_ + "' broke");

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tessera::pack {
@@ -24,7 +25,9 @@ class WindowShow {
   // shown one is not shown (its picture comes with the next swap that is).
   // The largest `show_fps` an SPU option may give.
   static constexpr long long kMaxFps = 1000;
-  WindowShow(bool on, int max_fps) : on_(on), max_fps_(max_fps) {}
+  // `what` names the drawables shown in the log when showing fails ("the program's window").
+  WindowShow(bool on, int max_fps, std::string what = "the program's window")
+      : on_(on), max_fps_(max_fps), what_(std::move(what)) {}
   ~WindowShow();
   WindowShow(const WindowShow&) = delete;
   WindowShow& operator=(const WindowShow&) = delete;
@@ -39,6 +42,13 @@ class WindowShow {
   bool put(const char* display, std::uint32_t window, const std::uint8_t* rgba, int width,
            int height, int win_w, int win_h);
 
+  // Puts `rgba` into X pixmap `pixmap` (a GLX pixmap's front buffer), scaled to pix_w x
+  // pix_h, and waits until the X server has it: the program's next X request (an XCopyArea
+  // of the pixmap, an XGetImage) comes on another connection and must find it there. The
+  // pixmap's visual is the screen's TrueColor one of the pixmap's depth.
+  bool put_pixmap(const char* display, std::uint32_t pixmap, const std::uint8_t* rgba, int width,
+                  int height, int pix_w, int pix_h);
+
   std::uint64_t shown() const { return shown_; }
 
  private:
@@ -50,6 +60,10 @@ class WindowShow {
   };
   bool connect(const char* display);
   bool format_of(std::uint32_t window, Format* f);
+  bool pixmap_format_of(std::uint32_t pixmap, Format* f);
+  bool visual_format(const xcb_visualtype_t* visual, std::uint32_t drawable, Format* f);
+  bool put_image(std::uint32_t drawable, const Format& f, const std::uint8_t* rgba, int width,
+                 int height, int out_w, int out_h);
   void drop_errors();
   void encode(const Format& f, const std::uint8_t* rgba, int width, int height, int out_w,
               int out_h);
@@ -57,6 +71,7 @@ class WindowShow {
 
   bool on_;
   int max_fps_;
+  std::string what_;
   std::chrono::steady_clock::time_point last_{};
   bool shown_once_ = false;
   xcb_connection_t* conn_ = nullptr;

@@ -237,6 +237,7 @@ class TilesortSpu : public Spu,
     install_shaders();
     install_pixels();
     install_frames();
+    wrap_pixmap_flushes(table);
     // Last: what the slots above do stays, and the state is forgotten after them.
     forgets_.wrap(table, this);
     install_known();
@@ -3181,6 +3182,7 @@ class TilesortSpu : public Spu,
   }
 
   AppWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
+    visual = server_visual(drawable, visual);
     AppWindow& w = windows_[drawable];
     int width = 0, height = 0;
     drawable_size(d, drawable, &width, &height);
@@ -3299,6 +3301,26 @@ class TilesortSpu : public Spu,
   // program's window (scaled to it when the mural does not follow it).
   void show(Display* d, GLXDrawable drawable, const AppWindow& w) {
     if (is_pbuffer(drawable) || !show_.due()) return;
+    read_mural(w);
+    show_.put(d ? DisplayString(d) : nullptr, std::uint32_t(drawable), mural_.rgba(),
+              mural_.width(), mural_.height(), w.width, w.height);
+  }
+
+  // A GLX pixmap's picture: its servers' windows are swapped (each single-buffered, so the
+  // swap keeps its one buffer as the picture), and the mural is scaled to the pixmap.
+  void put_pixmap(Display* d, GLXDrawable drawable, const pack::GlxDrawables::Pixmap& px) override {
+    auto it = windows_.find(drawable);
+    if (it == windows_.end() || !it->second.id) return;
+    flush_state();
+    packer::pack_crSwapBuffers(packer_, it->second.id, 0);
+    flush_state();
+    read_mural(it->second);
+    pixmaps_.put_pixmap(d ? DisplayString(d) : nullptr, std::uint32_t(px.x), mural_.rgba(),
+                        mural_.width(), mural_.height(), px.width, px.height);
+  }
+
+  // Every tile's part of window `w`'s last swapped picture, read back into mural_.
+  void read_mural(const AppWindow& w) {
     const std::vector<Tile>& tiles = layout_.tiles();
     const std::uint64_t id = next_request_id();
     flush_state();
@@ -3323,10 +3345,11 @@ class TilesortSpu : public Spu,
       rr.output(tile_frame_.data(), tile_frame_.size());
       if (ok) mural_.place(t, tile_frame_.data());
     }
-    show_.put(d ? DisplayString(d) : nullptr, std::uint32_t(drawable), mural_.rgba(),
-              mural_.width(), mural_.height(), w.width, w.height);
   }
 
+  const net::ServerInfo& server_info() const override {
+    return info_;
+  }
   bool makes_es() const override {
     return pack::server_makes_es(info_, 2, 0);
   }
@@ -3531,6 +3554,7 @@ class TilesortSpu : public Spu,
   std::uint64_t frames_ = 0;
   std::vector<std::vector<std::uint64_t>> pending_finish_;
   pack::WindowShow show_;
+  pack::WindowShow pixmaps_{true, 0, "a GLX pixmap"};
   MuralImage mural_;
   std::vector<std::uint8_t> tile_frame_;
   std::vector<std::uint64_t> in_flight_;

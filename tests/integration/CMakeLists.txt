@@ -64,6 +64,8 @@ tessera_integration_test(multisample)
 tessera_integration_test(gles)
 tessera_integration_test(egl)
 tessera_integration_test(glx_query)
+# GLX pixmaps: the X pixmap gets the servers' picture (XGetImage), one server and the wall.
+tessera_integration_test(glx_pixmap)
 # The faker as glvnd's GLX and EGL vendor, without LD_PRELOAD.
 tessera_integration_test(glvnd)
 tessera_integration_test(perf)

@@ -1,9 +1,9 @@
 #!/bin/bash
 # glXQueryDrawable as GLX answers it (piglit's glx-query-drawable, data/piglit-glx-query.txt):
-# the size and FBConfig id of windows, GLX windows and pbuffers, a pbuffer's
+# the size and FBConfig id of windows, GLX windows, GLX pixmaps and pbuffers, a pbuffer's
 # GLX_PRESERVED_CONTENTS, and GLXBadDrawable (through the program's X error handler,
 # numbered from the display's GLX error base) for drawable 0, through one server and a 2x2
-# wall as directly; GLX pixmaps are not made yet (data/piglit-glx-query-expected.txt).
+# wall as directly (data/piglit-glx-query-expected.txt lists none that differ).
 source "$(dirname "$0")/lib.sh"
 setup glx_query
 require_faker

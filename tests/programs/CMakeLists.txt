@@ -13,6 +13,9 @@ target_include_directories(tessera-wallscene PRIVATE ${CMAKE_SOURCE_DIR}/sdk/inc
 add_executable(tessera-threads threads.cpp)
 target_link_libraries(tessera-threads PRIVATE GL X11::X11 tessera_png Threads::Threads)
 
+add_executable(tessera-glx-pixmap glx_pixmap.cpp)
+target_link_libraries(tessera-glx-pixmap PRIVATE GL X11::X11 tessera_png)
+
 add_executable(tessera-ranks ranks.cpp)
 target_link_libraries(tessera-ranks PRIVATE GL X11::X11)
 target_include_directories(tessera-ranks PRIVATE ${CMAKE_SOURCE_DIR}/sdk/include)

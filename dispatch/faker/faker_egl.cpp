@@ -32,10 +32,15 @@
 
 namespace tessera::faker::egl {
 
+// A window surface is the X window (the GLX drawable is the window itself); pbuffer and
+// pixmap surfaces are GLX pbuffers and pixmaps, made and destroyed with the surface.
 struct Surf {
+  enum Kind { kWindow, kPbuffer, kPixmap };
   Dpy* dpy;
   EGLConfig config;
-  Window window;
+  GLXDrawable drawable;
+  Kind kind = kWindow;
+  bool largest = false;
 };
 
 struct Ctx {
@@ -88,6 +93,11 @@ const OwnGlx& glx() {
     get(o.SwapBuffers, "glXSwapBuffers");
     get(o.WaitGL, "glXWaitGL");
     get(o.GetProcAddressARB, "glXGetProcAddressARB");
+    get(o.CreatePbuffer, "glXCreatePbuffer");
+    get(o.DestroyPbuffer, "glXDestroyPbuffer");
+    get(o.CreatePixmap, "glXCreatePixmap");
+    get(o.DestroyPixmap, "glXDestroyPixmap");
+    get(o.QueryDrawable, "glXQueryDrawable");
     return o;
   }();
   return g;
@@ -146,23 +156,113 @@ EGLDisplay display_for(Display* native) {
   return d;
 }
 
-EGLSurface make_window_surface(EGLDisplay dpy, EGLConfig config, Window w) {
-  Dpy* d = display(dpy);
-  if (!d) return EGL_NO_SURFACE;
-  if (config_index(*d, config) < 0) return fail_with<EGLSurface>(EGL_BAD_CONFIG, EGL_NO_SURFACE);
-  if (!w) return fail_with<EGLSurface>(EGL_BAD_NATIVE_WINDOW, EGL_NO_SURFACE);
-  auto* s = new Surf{d, config, w};
+EGLSurface add_surface(Surf* s) {
   std::lock_guard lock(reg().mu);
   reg().surfaces.insert(s);
   t_cur.error = EGL_SUCCESS;
   return s;
 }
 
-EGLSurface no_surface_kind(const char* what) {
-  tessera::faker::log_once(what, std::string(what) +
-                                     ": Tessera's EGL has window surfaces only (no config offers "
-                                     "pbuffers or pixmaps); EGL_BAD_MATCH");
-  return fail_with<EGLSurface>(EGL_BAD_MATCH, EGL_NO_SURFACE);
+EGLSurface make_window_surface(EGLDisplay dpy, EGLConfig config, Window w) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_NO_SURFACE;
+  if (config_index(*d, config) < 0) return fail_with<EGLSurface>(EGL_BAD_CONFIG, EGL_NO_SURFACE);
+  if (!w) return fail_with<EGLSurface>(EGL_BAD_NATIVE_WINDOW, EGL_NO_SURFACE);
+  {
+    // EGL 1.5, 3.5.1: a window that has a surface already gets no second one.
+    std::lock_guard lock(reg().mu);
+    for (const Surf* s : reg().surfaces)
+      if (s->dpy == d && s->kind == Surf::kWindow && s->drawable == w)
+        return fail_with<EGLSurface>(EGL_BAD_ALLOC, EGL_NO_SURFACE);
+  }
+  return add_surface(new Surf{d, config, w});
+}
+
+// A surface attribute list's entries that any surface kind may carry and that change
+// nothing here; false (EGL_BAD_ATTRIBUTE or EGL_BAD_MATCH set) for ones that ask for what no
+// config has.
+bool common_surface_attrib(EGLint name, EGLint value) {
+  switch (name) {
+    case EGL_GL_COLORSPACE:
+      if (value == EGL_GL_COLORSPACE_LINEAR) return true;
+      return fail(EGL_BAD_MATCH);  // no config is sRGB-capable
+    case EGL_VG_COLORSPACE:
+    case EGL_VG_ALPHA_FORMAT:
+      return true;  // OpenVG's: no OpenVG here, nothing to honour
+    case EGL_RENDER_BUFFER:
+      return true;  // a hint (EGL 1.5, 3.5.1)
+  }
+  return fail(EGL_BAD_ATTRIBUTE);
+}
+
+EGLSurface make_pbuffer_surface(EGLDisplay dpy, EGLConfig config, const EGLint* attribs) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_NO_SURFACE;
+  const int ci = config_index(*d, config);
+  if (ci < 0) return fail_with<EGLSurface>(EGL_BAD_CONFIG, EGL_NO_SURFACE);
+  EGLint width = 0, height = 0;
+  bool largest = false;
+  for (const EGLint* a = attribs; a && a[0] != EGL_NONE; a += 2) {
+    switch (a[0]) {
+      case EGL_WIDTH:
+        width = a[1];
+        break;
+      case EGL_HEIGHT:
+        height = a[1];
+        break;
+      case EGL_LARGEST_PBUFFER:
+        largest = a[1] != EGL_FALSE;
+        break;
+      case EGL_TEXTURE_FORMAT:
+      case EGL_TEXTURE_TARGET:
+        // No config binds to a texture (EGL_BIND_TO_TEXTURE_RGB(A) false).
+        if (a[1] != EGL_NO_TEXTURE) return fail_with<EGLSurface>(EGL_BAD_MATCH, EGL_NO_SURFACE);
+        break;
+      case EGL_MIPMAP_TEXTURE:
+        break;
+      default:
+        if (!common_surface_attrib(a[0], a[1])) return EGL_NO_SURFACE;
+    }
+  }
+  if (width < 0 || height < 0) return fail_with<EGLSurface>(EGL_BAD_PARAMETER, EGL_NO_SURFACE);
+  if (!largest && (width > kMaxPbufferSide || height > kMaxPbufferSide))
+    return fail_with<EGLSurface>(EGL_BAD_ALLOC, EGL_NO_SURFACE);
+  const int glx_attribs[] = {
+      GLX_PBUFFER_WIDTH, width, GLX_PBUFFER_HEIGHT, height, GLX_LARGEST_PBUFFER, largest, 0};
+  // GLX's failures are X errors; EGL's are its error codes, so none reaches the program.
+  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
+  GLXPbuffer p = glx().CreatePbuffer(d->x, d->configs[std::size_t(ci)], glx_attribs);
+  XSetErrorHandler(program_handler);
+  if (!p) return fail_with<EGLSurface>(EGL_BAD_ALLOC, EGL_NO_SURFACE);
+  return add_surface(new Surf{d, config, p, Surf::kPbuffer, largest});
+}
+
+EGLSurface make_pixmap_surface(EGLDisplay dpy, EGLConfig config, Pixmap pixmap,
+                               const EGLint* attribs) {
+  Dpy* d = display(dpy);
+  if (!d) return EGL_NO_SURFACE;
+  const int ci = config_index(*d, config);
+  if (ci < 0) return fail_with<EGLSurface>(EGL_BAD_CONFIG, EGL_NO_SURFACE);
+  for (const EGLint* a = attribs; a && a[0] != EGL_NONE; a += 2)
+    if (!common_surface_attrib(a[0], a[1])) return EGL_NO_SURFACE;
+  if (!pixmap) return fail_with<EGLSurface>(EGL_BAD_NATIVE_PIXMAP, EGL_NO_SURFACE);
+  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
+  GLXPixmap p = glx().CreatePixmap(d->x, d->configs[std::size_t(ci)], pixmap, nullptr);
+  XSetErrorHandler(program_handler);
+  // No such pixmap, or one of another depth than the config's visual.
+  if (!p) return fail_with<EGLSurface>(EGL_BAD_NATIVE_PIXMAP, EGL_NO_SURFACE);
+  return add_surface(new Surf{d, config, p, Surf::kPixmap});
+}
+
+// EGLAttrib lists (EGL 1.5's platform calls) as EGLint ones: every value here fits.
+std::vector<EGLint> int_attribs(const EGLAttrib* a) {
+  std::vector<EGLint> out;
+  for (; a && a[0] != EGL_NONE; a += 2) {
+    out.push_back(EGLint(a[0]));
+    out.push_back(EGLint(a[1]));
+  }
+  out.push_back(EGL_NONE);
+  return out;
 }
 
 }  // namespace
@@ -237,7 +337,7 @@ TESSERA_EGL_EXPORT const char* eglQueryString(EGLDisplay dpy, EGLint name) {
   if (dpy == EGL_NO_DISPLAY) {
     if (name == EGL_EXTENSIONS)
       return "EGL_EXT_client_extensions EGL_EXT_platform_base EGL_KHR_platform_x11 "
-             "EGL_EXT_platform_x11";
+             "EGL_EXT_platform_x11 EGL_KHR_client_get_all_proc_addresses";
     if (name == EGL_VERSION) return "1.5 Tessera";
     return fail_with<const char*>(EGL_BAD_DISPLAY, nullptr);
   }
@@ -252,9 +352,10 @@ TESSERA_EGL_EXPORT const char* eglQueryString(EGLDisplay dpy, EGLint name) {
     case EGL_CLIENT_APIS:
       return d->es ? "OpenGL OpenGL_ES" : "OpenGL";
     case EGL_EXTENSIONS:
+      // The platform extensions are client extensions: EGL_EXT_client_extensions says a
+      // display's list repeats none of them.
       return "EGL_KHR_create_context EGL_KHR_surfaceless_context EGL_KHR_no_config_context "
-             "EGL_KHR_get_all_proc_addresses EGL_KHR_client_get_all_proc_addresses "
-             "EGL_EXT_platform_base EGL_KHR_platform_x11 EGL_EXT_platform_x11";
+             "EGL_KHR_get_all_proc_addresses";
   }
   return fail_with<const char*>(EGL_BAD_PARAMETER, nullptr);
 }
@@ -275,24 +376,38 @@ TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformWindowSurfaceEXT(EGLDisplay dpy, 
   return eglCreatePlatformWindowSurface(dpy, config, native, nullptr);
 }
 
-TESSERA_EGL_EXPORT EGLSurface eglCreatePbufferSurface(EGLDisplay, EGLConfig, const EGLint*) {
-  return no_surface_kind("eglCreatePbufferSurface");
+TESSERA_EGL_EXPORT EGLSurface eglCreatePbufferSurface(EGLDisplay dpy, EGLConfig config,
+                                                      const EGLint* attribs) {
+  return make_pbuffer_surface(dpy, config, attribs);
 }
 
-TESSERA_EGL_EXPORT EGLSurface eglCreatePixmapSurface(EGLDisplay, EGLConfig, EGLNativePixmapType,
-                                                     const EGLint*) {
-  return no_surface_kind("eglCreatePixmapSurface");
+TESSERA_EGL_EXPORT EGLSurface eglCreatePixmapSurface(EGLDisplay dpy, EGLConfig config,
+                                                     EGLNativePixmapType pixmap,
+                                                     const EGLint* attribs) {
+  return make_pixmap_surface(dpy, config, static_cast<Pixmap>(pixmap), attribs);
 }
 
-TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformPixmapSurface(EGLDisplay, EGLConfig, void*,
-                                                             const EGLAttrib*) {
-  return no_surface_kind("eglCreatePlatformPixmapSurface");
+TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformPixmapSurface(EGLDisplay dpy, EGLConfig config,
+                                                             void* native,
+                                                             const EGLAttrib* attribs) {
+  // On X11 the native pixmap is a pointer to the Pixmap (EGL_KHR_platform_x11).
+  return make_pixmap_surface(dpy, config, native ? *static_cast<Pixmap*>(native) : 0,
+                             int_attribs(attribs).data());
+}
+
+TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformPixmapSurfaceEXT(EGLDisplay dpy, EGLConfig config,
+                                                                void* native,
+                                                                const EGLint* attribs) {
+  return make_pixmap_surface(dpy, config, native ? *static_cast<Pixmap*>(native) : 0, attribs);
 }
 
 TESSERA_EGL_EXPORT EGLBoolean eglDestroySurface(EGLDisplay dpy, EGLSurface s) {
   Dpy* d = display(dpy);
   Surf* p = d ? surface(d, s) : nullptr;
   if (!p) return EGL_FALSE;
+  // The GLX drawable goes now; its server window stays while a context has it current.
+  if (p->kind == Surf::kPbuffer) glx().DestroyPbuffer(d->x, p->drawable);
+  if (p->kind == Surf::kPixmap) glx().DestroyPixmap(d->x, p->drawable);
   std::lock_guard lock(reg().mu);
   reg().surfaces.erase(p);
   // A surface current somewhere stays usable there until released (EGL 1.5, 3.5.5): the
@@ -309,18 +424,17 @@ TESSERA_EGL_EXPORT EGLBoolean eglQuerySurface(EGLDisplay dpy, EGLSurface s, EGLi
   switch (attr) {
     case EGL_WIDTH:
     case EGL_HEIGHT: {
-      ::Window root;
-      int x, y;
-      unsigned w = 0, h = 0, border, depth;
-      XGetGeometry(d->x, p->window, &root, &x, &y, &w, &h, &border, &depth);
-      v = EGLint(attr == EGL_WIDTH ? w : h);
+      // GLX answers a window's from X, a pbuffer's and pixmap's from what it made.
+      unsigned size = 0;
+      glx().QueryDrawable(d->x, p->drawable, attr == EGL_WIDTH ? GLX_WIDTH : GLX_HEIGHT, &size);
+      v = EGLint(size);
       break;
     }
     case EGL_CONFIG_ID:
       v = config_index(*d, p->config) + 1;
       break;
     case EGL_RENDER_BUFFER:
-      v = EGL_BACK_BUFFER;
+      v = p->kind == Surf::kPixmap ? EGL_SINGLE_BUFFER : EGL_BACK_BUFFER;
       break;
     case EGL_SWAP_BEHAVIOR:
       v = EGL_BUFFER_DESTROYED;
@@ -341,6 +455,8 @@ TESSERA_EGL_EXPORT EGLBoolean eglQuerySurface(EGLDisplay dpy, EGLSurface s, EGLi
       v = EGL_GL_COLORSPACE_LINEAR;
       break;
     case EGL_LARGEST_PBUFFER:
+      v = p->largest;
+      break;
     case EGL_MIPMAP_TEXTURE:
     case EGL_MIPMAP_LEVEL:
       v = 0;
@@ -385,8 +501,13 @@ TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config,
   const EGLenum api = t_cur.api;
   int major = 1, minor = 0, flags = 0;
   int profile = api == EGL_OPENGL_ES_API ? kGlxEsBit : -1;
-  for (auto [a, v] : pairs(attribs)) {
-    switch (a) {
+  int profile_mask = 0;  // EGL_CONTEXT_OPENGL_PROFILE_MASK as given, if it is
+  bool profile_given = false;
+  // Read pair by pair, stopping at the first name not known: a list with a bad name may
+  // have no proper end after it (piglit's egl_khr_create_context "invalid attribute").
+  for (const EGLint* a = attribs; a && a[0] != EGL_NONE; a += 2) {
+    const EGLint v = a[1];
+    switch (a[0]) {
       case EGL_CONTEXT_MAJOR_VERSION:
         major = v;
         break;  // = EGL_CONTEXT_CLIENT_VERSION
@@ -394,12 +515,17 @@ TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config,
         minor = v;
         break;
       case EGL_CONTEXT_OPENGL_PROFILE_MASK:
-        if (api == EGL_OPENGL_API)
-          profile = v & EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT ? kGlxCoreBit : kGlxCompatibilityBit;
+        profile_mask = v;
+        profile_given = api == EGL_OPENGL_API;
         break;
-      case EGL_CONTEXT_FLAGS_KHR:
-        flags |= v & 7;
+      case EGL_CONTEXT_FLAGS_KHR: {
+        // EGL_KHR_create_context: unknown bits are EGL_BAD_ATTRIBUTE; OpenGL ES has the
+        // debug bit only.
+        const int known = api == EGL_OPENGL_ES_API ? 1 : 7;
+        if (v & ~known) return fail_with<EGLContext>(EGL_BAD_ATTRIBUTE, EGL_NO_CONTEXT);
+        flags |= v;
         break;  // debug, forward-compatible, robust
+      }
       case EGL_CONTEXT_OPENGL_DEBUG:
         flags |= v ? 1 : 0;
         break;
@@ -416,6 +542,16 @@ TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config,
       default:
         return fail_with<EGLContext>(EGL_BAD_ATTRIBUTE, EGL_NO_CONTEXT);
     }
+  }
+  if (profile_given) {
+    // Only for GL 3.2 and later, where profiles exist: exactly one of core and
+    // compatibility, else EGL_BAD_MATCH (EGL_KHR_create_context).
+    const bool has_profiles = major > 3 || (major == 3 && minor >= 2);
+    const int core = EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+              compat = EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT;
+    if (has_profiles && profile_mask != core && profile_mask != compat)
+      return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
+    profile = profile_mask & core ? kGlxCoreBit : kGlxCompatibilityBit;
   }
   if (api == EGL_OPENGL_ES_API && (!d->es || major < 2)) {
     tessera::faker::log_once("egl-es" + std::to_string(major),
@@ -484,7 +620,7 @@ TESSERA_EGL_EXPORT EGLBoolean eglMakeCurrent(EGLDisplay dpy, EGLSurface draw, EG
   Surf* rs = nullptr;
   if (draw != EGL_NO_SURFACE && (!(ds = surface(d, draw)) || !(rs = surface(d, read))))
     return EGL_FALSE;
-  if (!glx().MakeContextCurrent(d->x, ds ? ds->window : 0, rs ? rs->window : 0, c->glx))
+  if (!glx().MakeContextCurrent(d->x, ds ? ds->drawable : 0, rs ? rs->drawable : 0, c->glx))
     return fail(EGL_BAD_ACCESS);
   t_cur.ctx = c;
   t_cur.draw = ds;
@@ -538,7 +674,10 @@ TESSERA_EGL_EXPORT EGLBoolean eglSwapBuffers(EGLDisplay dpy, EGLSurface s) {
   Surf* p = d ? surface(d, s) : nullptr;
   if (!p) return EGL_FALSE;
   if (!t_cur.ctx || t_cur.draw != p) return fail(EGL_BAD_SURFACE);
-  glx().SwapBuffers(d->x, p->window);
+  // EGL 1.5, 3.10.1: no effect on a pbuffer or pixmap surface (GLX's swap of a pixmap only
+  // flushes, which puts the picture into the X pixmap).
+  if (p->kind == Surf::kPbuffer) return ok();
+  glx().SwapBuffers(d->x, p->drawable);
   return ok();
 }
 
@@ -609,6 +748,7 @@ const EglProc kEglProcs[] = {
     TESSERA_EGL_PROC(eglCreatePbufferSurface),
     TESSERA_EGL_PROC(eglCreatePixmapSurface),
     TESSERA_EGL_PROC(eglCreatePlatformPixmapSurface),
+    TESSERA_EGL_PROC(eglCreatePlatformPixmapSurfaceEXT),
     TESSERA_EGL_PROC(eglDestroySurface),
     TESSERA_EGL_PROC(eglQuerySurface),
     TESSERA_EGL_PROC(eglSurfaceAttrib),

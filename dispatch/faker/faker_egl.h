@@ -31,6 +31,11 @@ struct OwnGlx {
   void (*SwapBuffers)(Display*, GLXDrawable);
   void (*WaitGL)(void);
   __GLXextFuncPtr (*GetProcAddressARB)(const GLubyte*);
+  GLXPbuffer (*CreatePbuffer)(Display*, GLXFBConfig, const int*);
+  void (*DestroyPbuffer)(Display*, GLXPbuffer);
+  GLXPixmap (*CreatePixmap)(Display*, GLXFBConfig, Pixmap, const int*);
+  void (*DestroyPixmap)(Display*, GLXPixmap);
+  void (*QueryDrawable)(Display*, GLXDrawable, int, unsigned int*);
 };
 
 const OwnGlx& glx();
@@ -38,8 +43,12 @@ const OwnGlx& glx();
 constexpr int GLX_BUFFER_SIZE = 2, GLX_DOUBLEBUFFER = 5, GLX_RED_SIZE = 8, GLX_GREEN_SIZE = 9,
               GLX_BLUE_SIZE = 10, GLX_ALPHA_SIZE = 11, GLX_DEPTH_SIZE = 12, GLX_STENCIL_SIZE = 13,
               GLX_VISUAL_ID = 0x800B, GLX_DRAWABLE_TYPE = 0x8010, GLX_RENDER_TYPE = 0x8011,
-              GLX_WINDOW_BIT = 1, GLX_RGBA_BIT = 1, GLX_SAMPLE_BUFFERS = 100000,
-              GLX_SAMPLES = 100001;
+              GLX_WINDOW_BIT = 1, GLX_PIXMAP_BIT = 2, GLX_PBUFFER_BIT = 4, GLX_RGBA_BIT = 1,
+              GLX_SAMPLE_BUFFERS = 100000, GLX_SAMPLES = 100001, GLX_WIDTH = 0x801D,
+              GLX_HEIGHT = 0x801E, GLX_LARGEST_PBUFFER = 0x801C, GLX_PBUFFER_HEIGHT = 0x8040,
+              GLX_PBUFFER_WIDTH = 0x8041;
+// A pbuffer's largest side (spu/pack/fb_configs.h, kMaxPbufferSide).
+constexpr EGLint kMaxPbufferSide = 16384;
 
 // An EGL display: the program's X display, and the configs eglInitialize found.
 struct Dpy {

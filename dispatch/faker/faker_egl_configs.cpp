@@ -62,7 +62,14 @@ bool config_attrib(const Dpy& d, int i, EGLint attr, EGLint* value) {
       *value = TrueColor;
       break;
     case EGL_SURFACE_TYPE:
-      *value = EGL_WINDOW_BIT;
+      *value = EGL_WINDOW_BIT | EGL_PBUFFER_BIT | EGL_PIXMAP_BIT;
+      break;
+    case EGL_MAX_PBUFFER_WIDTH:
+    case EGL_MAX_PBUFFER_HEIGHT:
+      *value = kMaxPbufferSide;
+      break;
+    case EGL_MAX_PBUFFER_PIXELS:
+      *value = kMaxPbufferSide * kMaxPbufferSide;
       break;
     case EGL_RENDERABLE_TYPE:
     case EGL_CONFORMANT:
@@ -87,9 +94,6 @@ bool config_attrib(const Dpy& d, int i, EGLint attr, EGLint* value) {
     case EGL_LUMINANCE_SIZE:
     case EGL_ALPHA_MASK_SIZE:
     case EGL_MIN_SWAP_INTERVAL:
-    case EGL_MAX_PBUFFER_WIDTH:
-    case EGL_MAX_PBUFFER_HEIGHT:
-    case EGL_MAX_PBUFFER_PIXELS:
     case EGL_TRANSPARENT_RED_VALUE:
     case EGL_TRANSPARENT_GREEN_VALUE:
     case EGL_TRANSPARENT_BLUE_VALUE:

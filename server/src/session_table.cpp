@@ -223,6 +223,13 @@ void SessionTable::make_current(GLuint window_id, GLuint read_id, GLuint ctx) {
     return;
   }
   GLuint sctx = context(ctx, "crMakeCurrent");
+  if (window_id == 0 && read_id == 0) {
+    // Surfaceless (EGL_KHR_surfaceless_context): the render SPU binds a stand-in.
+    if (!sctx) return;
+    head_.crMakeCurrent(0, 0, sctx);
+    scheduler_.set_current(stream_, true);
+    return;
+  }
   GLuint sw = window(window_id, "crMakeCurrent");
   GLuint sr = read_id == window_id ? sw : window(read_id, "crMakeCurrent (read window)");
   if (!sctx || !sw || !sr) return;  // said why; the binding stays, as the render SPU's would

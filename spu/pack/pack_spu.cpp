@@ -244,8 +244,10 @@ class Worker : public PackTarget, public GlxFrontend {
         // ES refuses a texture view of a name it did not make, as a core profile does.
         names_.core = sh_.core_contexts.count(ctx_id(c)) != 0 || es_;
       }
-      bound_window = window_for(d, draw, visual);
-      bound_read = read == draw ? bound_window : window_for(d, read, visual);
+      // No drawable (EGL_KHR_surfaceless_context, GLX 1.3's None): window 0, which the
+      // server binds to a stand-in of its own.
+      bound_window = draw ? window_for(d, draw, visual) : 0;
+      bound_read = read == draw ? bound_window : read ? window_for(d, read, visual) : 0;
       bound_ctx = ctx_id(c);
     }
     packer::pack_crMakeCurrent(packer_, bound_window, bound_read, bound_ctx);

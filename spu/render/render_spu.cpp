@@ -177,6 +177,7 @@ class RenderSpuImpl final : public RenderSpu {
   }
 
  private:
+  struct Window;
   struct Context {
     GLuint id = 0;
     // What GL was given by glSelectBuffer and glFeedbackBuffer (or crSelectBuffer and
@@ -189,6 +190,13 @@ class RenderSpuImpl final : public RenderSpu {
     std::unique_ptr<BackendContext> impl;
     bool ever_current = false;
     std::thread::id current_on{};  // the default id means "not current anywhere"
+    GLuint visual = 0;
+    // A surfaceless binding (crMakeCurrent with window 0, EGL_KHR_surfaceless_context) is
+    // one to this 1x1 window of the context's own (OSMesa binds no context without a
+    // buffer); `surfaced`: bound to a real window once, where the viewport and scissor are
+    // set to it.
+    std::shared_ptr<Window> standin;
+    bool surfaced = false;
   };
   struct Window {
     GLuint id = 0;
@@ -324,6 +332,7 @@ class RenderSpuImpl final : public RenderSpu {
     auto c = std::make_shared<Context>();
     c->id = id;
     c->impl = std::move(impl);
+    c->visual = visual;
     contexts_[id] = std::move(c);
   }
 
@@ -432,24 +441,53 @@ class RenderSpuImpl final : public RenderSpu {
     if (c == contexts_.end())
       return log_error("render: " + what + ": no context " + std::to_string(ctx) +
                        "; the current binding is unchanged");
-    if (read == 0) read = window;
-    auto w = windows_.find(window), r = windows_.find(read);
-    if (window == 0 || w == windows_.end())
-      return log_error("render: " + what + ": no window " + std::to_string(window) +
-                       "; the current binding is unchanged");
-    if (r == windows_.end())
-      return log_error("render: " + what + ": no window " + std::to_string(read) +
-                       " to read from; the current binding is unchanged");
     Context& context = *c->second;
     if (context.current_on != std::thread::id{} && context.current_on != me)
       return log_error("render: " + what + ": context " + std::to_string(ctx) +
                        " is current on another thread; the current binding is unchanged");
+    std::shared_ptr<Window> draw, from;
+    if (window == 0) {
+      if (read != 0)
+        return log_error("render: " + what +
+                         ": a binding without a window reads from none either; the current "
+                         "binding is unchanged");
+      if (!context.standin) {
+        std::string error;
+        std::unique_ptr<BackendWindow> impl = backend_->create_window(context.visual, 1, 1, &error);
+        if (!impl)
+          return log_error("render: " + what + ": no stand-in for a surfaceless binding: " + error);
+        context.standin = std::make_shared<Window>();
+        context.standin->impl = std::move(impl);
+      }
+      draw = from = context.standin;
+    } else {
+      if (read == 0) read = window;
+      auto w = windows_.find(window), r = windows_.find(read);
+      if (w == windows_.end())
+        return log_error("render: " + what + ": no window " + std::to_string(window) +
+                         "; the current binding is unchanged");
+      if (r == windows_.end())
+        return log_error("render: " + what + ": no window " + std::to_string(read) +
+                         " to read from; the current binding is unchanged");
+      draw = w->second;
+      from = r->second;
+    }
     std::string error;
-    if (!backend_->make_current(*context.impl, *w->second->impl, *r->second->impl,
-                                !context.ever_current, &error))
+    const bool first = !context.ever_current;
+    if (!backend_->make_current(*context.impl, *draw->impl, *from->impl, first, &error))
       return log_error("render: " + what + ": " + error);
     context.ever_current = true;
-    Binding next{c->second, w->second, r->second, w->second->generation, r->second->generation};
+    if (window != 0 && !context.surfaced) {
+      context.surfaced = true;
+      // EGL_KHR_surfaceless_context: a context first made current without a surface gets
+      // its viewport and scissor at its first binding with one (GL set them to the 1x1
+      // stand-in).
+      if (!first) {
+        inner_.glViewport(0, 0, draw->impl->width, draw->impl->height);
+        inner_.glScissor(0, 0, draw->impl->width, draw->impl->height);
+      }
+    }
+    Binding next{c->second, draw, from, draw->generation, from->generation};
     Binding old;
     if (cur != current_.end()) {
       old = std::move(cur->second);

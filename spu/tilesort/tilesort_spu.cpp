@@ -3233,6 +3233,17 @@ class TilesortSpu : public Spu,
       return;
     }
     Context& ctx = contexts_[ctx_id(c)];
+    if (!draw) {
+      // Surfaceless (EGL_KHR_surfaceless_context): window 0 on every server, which binds it
+      // to a stand-in; the viewport and scissor wait for the first window.
+      packer::pack_crMakeCurrent(packer_, 0, 0, ctx_id(c));
+      flush_state();
+      cur_ = &ctx.state;
+      current_ctx_ = ctx_id(c);
+      names_.core = !ctx.state.compat;
+      arrays_.upload_client_draws(ctx.state.es);
+      return;
+    }
     AppWindow& w = window_for(d, draw, ctx.visual);
     GLuint r = read == draw ? w.id : window_for(d, read, ctx.visual).id;
     packer::pack_crMakeCurrent(packer_, w.id, r, ctx_id(c));

@@ -53,6 +53,11 @@ for e in ['arb_vertex_array_object', 'arb_sync', 'arb_framebuffer_object',
 # piglit's GLX tests (the window-system issue): contexts, drawables, pbuffers, pixmaps, the
 # GLX extensions.
 SUITES['glx'] = 'glx@'
+# piglit's EGL tests (EGL 1.4 and the KHR/EXT/MESA extensions), through the faker's EGL on
+# GLX. Only asked for by name: piglit runs them on its x11_egl platform, not glx
+# (`run.sh --suites egl --platform x11_egl`).
+SUITES['egl'] = 'spec@egl'
+OPT_IN_SUITES = ['egl']
 
 # The sample (tests/conformance/README.md): a directory (the name's first three parts,
 # e.g. spec@glsl-1.10@execution) with more than SAMPLE_ABOVE tests runs every SAMPLE_EVERY-th
@@ -115,7 +120,7 @@ def select(suites, quick=False, sample=True):
 
 def parse_suites(text):
     if not text:
-        return list(SUITES)
+        return [s for s in SUITES if s not in OPT_IN_SUITES]
     out = []
     for s in text.split(','):
         s = s.strip()
@@ -421,7 +426,7 @@ def cmd_lost(a):
 def cmd_make_slice(a):
     """slice.txt from the rule and a direct run of the rule's tests on this machine; marks
     of known bugs in an existing slice file are kept."""
-    names = select(list(SUITES))[::SLICE_EVERY]
+    names = select(parse_suites(''))[::SLICE_EVERY]
     direct = {}
     for d in a.direct:
         direct.update(read_results(d))

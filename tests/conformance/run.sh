@@ -5,6 +5,7 @@
 #
 #   bash tests/conformance/run.sh [--suites A,B] [--quick] [--out DIR] [--jobs N]
 #        [--timeout S] [--modes direct,one,wall] [--tests FILE] [--results-dir DIR]
+#        [--platform glx|x11_egl]
 #
 #   --suites     a comma-separated subset of `conform.py suites` (default: all)
 #   --quick      every 25th test of the sample: minutes, for trying the machinery
@@ -13,6 +14,8 @@
 #   --timeout    seconds per test before piglit kills it (default 300)
 #   --modes      which runs (default direct,one,wall)
 #   --tests      run exactly these test names (one per line) instead of a suite selection
+#   --platform   piglit's platform (default glx; the egl suite needs x11_egl, on which
+#                piglit runs EGL programs through EGL on X11)
 #   --results-dir  also write each mode's regressions, with commands and first error
 #                lines, as MODE.md there (e.g. /work/conform-results)
 # Exit status 0 only if every run ran and the regressions are exactly the expected ones.
@@ -34,6 +37,7 @@ while [ $# -gt 0 ]; do
     --modes) modes=$2; shift ;;
     --tests) tests=$(readlink -f "$2"); shift ;;
     --results-dir) results_dir=$2; shift ;;
+    --platform) export PIGLIT_RUN_PLATFORM=$2; shift ;;
     -h | --help) sed -n '2,/^$/p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) fail "unknown argument $1 (see --help)" ;;
   esac
@@ -79,7 +83,7 @@ for mode in ${modes//,/ }; do
       check_slots "$mode"
       stop_slots
       report+=("--$mode" "$mode" --env "$mode" \
-        "LD_PRELOAD=$TESSERA_FAKER CR_SPU_CHAIN=$SLOT_CHAIN CR_SPU_OPTIONS='$(tr '\n' ';' <"slots-$mode/slot-0" | sed 's/;$//')' (the options of one of the run's slots; by hand, start servers of your own) PIGLIT_PLATFORM=glx PIGLIT_SOURCE_DIR=$CONFORM_PIGLIT")
+        "LD_PRELOAD=$TESSERA_FAKER CR_SPU_CHAIN=$SLOT_CHAIN CR_SPU_OPTIONS='$(tr '\n' ';' <"slots-$mode/slot-0" | sed 's/;$//')' (the options of one of the run's slots; by hand, start servers of your own) PIGLIT_PLATFORM=${PIGLIT_RUN_PLATFORM:-glx} PIGLIT_SOURCE_DIR=$CONFORM_PIGLIT")
       ;;
     *) fail "unknown mode $mode (direct, one, wall)" ;;
   esac

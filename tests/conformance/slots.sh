@@ -150,7 +150,9 @@ piglit_run() {
   start=$(date +%s)
   # PIGLIT_NO_FAST_SKIP: without wflinfo (Debian ships none) piglit would take the GL and
   # GLSL versions for 0.0 and skip every test that needs one, without running it.
-  env PIGLIT_NO_FAST_SKIP=1 "$@" piglit run quick --test-list "$tests" -p glx -j "$jobs" --timeout "$timeout" \
+  # PIGLIT_RUN_PLATFORM: piglit's platform, glx unless a caller says (the egl suite's tests
+  # run on x11_egl only).
+  env PIGLIT_NO_FAST_SKIP=1 "$@" piglit run quick --test-list "$tests" -p "${PIGLIT_RUN_PLATFORM:-glx}" -j "$jobs" --timeout "$timeout" \
     -l dummy "$PWD/$name" >"$name.log" 2>&1 </dev/null &
   pid=$!
   it_pids+=("$pid")

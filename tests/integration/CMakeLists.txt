@@ -63,6 +63,8 @@ tessera_integration_test(wall)
 tessera_integration_test(multisample)
 tessera_integration_test(gles)
 tessera_integration_test(egl)
+# piglit's EGL tests (x11_egl platform) through one server and the wall.
+tessera_integration_test(egl_piglit)
 tessera_integration_test(glx_query)
 # GLX pixmaps: the X pixmap gets the servers' picture (XGetImage), one server and the wall.
 tessera_integration_test(glx_pixmap)

@@ -367,6 +367,34 @@ TEST_P(Render, ResizeChangesTheFrameSize) {
   EXPECT_EQ(t.glGetError(), 0u);
 }
 
+// EGL_KHR_surfaceless_context: a context bound with no window (crMakeCurrent window 0) is
+// current, so GL answers; its first binding with a window sets the viewport and scissor to it.
+TEST_P(Render, SurfacelessBindingIsCurrentAndTheFirstWindowSetsTheViewport) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  t.crCreateContext(1, 0, kVisualDouble, 2, 1, 0);
+  t.crMakeCurrent(0, 0, 1);
+  GLint major = 0;
+  t.glGetIntegerv(0x821B, &major);  // GL_MAJOR_VERSION: only a current context answers
+  EXPECT_GE(major, 2);
+  t.crWindowCreate(1, kVisualDouble, 42, 42);
+  t.crMakeCurrent(1, 1, 1);
+  GLint vp[4] = {}, scissor[4] = {};
+  t.glGetIntegerv(kGL_VIEWPORT, vp);
+  t.glGetIntegerv(0x0C10, scissor);  // GL_SCISSOR_BOX
+  EXPECT_EQ(vp[2], 42);
+  EXPECT_EQ(vp[3], 42);
+  EXPECT_EQ(scissor[2], 42);
+  EXPECT_EQ(scissor[3], 42);
+  clear(t, 0, 1, 0);
+  EXPECT_TRUE(near(pixel(t, 41, 41), {0, 255, 0, 255}));
+  // A read window without a draw window is refused; the binding stays.
+  t.crMakeCurrent(0, 1, 1);
+  t.glGetIntegerv(kGL_VIEWPORT, vp);
+  EXPECT_EQ(vp[2], 42);
+}
+
 TEST_P(Render, TwoContextsRenderIndependently) {
   auto chain = load();
   ASSERT_TRUE(chain);

@@ -5,7 +5,9 @@
 # program says the picture is done (glFinish, glXWaitGL, glFlush, a swap, letting go of the
 # pixmap) and for both ways of making one (glXCreateGLXPixmap, glXCreatePixmap with a
 # GLX_PIXMAP_BIT FBConfig), and for a double-buffered visual's pixmap at a swap (where Mesa
-# fills it). The program itself checks glXQueryDrawable's size and that a
+# fills it), and for an EGL pixmap surface (eglWaitClient), which equals the direct GLX
+# picture: directly, Mesa 22.3's EGL leaves an X pixmap surface black (measured on Debian 12
+# under Xvfb, with glFinish and with GL_FRONT alike), so it is no reference. The program itself checks glXQueryDrawable's size and that a
 # swap of the pixmap changes no pixel.
 source "$(dirname "$0")/lib.sh"
 setup glx_pixmap
@@ -29,6 +31,8 @@ run() {
   timeout -k 5 60 "$@" "$PIXMAP" --double --done swap --out "$name-double.png" \
     >"$name-double.out" 2>&1
   check_exit $? ok "$name --double --done swap" || show_tail "$name-double.out"
+  timeout -k 5 60 "$@" "$PIXMAP" --egl --out "$name-egl.png" >"$name-egl.out" 2>&1
+  check_exit $? ok "$name --egl" || show_tail "$name-egl.out"
 }
 
 say "directly"
@@ -39,8 +43,8 @@ start_server one
 faked pack "pack.server=$ADDR"
 say "through one server"
 run one "${FAKED[@]}"
-for c in $cases fb double; do
-  same_image "direct-$c.png" "one-$c.png" --diff "diff-one-$c.png" &&
+for c in $cases fb double egl; do
+  same_image "direct-${c/egl/finish}.png" "one-$c.png" --diff "diff-one-$c.png" &&
     say "one server, $c: the X pixmap equals direct"
   check_faker_stderr "one-$c.out"
 done
@@ -49,8 +53,8 @@ start_wall wall 4
 faked tilesort "tilesort.servers=$SERVERS;tilesort.tiles=grid:2x2"
 say "through the 2x2 wall"
 run wall "${FAKED[@]}"
-for c in $cases fb double; do
-  same_image "direct-$c.png" "wall-$c.png" --tol 1 --diff "diff-wall-$c.png" &&
+for c in $cases fb double egl; do
+  same_image "direct-${c/egl/finish}.png" "wall-$c.png" --tol 1 --diff "diff-wall-$c.png" &&
     say "wall, $c: the X pixmap equals direct within 1"
   check_faker_stderr "wall-$c.out"
 done

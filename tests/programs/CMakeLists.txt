@@ -14,7 +14,7 @@ add_executable(tessera-threads threads.cpp)
 target_link_libraries(tessera-threads PRIVATE GL X11::X11 tessera_png Threads::Threads)
 
 add_executable(tessera-glx-pixmap glx_pixmap.cpp)
-target_link_libraries(tessera-glx-pixmap PRIVATE GL X11::X11 tessera_png)
+target_link_libraries(tessera-glx-pixmap PRIVATE GL EGL X11::X11 tessera_png)
 
 add_executable(tessera-ranks ranks.cpp)
 target_link_libraries(tessera-ranks PRIVATE GL X11::X11)

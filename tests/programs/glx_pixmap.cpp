@@ -6,13 +6,16 @@
 //
 //   tessera-glx-pixmap --out FILE.png [--fbconfig] [--done finish|waitgl|flush|swap|release]
 //                      [--double] [--size WxH]
+//   tessera-glx-pixmap --out FILE.png --egl [--size WxH]
 //
 // --done says how the program tells GL the picture is finished before it reads the pixmap.
 // --double asks for a double-buffered visual (whose pixmap Mesa fills at a swap only).
+// --egl draws the same picture into an EGL pixmap surface (desktop GL, eglWaitClient).
 // After the read, a second picture is drawn, a glXSwapBuffers of the pixmap must not change
 // what GL reads back (GLX: a swap of a pixmap is ignored), and glXQueryDrawable must give
 // the pixmap's size. Exit status 0 only when all of it holds.
 
+#include <EGL/egl.h>
 #include <GL/gl.h>
 #include <GL/glx.h>
 #include <X11/Xlib.h>
@@ -93,11 +96,76 @@ std::vector<uint8_t> read_gl(int w, int h) {
   return px;
 }
 
+// The EGL way: a pixmap surface of a config with EGL_PIXMAP_BIT, the X pixmap of its native
+// visual's depth, and eglWaitClient before X reads the pixmap.
+int run_egl(Display* dpy, int w, int h, const std::string& out) {
+  EGLDisplay ed = eglGetDisplay(reinterpret_cast<EGLNativeDisplayType>(dpy));
+  if (ed == EGL_NO_DISPLAY || !eglInitialize(ed, nullptr, nullptr)) fail("no EGL display");
+  const EGLint cattr[] = {EGL_SURFACE_TYPE,
+                          EGL_PIXMAP_BIT,
+                          EGL_RENDERABLE_TYPE,
+                          EGL_OPENGL_BIT,
+                          EGL_RED_SIZE,
+                          8,
+                          EGL_DEPTH_SIZE,
+                          16,
+                          EGL_NONE};
+  EGLConfig configs[64];
+  EGLint n = 0;
+  if (!eglChooseConfig(ed, cattr, configs, 64, &n) || n < 1)
+    fail("no EGL config with EGL_PIXMAP_BIT");
+  // The first config whose visual has the screen's depth (the pixmap must have it).
+  XVisualInfo* vi = nullptr;
+  EGLConfig config = nullptr;
+  for (EGLint i = 0; i < n && !vi; ++i) {
+    EGLint id = 0;
+    eglGetConfigAttrib(ed, configs[i], EGL_NATIVE_VISUAL_ID, &id);
+    XVisualInfo want{};
+    want.visualid = VisualID(id);
+    int m = 0;
+    vi = XGetVisualInfo(dpy, VisualIDMask, &want, &m);
+    if (vi && vi->depth != DefaultDepth(dpy, DefaultScreen(dpy))) {
+      XFree(vi);
+      vi = nullptr;
+    }
+    if (vi) config = configs[i];
+  }
+  if (!vi) fail("no EGL_PIXMAP_BIT config has a visual of the screen's depth");
+  Pixmap pm =
+      XCreatePixmap(dpy, DefaultRootWindow(dpy), unsigned(w), unsigned(h), unsigned(vi->depth));
+  EGLSurface surf =
+      eglCreatePixmapSurface(ed, config, static_cast<EGLNativePixmapType>(pm), nullptr);
+  if (surf == EGL_NO_SURFACE) fail("eglCreatePixmapSurface failed");
+  eglBindAPI(EGL_OPENGL_API);
+  EGLContext ctx = eglCreateContext(ed, config, EGL_NO_CONTEXT, nullptr);
+  if (ctx == EGL_NO_CONTEXT || !eglMakeCurrent(ed, surf, surf, ctx))
+    fail("no current EGL context on the pixmap surface");
+  EGLint qw = 0, qh = 0;
+  eglQuerySurface(ed, surf, EGL_WIDTH, &qw);
+  eglQuerySurface(ed, surf, EGL_HEIGHT, &qh);
+  if (qw != w || qh != h)
+    fail("eglQuerySurface gives " + std::to_string(qw) + "x" + std::to_string(qh));
+  glViewport(0, 0, w, h);
+  draw_picture();
+  eglWaitClient();
+  tessera::png::Image img = read_pixmap(dpy, pm, vi->visual, w, h);
+  std::string error;
+  if (!tessera::png::write(out, img, tessera::png::Channels::kRgb, &error)) fail(error);
+  eglMakeCurrent(ed, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  eglDestroyContext(ed, ctx);
+  eglDestroySurface(ed, surf);
+  eglTerminate(ed);
+  XFreePixmap(dpy, pm);
+  XFree(vi);
+  XCloseDisplay(dpy);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string out, done = "finish";
-  bool use_fbconfig = false, double_buffered = false;
+  bool use_fbconfig = false, double_buffered = false, use_egl = false;
   int w = 96, h = 64;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
@@ -105,6 +173,8 @@ int main(int argc, char** argv) {
       out = argv[++i];
     } else if (a == "--done" && i + 1 < argc) {
       done = argv[++i];
+    } else if (a == "--egl") {
+      use_egl = true;
     } else if (a == "--double") {
       double_buffered = true;
     } else if (a == "--fbconfig") {
@@ -122,6 +192,7 @@ int main(int argc, char** argv) {
 
   Display* dpy = XOpenDisplay(nullptr);
   if (!dpy) fail("cannot open the X display");
+  if (use_egl) return run_egl(dpy, w, h, out);
   const int screen = DefaultScreen(dpy);
   // Single-buffered, as pixmap programs ask: Mesa's own GLX gives a double-buffered
   // visual's pixmap its back buffer only at a swap (measured on Debian 12's Mesa 22.3).

@@ -103,15 +103,36 @@ GLXPbuffer GlxFrontend::create_pbuffer(Display* d, GLXFBConfig config, int width
   return id;
 }
 
-void GlxFrontend::destroy_pbuffer(Display* d, GLXPbuffer p) {
+void GlxFrontend::destroy_offscreen(Display* d, GLXDrawable id, bool pixmap, unsigned char minor,
+                                    int glx_error) {
   {
     std::lock_guard lock(drawables_->mu);
-    if (!drawables_->pbuffers.erase(p)) {
-      glx::raise_error(d, kX_GLXDestroyPbuffer, kGLXBadPbuffer, p);
+    const bool erased = pixmap ? drawables_->pixmaps.erase(id) : drawables_->pbuffers.erase(id);
+    if (!erased) {
+      glx::raise_error(d, minor, glx_error, id);
       return;
     }
   }
-  drawable_destroyed(p);
+  drawable_destroyed(id);
+}
+
+void GlxFrontend::destroy_pbuffer(Display* d, GLXPbuffer p) {
+  destroy_offscreen(d, p, false, kX_GLXDestroyPbuffer, kGLXBadPbuffer);
+}
+
+bool GlxFrontend::size_attrib(int attr, int width, int height, int config, unsigned int* v) {
+  switch (attr) {
+    case kGLX_WIDTH:
+      *v = unsigned(width);
+      return true;
+    case kGLX_HEIGHT:
+      *v = unsigned(height);
+      return true;
+    case kGLX_FBCONFIG_ID:
+      *v = unsigned(config);
+      return true;
+  }
+  return false;
 }
 
 bool GlxFrontend::pbuffer_attrib(GLXDrawable d, int attr, unsigned int* v) {
@@ -119,16 +140,8 @@ bool GlxFrontend::pbuffer_attrib(GLXDrawable d, int attr, unsigned int* v) {
   auto it = drawables_->pbuffers.find(d);
   if (it == drawables_->pbuffers.end()) return false;
   const GlxDrawables::Pbuffer& p = it->second;
+  if (size_attrib(attr, p.width, p.height, p.config, v)) return true;
   switch (attr) {
-    case kGLX_WIDTH:
-      *v = unsigned(p.width);
-      break;
-    case kGLX_HEIGHT:
-      *v = unsigned(p.height);
-      break;
-    case kGLX_FBCONFIG_ID:
-      *v = unsigned(p.config);
-      break;
     case kGLX_PRESERVED_CONTENTS:
       *v = p.preserved;
       break;

@@ -127,8 +127,14 @@ class GlxFrontend {
   GLXPbuffer create_pbuffer(Display* d, GLXFBConfig config, int width, int height,
                             const int* attribs);
   void destroy_pbuffer(Display* d, GLXPbuffer p);
+  // A pbuffer or GLX pixmap goes, with its server window; one not known is `glx_error` of
+  // GLX request `minor`.
+  void destroy_offscreen(Display* d, GLXDrawable id, bool pixmap, unsigned char minor,
+                         int glx_error);
   // A GLX drawable attribute of a pbuffer; false when `p` is none.
   bool pbuffer_attrib(GLXDrawable p, int attr, unsigned int* v);
+  // GLX_WIDTH, GLX_HEIGHT and GLX_FBCONFIG_ID of an off-screen drawable; false for another.
+  static bool size_attrib(int attr, int width, int height, int config, unsigned int* v);
   // glx_pixmaps.cpp. `minor` is the GLX request whose X error a failure raises.
   GLXPixmap create_pixmap(Display* d, const FbConfig& config, Pixmap pixmap, unsigned char minor);
   void destroy_pixmap(Display* d, GLXPixmap p, unsigned char minor);

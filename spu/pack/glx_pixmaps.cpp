@@ -12,7 +12,6 @@ namespace {
 constexpr unsigned char kX_GLXCreateGLXPixmap = 13, kX_GLXDestroyGLXPixmap = 15,
                         kX_GLXCreatePixmap = 22, kX_GLXDestroyPixmap = 23;
 constexpr int kGLXBadPixmap = 3, kGLXBadFBConfig = 9;
-constexpr int kGLX_WIDTH = 0x801D, kGLX_HEIGHT = 0x801E, kGLX_FBCONFIG_ID = 0x8013;
 constexpr GLuint kVisualDouble = 1;  // spu/render/render_spu.h
 
 // The pixmap's size and depth, asked with the program's error handler set aside: a pixmap
@@ -63,33 +62,15 @@ GLXPixmap GlxFrontend::create_pixmap(Display* d, const FbConfig& config, Pixmap 
 }
 
 void GlxFrontend::destroy_pixmap(Display* d, GLXPixmap p, unsigned char minor) {
-  {
-    std::lock_guard lock(drawables_->mu);
-    if (!drawables_->pixmaps.erase(p)) {
-      glx::raise_error(d, minor, kGLXBadPixmap, p);
-      return;
-    }
-  }
-  drawable_destroyed(p);
+  destroy_offscreen(d, p, true, minor, kGLXBadPixmap);
 }
 
 bool GlxFrontend::pixmap_attrib(GLXDrawable p, int attr, unsigned int* v) {
   std::lock_guard lock(drawables_->mu);
   auto it = drawables_->pixmaps.find(p);
   if (it == drawables_->pixmaps.end()) return false;
-  switch (attr) {
-    case kGLX_WIDTH:
-      *v = unsigned(it->second.width);
-      break;
-    case kGLX_HEIGHT:
-      *v = unsigned(it->second.height);
-      break;
-    case kGLX_FBCONFIG_ID:
-      *v = unsigned(it->second.config);
-      break;
-    default:
-      *v = 0;
-  }
+  const GlxDrawables::Pixmap& px = it->second;
+  if (!size_attrib(attr, px.width, px.height, px.config, v)) *v = 0;
   return true;
 }
 

@@ -127,18 +127,19 @@ class AutoBackend : public Backend {
 
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
                                                  std::string* error) override {
-    // A forward-compatible or debug context too: OSMesa makes neither, and its
-    // GL_CONTEXT_FLAGS would not say what the program asked for.
-    const bool forward_compatible = req.flags() & 2, debug = req.flags() & 1;
-    Kind k =
-        req.core() || req.es() || forward_compatible || debug || (req.visual & kVisualMultisample)
-            ? kEgl
-            : kOsmesa;
+    // A forward-compatible context (GL 3.0 compatibility) too: OSMesa makes none, and its
+    // GL_CONTEXT_FLAGS would not say what the program asked for. A debug one stays OSMesa's
+    // (without the flag): glretrace asks every context for debug, and its pictures must be
+    // OSMesa's, equal to the direct ones (integration.glretrace).
+    const bool forward_compatible = req.flags() & 2;
+    Kind k = req.core() || req.es() || forward_compatible || (req.visual & kVisualMultisample)
+                 ? kEgl
+                 : kOsmesa;
     BackendContext* inner_share = nullptr;
     if (share) {
       auto* s = static_cast<AutoContext*>(share);
       if (s->kind != k) {
-        const char* egl_kind = "core-profile, forward-compatible, debug, OpenGL ES or multisample";
+        const char* egl_kind = "core-profile, OpenGL ES or multisample";
         *error = std::string("a ") + (k == kEgl ? egl_kind : "compatibility") +
                  " context cannot share objects with a " +
                  (k == kEgl ? "compatibility" : egl_kind) +

@@ -2,7 +2,7 @@
 # piglit's EGL tests on its x11_egl platform (data/piglit-egl.txt): window and pbuffer
 # surfaces, surface queries, surfaceless contexts (the servers' stand-in windows; the first
 # real window sets the viewport), EGL_KHR_create_context's attribute, flag and profile checks,
-# debug contexts and the client extension lists, through one server and a 2x2 wall as
+# and the client extension lists, through one server and a 2x2 wall as
 # directly.
 source "$(dirname "$0")/lib.sh"
 setup egl_piglit
@@ -11,7 +11,7 @@ start_xvfb
 start_server frames
 start_wall tiles 4
 export PIGLIT_PLATFORM=x11_egl
-export PIGLIT_LIST=$it_src_dir/data/piglit-egl.txt PIGLIT_MODES=window PIGLIT_MIN_PASS=14
+export PIGLIT_LIST=$it_src_dir/data/piglit-egl.txt PIGLIT_MODES=window PIGLIT_MIN_PASS=13
 export PIGLIT_EXPECTED=$it_src_dir/data/piglit-egl-expected.txt
 piglit_like_direct one env "LD_PRELOAD=$TESSERA_PRELOAD" CR_SPU_CHAIN=pack \
   "CR_SPU_OPTIONS=pack.server=$ADDR"

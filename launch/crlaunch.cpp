@@ -426,7 +426,10 @@ std::vector<std::string> Launcher::program_env(int rank) {
 
 // The server's command line: crserver --config on this machine, or a shell script run over
 // ssh that starts it in the same directory, reports its address on stdout once it listens,
-// and stops it when ssh's stdin closes (crlaunch ended, however it ended).
+// and stops it when ssh's stdin closes (crlaunch ended, however it ended). A signal to the
+// script (crlaunch stopping a local ssh stand-in's process group) waits for the server to
+// end before the script does, so that crlaunch, which waits for the script, never ends with
+// the server still running (integration.launch_examples saw one left behind under load).
 std::vector<std::string> server_argv(const Options& o, const Config& c, const Server& s,
                                      const std::string& crserver, const std::string& config,
                                      const std::string& port_file) {
@@ -442,7 +445,8 @@ std::vector<std::string> server_argv(const Options& o, const Config& c, const Se
   std::string script = "cd " + quote(cwd) + " || exit 1; mkdir -p " +
                        quote(fs::path(port_file).parent_path().string()) + " || exit 1; rm -f " +
                        pf + "; exec 3<&0; " + quote_all(argv) +
-                       " </dev/null 1>&2 & p=$!; (read _; kill $p 2>/dev/null) <&3 & w=$!; "
+                       " </dev/null 1>&2 & p=$!; trap 'kill $p 2>/dev/null; wait $p; exit 143' "
+                       "TERM HUP INT; (read _; kill $p 2>/dev/null) <&3 & w=$!; "
                        "while [ ! -s " +
                        pf + " ]; do kill -0 $p 2>/dev/null || break; sleep 0.1; done; [ -s " + pf +
                        " ] && echo \"TESSERA-READY $(cat " + pf +

@@ -29,6 +29,7 @@
 
 #include "faker_egl.h"
 #include "tessera/log.h"
+#include "tessera/spu/x_errors_aside.h"
 
 namespace tessera::faker::egl {
 
@@ -230,39 +231,26 @@ EGLSurface make_pbuffer_surface(EGLDisplay dpy, EGLConfig config, const EGLint* 
   const int glx_attribs[] = {
       GLX_PBUFFER_WIDTH, width, GLX_PBUFFER_HEIGHT, height, GLX_LARGEST_PBUFFER, largest, 0};
   // GLX's failures are X errors; EGL's are its error codes, so none reaches the program.
-  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
-  GLXPbuffer p = glx().CreatePbuffer(d->x, d->configs[std::size_t(ci)], glx_attribs);
-  XSetErrorHandler(program_handler);
+  GLXPbuffer p = tessera::with_x_errors_aside(
+      [&] { return glx().CreatePbuffer(d->x, d->configs[std::size_t(ci)], glx_attribs); });
   if (!p) return fail_with<EGLSurface>(EGL_BAD_ALLOC, EGL_NO_SURFACE);
   return add_surface(new Surf{d, config, p, Surf::kPbuffer, largest});
 }
 
 EGLSurface make_pixmap_surface(EGLDisplay dpy, EGLConfig config, Pixmap pixmap,
-                               const EGLint* attribs) {
+                               const std::vector<std::pair<EGLint, EGLint>>& attribs) {
   Dpy* d = display(dpy);
   if (!d) return EGL_NO_SURFACE;
   const int ci = config_index(*d, config);
   if (ci < 0) return fail_with<EGLSurface>(EGL_BAD_CONFIG, EGL_NO_SURFACE);
-  for (const EGLint* a = attribs; a && a[0] != EGL_NONE; a += 2)
-    if (!common_surface_attrib(a[0], a[1])) return EGL_NO_SURFACE;
+  for (auto [name, value] : attribs)
+    if (!common_surface_attrib(name, value)) return EGL_NO_SURFACE;
   if (!pixmap) return fail_with<EGLSurface>(EGL_BAD_NATIVE_PIXMAP, EGL_NO_SURFACE);
-  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
-  GLXPixmap p = glx().CreatePixmap(d->x, d->configs[std::size_t(ci)], pixmap, nullptr);
-  XSetErrorHandler(program_handler);
+  GLXPixmap p = tessera::with_x_errors_aside(
+      [&] { return glx().CreatePixmap(d->x, d->configs[std::size_t(ci)], pixmap, nullptr); });
   // No such pixmap, or one of another depth than the config's visual.
   if (!p) return fail_with<EGLSurface>(EGL_BAD_NATIVE_PIXMAP, EGL_NO_SURFACE);
   return add_surface(new Surf{d, config, p, Surf::kPixmap});
-}
-
-// EGLAttrib lists (EGL 1.5's platform calls) as EGLint ones: every value here fits.
-std::vector<EGLint> int_attribs(const EGLAttrib* a) {
-  std::vector<EGLint> out;
-  for (; a && a[0] != EGL_NONE; a += 2) {
-    out.push_back(EGLint(a[0]));
-    out.push_back(EGLint(a[1]));
-  }
-  out.push_back(EGL_NONE);
-  return out;
 }
 
 }  // namespace
@@ -384,7 +372,7 @@ TESSERA_EGL_EXPORT EGLSurface eglCreatePbufferSurface(EGLDisplay dpy, EGLConfig 
 TESSERA_EGL_EXPORT EGLSurface eglCreatePixmapSurface(EGLDisplay dpy, EGLConfig config,
                                                      EGLNativePixmapType pixmap,
                                                      const EGLint* attribs) {
-  return make_pixmap_surface(dpy, config, static_cast<Pixmap>(pixmap), attribs);
+  return make_pixmap_surface(dpy, config, static_cast<Pixmap>(pixmap), pairs(attribs));
 }
 
 TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformPixmapSurface(EGLDisplay dpy, EGLConfig config,
@@ -392,13 +380,14 @@ TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformPixmapSurface(EGLDisplay dpy, EGL
                                                              const EGLAttrib* attribs) {
   // On X11 the native pixmap is a pointer to the Pixmap (EGL_KHR_platform_x11).
   return make_pixmap_surface(dpy, config, native ? *static_cast<Pixmap*>(native) : 0,
-                             int_attribs(attribs).data());
+                             pairs(attribs));
 }
 
 TESSERA_EGL_EXPORT EGLSurface eglCreatePlatformPixmapSurfaceEXT(EGLDisplay dpy, EGLConfig config,
                                                                 void* native,
                                                                 const EGLint* attribs) {
-  return make_pixmap_surface(dpy, config, native ? *static_cast<Pixmap*>(native) : 0, attribs);
+  return make_pixmap_surface(dpy, config, native ? *static_cast<Pixmap*>(native) : 0,
+                             pairs(attribs));
 }
 
 TESSERA_EGL_EXPORT EGLBoolean eglDestroySurface(EGLDisplay dpy, EGLSurface s) {
@@ -579,10 +568,10 @@ TESSERA_EGL_EXPORT EGLContext eglCreateContext(EGLDisplay dpy, EGLConfig config,
                              0};
   // A context GLX cannot make is its X error (BadMatch, GLXBadProfileARB); EGL's is
   // EGL_BAD_MATCH and no X error, so none reaches the program's handler meanwhile.
-  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
-  GLXContext made = glx().CreateContextAttribsARB(
-      d->x, d->configs[std::size_t(ci)], shared ? shared->glx : nullptr, True, glx_attribs);
-  XSetErrorHandler(program_handler);
+  GLXContext made = tessera::with_x_errors_aside([&] {
+    return glx().CreateContextAttribsARB(d->x, d->configs[std::size_t(ci)],
+                                         shared ? shared->glx : nullptr, True, glx_attribs);
+  });
   if (!made) return fail_with<EGLContext>(EGL_BAD_MATCH, EGL_NO_CONTEXT);
   auto* c = new Ctx{d, config, api, major, made};
   std::lock_guard lock(reg().mu);

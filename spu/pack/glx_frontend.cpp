@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "local_glx.h"
+#include "tessera/spu/x_errors_aside.h"
 
 namespace tessera::pack {
 namespace {
@@ -228,11 +229,8 @@ bool GlxFrontend::window_exists(Display* d, Window w) {
   // Asked with the program's error handler set aside: a window that is gone is X's BadWindow,
   // which is not the program's to see (GLXBadWindow is what it gets).
   XSync(d, False);
-  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
   XWindowAttributes a;
-  const bool exists = XGetWindowAttributes(d, w, &a) != 0;
-  XSetErrorHandler(program_handler);
-  return exists;
+  return with_x_errors_aside([&] { return XGetWindowAttributes(d, w, &a) != 0; });
 }
 
 int GlxFrontend::visual_id(Display* d) {

@@ -6,6 +6,7 @@
 
 #include "glx_frontend.h"
 #include "local_glx.h"
+#include "tessera/spu/x_errors_aside.h"
 
 namespace tessera::pack {
 namespace {
@@ -19,14 +20,11 @@ constexpr GLuint kVisualDouble = 1;  // spu/render/render_spu.h
 bool pixmap_geometry(Display* d, Pixmap p, unsigned* width, unsigned* height, unsigned* depth) {
   if (!d || !p) return false;
   XSync(d, False);
-  XErrorHandler program_handler = XSetErrorHandler([](Display*, XErrorEvent*) { return 0; });
   ::Window root;
   int x, y;
   unsigned border;
-  const bool ok = XGetGeometry(d, p, &root, &x, &y, width, height, &border, depth) != 0;
-  XSync(d, False);
-  XSetErrorHandler(program_handler);
-  return ok;
+  return with_x_errors_aside(
+      [&] { return XGetGeometry(d, p, &root, &x, &y, width, height, &border, depth) != 0; });
 }
 }  // namespace
 

@@ -64,7 +64,11 @@ struct Shared {
   std::atomic<std::uint64_t> request_id{0};
   net::Message reply;
   GLuint next_ctx = 0, next_window = 0;
-  NameCounters names;
+  NameCounters names;  // for calls with no context current
+  // Each share group's names, by context: GL gives contexts that share nothing names of
+  // their own, and programs count on it (piglit's glx-multi-context-ib-1 binds the first
+  // context's buffer names in the second, meaning the second's own buffers).
+  std::map<GLuint, std::shared_ptr<NameCounters>> context_names;
   SyncObjects syncs;
   std::map<GLXDrawable, ServerWindow> windows;
   std::map<GLuint, GLuint> context_visual;  // context id -> visual bits of its config
@@ -196,6 +200,9 @@ class Worker : public PackTarget, public GlxFrontend {
       sh_.context_visual[id] = config.visual_bits();
       if (core_profile(major, minor, profile)) sh_.core_contexts.insert(id);
       if (es) sh_.es_contexts.insert(id);
+      auto group = share ? sh_.context_names.find(ctx_id(share)) : sh_.context_names.end();
+      sh_.context_names[id] =
+          group != sh_.context_names.end() ? group->second : std::make_shared<NameCounters>();
     }
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -234,12 +241,15 @@ class Worker : public PackTarget, public GlxFrontend {
     if (!c) {
       bound_window = bound_read = bound_ctx = 0;
       names_.core = false;
+      names_.counters = &sh_.names;
       es_ = false;
     } else {
       GLuint visual;
       {
         std::lock_guard lock(sh_.mu);
         visual = sh_.context_visual[ctx_id(c)];
+        auto group = sh_.context_names.find(ctx_id(c));
+        names_.counters = group != sh_.context_names.end() ? group->second.get() : &sh_.names;
         es_ = sh_.es_contexts.count(ctx_id(c)) != 0;
         // ES refuses a texture view of a name it did not make, as a core profile does.
         names_.core = sh_.core_contexts.count(ctx_id(c)) != 0 || es_;

@@ -7,7 +7,7 @@ if(NOT TESSERA_OSMESA_INCLUDE_DIR OR NOT TESSERA_OSMESA_LIBRARY)
 endif()
 find_package(OpenGL REQUIRED COMPONENTS EGL)
 
-tessera_add_spu(render render_spu.cpp color_index_clip.cpp uniform_query.cpp osmesa_backend.cpp egl_backend.cpp egl_framebuffer0.cpp egl_multisample.cpp immediate_flush.cpp glx_backend.cpp auto_backend.cpp
+tessera_add_spu(render render_spu.cpp color_index_clip.cpp uniform_query.cpp osmesa_backend.cpp osmesa_handover.cpp egl_backend.cpp egl_framebuffer0.cpp egl_multisample.cpp immediate_flush.cpp glx_backend.cpp auto_backend.cpp
                 mesa_names.cpp)
 target_include_directories(renderspu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                              ${TESSERA_OSMESA_INCLUDE_DIR})

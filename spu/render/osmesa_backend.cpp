@@ -4,7 +4,8 @@
 // - A context draws into storage of its own and copies it into the bound user buffer at
 //   glFlush/glFinish. So a window's buffer holds what was last flushed into it, and the
 //   pixels drawn follow the context, not the window: a second context bound to the same
-//   window starts from its own storage. (The egl backend shares window storage properly.)
+//   window starts from its own storage. The window's contents are handed from context to
+//   context (below, "Windows several contexts draw into"; osmesa_handover.h).
 // - The framebuffer is single-buffered, but Mesa accepts GL_BACK and friends for it and
 //   maps them to the one buffer. For a double-buffered window the backend keeps the other
 //   buffer itself (below, "Front buffers").
@@ -15,12 +16,15 @@
 // After osmesa.h (which includes gl.h): glext.h needs gl.h's types.
 #include <GL/glext.h>
 
+#include <atomic>
 #include <cstring>
 #include <mutex>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "backend.h"
+#include "osmesa_handover.h"
 #include "render_spu.h"
 #include "tessera/log.h"
 
@@ -48,11 +52,23 @@ std::shared_ptr<Pixels> new_pixels(int width, int height, std::string* error) {
   }
 }
 
+class OsmesaBackend;
+class OsmesaContext;
+
+// Its contents move between the contexts that draw into it (osmesa_handover.h).
 class OsmesaWindow : public BackendWindow {
  public:
+  explicit OsmesaWindow(OsmesaBackend& b) : backend(b) {}
+  ~OsmesaWindow() override;
+  OsmesaBackend& backend;
   std::shared_ptr<Pixels> pixels;
-  std::uint64_t bound_by = 0;  // the serial of the first context bound to it
-  bool warned_shared = false;
+  // The context whose own storage has the latest contents; nullptr: `pixels` and `depth`
+  // have them. Read without the SPU's lock by the program's threads (catch_up).
+  std::atomic<OsmesaContext*> holder{nullptr};
+  std::atomic<bool> shared{false};  // a second context has drawn into it
+  bool drawn = false;               // it has contents to hand over (not since a resize)
+  bool warned_busy = false;
+  SavedDepth depth;
 };
 
 // Front buffers. OSMesa's one colour buffer, with the context's depth, stencil and
@@ -78,6 +94,22 @@ class OsmesaWindow : public BackendWindow {
 // back buffer's pixels, the front's belong to the context.
 constexpr GLuint kPrivateTop = 0xFFFFFFF0u, kPrivateBottom = 0xC0000000u;
 
+// Windows several contexts draw into. A window's contents are in the storage of one context
+// at a time, its holder (or in its pixels and saved depth, with no holder):
+// - A context that binds a window held by another takes the contents: a holder current on
+//   no thread is bound for a moment to save them (the window's pixels get its colour, the
+//   saved depth its depth and stencil), and the taker loads them. A holder current on another
+//   thread cannot be asked: the taker loads what that context last flushed (GLX leaves
+//   drawing from two threads at once to the program to order, with glFinish or glXWaitGL).
+// - A context that leaves its window for another one saves the window first, as its storage
+//   is about to hold the other one.
+// - A context still current on a window another context has taken since (a second thread's)
+//   loads it again at its next drawing, clearing, reading, flush or swap (catch_up).
+// A window one context draws into costs nothing of this. What is handed over is OSMesa's one
+// buffer (the colour buffer selected, with depth and stencil); a double-buffered window's
+// other colour buffer stays with each context, and so does accumulation.
+thread_local OsmesaContext* tls_current = nullptr;  // this thread's, for catch_up
+
 struct Front {
   GLuint front_fbo = 0, front_rb = 0, back_fbo = 0, back_rb = 0;
   GLuint both_fbo = 0, depth_rb = 0;  // for drawing to both (depth_rb: 0 without depth/stencil)
@@ -89,8 +121,6 @@ struct Front {
   GLenum draw_selected = GL_BACK;  // what glGet(GL_DRAW_BUFFER) answers while `both`
 };
 
-class OsmesaBackend;
-
 class OsmesaContext : public BackendContext {
  public:
   OsmesaContext(OsmesaBackend& b, OSMesaContext c) : backend(b), ctx(c) {}
@@ -99,11 +129,14 @@ class OsmesaContext : public BackendContext {
   OSMesaContext ctx;
   std::shared_ptr<Pixels> bound;
   bool warned_read = false;
-  std::uint64_t serial = 0;      // tells contexts apart for OsmesaWindow::bound_by
-  bool double_buffered = false;  // the window bound for drawing is
-  unsigned visual = 0;           // the context's (its depth and stencil buffers)
-  bool debug = false;            // the program asked for a debug context
-  std::unique_ptr<Front> front;  // made when the program first names GL_FRONT
+  std::uint64_t serial = 0;        // tells contexts apart for OsmesaWindow::bound_by
+  bool double_buffered = false;    // the window bound for drawing is
+  unsigned visual = 0;             // the context's (its depth and stencil buffers)
+  bool debug = false;              // the program asked for a debug context
+  std::unique_ptr<Front> front;    // made when the program first names GL_FRONT
+  OsmesaWindow* window = nullptr;  // the window its storage was last bound to
+  bool is_current = false;         // on some thread
+  LoadObjects load;                // made at its first load of a window
   // Only the thread that has the context current touches what follows.
   GLuint read_fbo() const {
     if (!front || !double_buffered) return 0;
@@ -160,10 +193,10 @@ class OsmesaBackend : public Backend {
   }
 
   bool ok(std::string* error) const {
-    if (gl_.GetIntegerv && gl_.Finish && gl_.DrawBuffer && gl_.ReadBuffer && gl_.BindFramebuffer &&
-        gl_.FramebufferRenderbuffer && gl_.BindRenderbuffer && gl_.RenderbufferStorage &&
-        gl_.DeleteFramebuffers && gl_.DeleteRenderbuffers && gl_.BlitFramebuffer &&
-        gl_.DrawBuffers && gl_.IsEnabled && gl_.Enable && gl_.Disable)
+    if (handover_.ok() && gl_.GetIntegerv && gl_.Finish && gl_.DrawBuffer && gl_.ReadBuffer &&
+        gl_.BindFramebuffer && gl_.FramebufferRenderbuffer && gl_.BindRenderbuffer &&
+        gl_.RenderbufferStorage && gl_.DeleteFramebuffers && gl_.DeleteRenderbuffers &&
+        gl_.BlitFramebuffer && gl_.DrawBuffers && gl_.IsEnabled && gl_.Enable && gl_.Disable)
       return true;
     *error = "OSMesa lacks a GL function the backend needs (GL 3.0 framebuffer objects)";
     return false;
@@ -175,7 +208,11 @@ class OsmesaBackend : public Backend {
     {
       std::lock_guard lock(map_mu_);
       by_osmesa_.erase(c.ctx);
+      // What it held of a window and had not flushed is lost with it.
+      for (OsmesaWindow* w : windows_)
+        if (w->holder == &c) w->holder = nullptr;
     }
+    if (tls_current == &c) tls_current = nullptr;
     // Its renderbuffers die with it, unless it shares them with another context; the few
     // kilobytes of a shared one's are left to the share group.
     OSMesaDestroyContext(c.ctx);
@@ -240,12 +277,14 @@ class OsmesaBackend : public Backend {
 
   std::unique_ptr<BackendWindow> create_window(unsigned visual, int width, int height,
                                                std::string* error) override {
-    auto w = std::make_unique<OsmesaWindow>();
+    auto w = std::make_unique<OsmesaWindow>(*this);
     w->pixels = new_pixels(width, height, error);
     if (!w->pixels) return nullptr;
     w->width = width;
     w->height = height;
     w->visual = visual;
+    std::lock_guard lock(map_mu_);
+    windows_.insert(w.get());
     return w;
   }
 
@@ -256,6 +295,9 @@ class OsmesaBackend : public Backend {
     w.pixels = std::move(p);
     w.width = width;
     w.height = height;
+    // Undefined contents after a resize: nothing to hand over.
+    w.holder = nullptr;
+    w.drawn = false;
     return true;
   }
 
@@ -269,18 +311,17 @@ class OsmesaBackend : public Backend {
           "render: the osmesa backend cannot read from another window than it draws to; "
           "reading from the draw window");
     }
-    if (!w.bound_by) w.bound_by = c.serial;
-    if (w.bound_by != c.serial && !w.warned_shared) {
-      // crserver's clients share the windows of a tile; here their pictures do not add up.
-      w.warned_shared = true;
-      log_warn(
-          "render: a second context draws into a window of the osmesa backend, which keeps "
-          "each context's pixels apart: the window shows one context's drawing at a time. "
-          "Use render.backend=egl for windows several contexts or clients draw into");
-    }
-    Pixels& p = *w.pixels;
     // The pixels drawn to both buffers go back to OSMesa's before it takes another buffer.
-    if (OSMesaGetCurrentContext() == c.ctx) leave_both(c);
+    OsmesaContext* here = current();
+    if (here) leave_both(*here);
+    if (here && here != &c) here->is_current = false;
+    if (c.window && c.window != &w && c.window->holder == &c) {
+      // Its storage is about to hold another window: the one it has goes out first.
+      if (here == &c || bind_here(c)) save_contents(c, *c.window);
+      c.window->holder = nullptr;
+    }
+    take_contents(w, c);
+    Pixels& p = *w.pixels;
     if (!OSMesaMakeCurrent(c.ctx, p.rgba.data(), GL_UNSIGNED_BYTE, p.width, p.height)) {
       *error = "OSMesaMakeCurrent failed for a " + std::to_string(p.width) + "x" +
                std::to_string(p.height) + " buffer";
@@ -289,6 +330,14 @@ class OsmesaBackend : public Backend {
     OSMesaPixelStore(OSMESA_Y_UP, 1);
     c.bound = w.pixels;
     c.double_buffered = w.visual & kVisualDouble;
+    c.window = &w;
+    if (w.holder != &c) {
+      if (w.drawn) load_contents(c, p);
+      w.holder = &c;
+    }
+    w.drawn = true;
+    c.is_current = true;
+    tls_current = &c;
     // OSMesa makes no debug contexts; what a debug context adds is debug output enabled
     // from the start (KHR_debug, 6.9), which GL lets any context enable.
     if (first && c.debug) gl_.Enable(0x92E0 /* GL_DEBUG_OUTPUT */);
@@ -310,6 +359,9 @@ class OsmesaBackend : public Backend {
     if (OSMesaGetCurrentContext() != c.ctx) return;
     leave_both(c);
     OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+    // Its storage keeps the window: a context that takes the window later saves it from here.
+    c.is_current = false;
+    if (tls_current == &c) tls_current = nullptr;
   }
 
   bool swap(BackendContext* current, BackendWindow& window, png::Image* out,
@@ -321,6 +373,7 @@ class OsmesaBackend : public Backend {
         *error = "its context is no longer current on this thread (another render SPU bound one)";
         return false;
       }
+      catch_up();
       if (c->front && c->double_buffered) {
         // front := back; OSMesa's buffer then holds what is shown either way.
         Front& f = *c->front;
@@ -355,6 +408,70 @@ class OsmesaBackend : public Backend {
   }
 
  private:
+  static void* proc_of(void* self, const char* name) {
+    return static_cast<OsmesaBackend*>(self)->gl_proc(name);
+  }
+
+  // `c`, current here on its window, saves the window's contents (see "Windows several
+  // contexts draw into").
+  void save_contents(OsmesaContext& c, OsmesaWindow& w) {
+    if (c.bound == w.pixels) handover_.save(c.visual, w.pixels->width, w.pixels->height, w.depth);
+    w.holder = nullptr;
+  }
+  // Binds `c`, current on no thread, here to the pixels it was last bound to.
+  static bool bind_here(OsmesaContext& c) {
+    if (!c.bound) return false;
+    Pixels& p = *c.bound;
+    if (!OSMesaMakeCurrent(c.ctx, p.rgba.data(), GL_UNSIGNED_BYTE, p.width, p.height)) return false;
+    OSMesaPixelStore(OSMESA_Y_UP, 1);
+    return true;
+  }
+  // Before `c` binds `w`: the contents leave the storage of the context that has them.
+  void take_contents(OsmesaWindow& w, OsmesaContext& c) {
+    OsmesaContext* h = w.holder;
+    if (!h || h == &c) return;
+    w.shared = true;
+    w.holder = nullptr;
+    if (h->is_current || h->window != &w || h->bound != w.pixels) return;
+    if (bind_here(*h)) save_contents(*h, w);
+  }
+  // `c`, current here on the window of pixels `p`, takes its contents into its storage.
+  void load_contents(OsmesaContext& c, const Pixels& p) {
+    if (!c.load.fbo) {
+      c.load.fbo = next_name();
+      c.load.color = next_name();
+      c.load.depth = next_name();
+    }
+    const bool both = c.front && c.front->both;
+    if (both) leave_both(c);
+    handover_.load(c.load, c.visual, p.width, p.height, p.rgba.data(), c.window->depth);
+    if (both) enter_both(c);
+  }
+  // On the program's thread, before a command that draws, clears, reads, flushes or swaps:
+  // the window of the context current here was taken by a context of another thread since
+  // this one last had its contents.
+  void catch_up() {
+    OsmesaContext* c = tls_current;
+    if (!c || &c->backend != this || !c->window) return;
+    OsmesaWindow& w = *c->window;
+    if (!w.shared.load(std::memory_order_relaxed) || w.holder.load() == c || !c->bound) return;
+    GLint list = 0;
+    gl_.GetIntegerv(GL_LIST_INDEX, &list);
+    if (list) return;  // being compiled into a display list: the upload would go in too
+    w.holder = c;
+    load_contents(*c, *c->bound);
+  }
+  template <auto Member, class R, class... A>
+  static R touch(void* self, A... a) {
+    auto* b = static_cast<OsmesaBackend*>(self);
+    b->catch_up();
+    return (b->next_.*Member)(a...);
+  }
+  template <auto Member, class R, class... A>
+  void catch_up_before(Slot<R, A...>& slot) {
+    slot = {&touch<Member, R, A...>, this};
+  }
+
   // The context current on the calling thread, if it is one of this backend's.
   OsmesaContext* current() {
     OSMesaContext c = OSMesaGetCurrentContext();
@@ -696,6 +813,7 @@ class OsmesaBackend : public Backend {
   template <class T, auto Member>
   static void clear_buffer(void* self, GLenum buffer, GLint drawbuffer, const T* value) {
     auto* b = static_cast<OsmesaBackend*>(self);
+    b->catch_up();
     OsmesaContext* c = buffer == GL_COLOR ? b->current() : nullptr;
     if (c && b->draws_both_now(*c)) {
       if (drawbuffer != 0) return;
@@ -739,12 +857,23 @@ class OsmesaBackend : public Backend {
   std::string description_ = "the osmesa backend (Mesa OSMesa)";
   MesaNames names_;
   OwnGL gl_;
+  WindowHandover handover_{&proc_of, this};
   std::uint64_t contexts_made_ = 0;
   DispatchTable next_{};  // the slots before install() replaced any
   GLuint next_private_ = kPrivateTop;
   std::mutex map_mu_;  // by_osmesa_ is read by the translations, outside the SPU's lock
   std::unordered_map<OSMesaContext, OsmesaContext*> by_osmesa_;
+  std::unordered_set<OsmesaWindow*> windows_;  // under map_mu_
+
+  friend class OsmesaWindow;
 };
+
+OsmesaWindow::~OsmesaWindow() {
+  std::lock_guard lock(backend.map_mu_);
+  backend.windows_.erase(this);
+  for (auto& [osmesa, c] : backend.by_osmesa_)
+    if (c->window == this) c->window = nullptr;
+}
 
 OsmesaContext::~OsmesaContext() {
   backend.destroy_context(*this);
@@ -776,6 +905,22 @@ void OsmesaBackend::install(DispatchTable& t) {
   t.glGetInteger64v = {&get<GLint64, &DispatchTable::glGetInteger64v>, this};
   t.glGetFloatv = {&get<GLfloat, &DispatchTable::glGetFloatv>, this};
   t.glGetDoublev = {&get<GLdouble, &DispatchTable::glGetDoublev>, this};
+  // The first commands that draw into, clear, read or complete a window.
+  catch_up_before<&DispatchTable::glBegin>(t.glBegin);
+  catch_up_before<&DispatchTable::glClear>(t.glClear);
+  catch_up_before<&DispatchTable::glDrawArrays>(t.glDrawArrays);
+  catch_up_before<&DispatchTable::glDrawElements>(t.glDrawElements);
+  catch_up_before<&DispatchTable::glDrawRangeElements>(t.glDrawRangeElements);
+  catch_up_before<&DispatchTable::glDrawPixels>(t.glDrawPixels);
+  catch_up_before<&DispatchTable::glBitmap>(t.glBitmap);
+  catch_up_before<&DispatchTable::glCopyPixels>(t.glCopyPixels);
+  catch_up_before<&DispatchTable::glReadPixels>(t.glReadPixels);
+  catch_up_before<&DispatchTable::glCallList>(t.glCallList);
+  catch_up_before<&DispatchTable::glCallLists>(t.glCallLists);
+  catch_up_before<&DispatchTable::glFlush>(t.glFlush);
+  catch_up_before<&DispatchTable::glFinish>(t.glFinish);
+  catch_up_before<&DispatchTable::glCopyTexImage2D>(t.glCopyTexImage2D);
+  catch_up_before<&DispatchTable::glCopyTexSubImage2D>(t.glCopyTexSubImage2D);
 }
 
 }  // namespace

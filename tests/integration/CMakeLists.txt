@@ -66,6 +66,8 @@ tessera_integration_test(egl)
 # piglit's EGL tests (x11_egl platform) through one server and the wall.
 tessera_integration_test(egl_piglit)
 tessera_integration_test(glx_query)
+# Several contexts at one window, one context at several, several threads (piglit GLX tests).
+tessera_integration_test(glx_contexts)
 # GLX pixmaps: the X pixmap gets the servers' picture (XGetImage), one server and the wall.
 tessera_integration_test(glx_pixmap)
 # The faker as glvnd's GLX and EGL vendor, without LD_PRELOAD.

@@ -36,7 +36,8 @@ constexpr GLenum kGL_BACK_LEFT = 0x0402, kGL_DEPTH = 0x1801, kGL_QUADS = 0x0007,
                  kGL_NEAREST = 0x2600, kGL_DEPTH_TEST = 0x0B71;
 constexpr GLenum kGL_READ_BUFFER = 0x0C02, kGL_READ_FRAMEBUFFER_BINDING = 0x8CAA,
                  kGL_FRONT_AND_BACK = 0x0408, kGL_LESS = 0x0201;
-constexpr GLenum kGL_SAMPLES = 0x80A9;
+constexpr GLenum kGL_SAMPLES = 0x80A9, kGL_SCISSOR_TEST = 0x0C11, kGL_DEPTH_COMPONENT = 0x1902,
+                 kGL_FLOAT = 0x1406;
 constexpr GLenum kGL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE = 0x8CD0, kGL_FRAMEBUFFER_DEFAULT = 0x8218,
                  kGL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE = 0x8216;
 
@@ -700,9 +701,9 @@ TEST(RenderGlx, ABadDisplayIsNamed) {
   EXPECT_NE(error.find("cannot open the X display ':4711'"), std::string::npos) << error;
 }
 
+// OSMesa keeps the pixels with the context: the osmesa backend hands the window's contents
+// over (osmesa_handover.h).
 TEST_P(Render, ContextsShareTheWindowTheyDrawTo) {
-  if (GetParam() == "osmesa" || GetParam() == "auto")
-    GTEST_SKIP() << "OSMesa (auto's compatibility contexts) keeps the pixels with the context";
   auto chain = load();
   ASSERT_TRUE(chain);
   const tessera::DispatchTable& t = chain->head();
@@ -735,6 +736,72 @@ TEST_P(Render, ContextsShareTheWindowTheyDrawTo) {
   EXPECT_TRUE(near(pixel(frame, 30, 30), {0, 0, 255, 255}));
   t.crMakeCurrent(1, 1, 1);
   EXPECT_TRUE(near(pixel(t, 30, 30), {0, 0, 255, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+// glx-multithread: contexts of two more threads draw into the window the first thread's
+// context stays current on; each one finishes before the next begins, as GLX asks.
+TEST_P(Render, ContextsOfOtherThreadsDrawIntoTheSameWindow) {
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 40, 20);
+  clear(t, 0.5f, 0.5f, 0.5f);
+  t.glFinish();
+  for (GLuint id : {2u, 3u}) {
+    std::thread([&, id] {
+      t.crCreateContext(id, 0, kVisualDouble | kVisualDepth, 2, 1, 0);
+      t.crMakeCurrent(1, 1, id);
+      t.glEnable(kGL_SCISSOR_TEST);
+      t.glScissor(id == 2 ? 5 : 25, 5, 10, 10);
+      clear(t, 0, 1, 0);
+      t.glFinish();
+      t.crMakeCurrent(0, 0, 0);
+      t.crDestroyContext(id);
+    }).join();
+  }
+  EXPECT_TRUE(near(pixel(t, 10, 10), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(t, 30, 10), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(t, 20, 10), {128, 128, 128, 255}));
+  t.crSwapBuffers(1, 0);
+  tessera::png::Image frame;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &frame));
+  EXPECT_TRUE(near(pixel(frame, 10, 10), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(frame, 30, 10), {0, 255, 0, 255}));
+  EXPECT_TRUE(near(pixel(frame, 2, 2), {128, 128, 128, 255}));
+  EXPECT_EQ(t.glGetError(), 0u);
+}
+
+// One context drawing into two windows of one size, by turns: each keeps its own picture
+// and depth.
+TEST_P(Render, OneContextTakesTurnsAtTwoWindowsOfOneSize) {
+  // Measured: reading window 1 again gives black there, colour and depth (two X windows of
+  // one size at one place on Xvfb); not looked into, as a wall's glx servers show one window.
+  if (GetParam() == "glx") GTEST_SKIP() << "the glx backend loses the covered window's pixels";
+  auto chain = load();
+  ASSERT_TRUE(chain);
+  const tessera::DispatchTable& t = chain->head();
+  open(t, 1, 24, 24);
+  t.crWindowCreate(2, kVisualDouble | kVisualDepth, 24, 24);
+  t.glClearDepth(0.25);
+  clear(t, 1, 0, 0);
+  t.crMakeCurrent(2, 2, 1);
+  t.glClearDepth(1);
+  clear(t, 0, 1, 0);
+  t.crMakeCurrent(1, 1, 1);
+  EXPECT_TRUE(near(pixel(t, 3, 3), {255, 0, 0, 255}));
+  float depth = 0;
+  t.glReadPixels(3, 3, 1, 1, kGL_DEPTH_COMPONENT, kGL_FLOAT, &depth);
+  EXPECT_NEAR(depth, 0.25, 0.01);
+  t.crSwapBuffers(1, 0);
+  t.crMakeCurrent(2, 2, 1);
+  EXPECT_TRUE(near(pixel(t, 3, 3), {0, 255, 0, 255}));
+  t.crSwapBuffers(2, 0);
+  tessera::png::Image one, two;
+  ASSERT_TRUE(spu(*chain).last_frame(1, &one));
+  ASSERT_TRUE(spu(*chain).last_frame(2, &two));
+  EXPECT_TRUE(near(pixel(one, 20, 20), {255, 0, 0, 255}));
+  EXPECT_TRUE(near(pixel(two, 20, 20), {0, 255, 0, 255}));
   EXPECT_EQ(t.glGetError(), 0u);
 }
 

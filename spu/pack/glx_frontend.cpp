@@ -25,6 +25,9 @@ constexpr int kGLX_CONTEXT_MAJOR = 0x2091, kGLX_CONTEXT_MINOR = 0x2092,
               kGLX_RENDER_TYPE = 0x8011, kGLX_RGBA_TYPE = 0x8014, kGLX_COLOR_INDEX_TYPE = 0x8015,
               kGLX_CONTEXT_DEBUG_BIT = 0x1, kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT = 0x2,
               kCORE_BIT = 0x1, kCOMPATIBILITY_BIT = 0x2;
+// GLX_ARB_context_flush_control.
+constexpr int kGLX_CONTEXT_RELEASE_BEHAVIOR = 0x2097, kGLX_RELEASE_BEHAVIOR_NONE = 0,
+              kGLX_RELEASE_BEHAVIOR_FLUSH = 0x2098;
 constexpr unsigned char kX_GLXCreateContextAttribsARB = 34, kX_GLXCreateNewContext = 24;
 constexpr int kGLXBadProfileARB = 13;
 }  // namespace
@@ -34,11 +37,12 @@ const char* GlxFrontend::glx_extensions() {
     // What the frontend adds to the answers of spu/glx: multisample configs, pbuffers (also
     // as SGIX's), a back buffer's age (always 0, "unknown": a server's back buffer is not
     // the program's to keep) and negative swap intervals (kept and answered; a server does
-    // not wait for a vertical blank either way) and the servers' renderer. Left out on
-    // purpose: docs/architecture.md, "GLX extensions".
+    // not wait for a vertical blank either way), the servers' renderer, and contexts whose
+    // release does not flush (make_current). Left out on purpose: docs/architecture.md,
+    // "GLX extensions".
     extensions_ = std::string(glx::kExtensions) +
-                  " GLX_ARB_multisample GLX_EXT_buffer_age GLX_EXT_swap_control_tear"
-                  " GLX_MESA_query_renderer GLX_SGIX_pbuffer";
+                  " GLX_ARB_context_flush_control GLX_ARB_multisample GLX_EXT_buffer_age"
+                  " GLX_EXT_swap_control_tear GLX_MESA_query_renderer GLX_SGIX_pbuffer";
     // GLX_EXT_create_context_es_profile names the ES 3.x versions too (es2_profile only 2.0).
     if (makes_es())
       extensions_ += " GLX_EXT_create_context_es2_profile GLX_EXT_create_context_es_profile";
@@ -167,6 +171,7 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
   if (!config) return refuse(kGLXBadFBConfig);
   int major = 1, minor = 0, profile = -1, flags = 0, render_type = kGLX_RGBA_TYPE;
   bool profile_given = false;  // any value, negative ones (bit 31) included
+  bool release_flushes = true;
   for (; a && a[0]; a += 2) {
     switch (a[0]) {
       case kGLX_CONTEXT_MAJOR:
@@ -185,7 +190,12 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
       case kGLX_RENDER_TYPE:
         render_type = a[1];
         break;
-      default:  // robustness, no_error, flush control: not offered (docs/architecture.md)
+      case kGLX_CONTEXT_RELEASE_BEHAVIOR:
+        if (a[1] != kGLX_RELEASE_BEHAVIOR_NONE && a[1] != kGLX_RELEASE_BEHAVIOR_FLUSH)
+          return refuse(-BadValue);
+        release_flushes = a[1] == kGLX_RELEASE_BEHAVIOR_FLUSH;
+        break;
+      default:  // robustness, no_error: not offered (docs/architecture.md)
         return refuse(-BadValue);
     }
   }
@@ -216,7 +226,9 @@ GLXContext GlxFrontend::create_context_attribs(Display* d, GLXFBConfig c, GLXCon
   if (!es_profile(profile) && (flags & kGLX_CONTEXT_FORWARD_COMPATIBLE_BIT) && major == 3 &&
       minor == 1)
     profile = kCORE_BIT;
-  // The flags travel in the profile's high 16 bits (overlay.toml, crCreateContext).
+  // The flags travel in the profile's high 16 bits (overlay.toml, crCreateContext), with
+  // kWireReleaseNone beside GLX's.
+  if (!release_flushes) flags |= kWireReleaseNone;
   const int wire = (profile & 0xFFFF) | int(unsigned(flags & 0xFFFF) << 16);
   GLXContext ctx = create_context(*config, share, major, minor, wire);
   // A version and profile the servers cannot make: GLX's BadMatch.
@@ -244,6 +256,9 @@ void GlxFrontend::make_current(Display* d, GLXDrawable w, GLXDrawable r, GLXCont
   // A GLX pixmap the context lets go of gets its picture first, from the old binding.
   if (cur_ctx_ && (w != cur_draw_ || c != cur_ctx_)) pixmap_done(cur_draw_);
   make_current_on_wire(d, w, r, c);
+  // GLX_ARB_context_flush_control: a context let go of flushes, unless it was made with
+  // GLX_CONTEXT_RELEASE_BEHAVIOR_NONE_ARB; then what it queued stays queued.
+  if (cur_ctx_ && c != cur_ctx_) released(cur_ctx_);
   cur_dpy_ = d;
   cur_draw_ = c ? w : 0;
   cur_read_ = c ? r : 0;

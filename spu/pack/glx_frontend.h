@@ -62,6 +62,11 @@ class GlxFrontend {
   // server's egl backend makes them (spu/render/backend.h, ContextRequest::es).
   static constexpr int kES_BIT = 0x4;
   static bool es_profile(int profile) { return profile & kES_BIT; }
+  // A context flag of the wire's (crCreateContext's profile, high 16 bits) besides GLX's:
+  // made with GLX_CONTEXT_RELEASE_BEHAVIOR_NONE_ARB, so letting go of it does not flush and
+  // GL_CONTEXT_RELEASE_BEHAVIOR answers GL_NONE.
+  static constexpr int kWireReleaseNone = 0x8;
+  static bool releases_without_flush(int profile) { return (profile >> 16) & kWireReleaseNone; }
 
   static GLuint ctx_id(GLXContext c) {
     return static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(c));
@@ -79,6 +84,9 @@ class GlxFrontend {
                                     GLXContext c) = 0;
   virtual void swap(Display* d, GLXDrawable drawable) = 0;
   virtual void finish() = 0;
+  // `old` is no longer current on this thread: what it queued goes to the servers, unless
+  // it releases without a flush.
+  virtual void released(GLXContext old) = 0;
   // What the servers said of themselves (GLX_MESA_query_renderer answers from it).
   virtual const net::ServerInfo& server_info() const = 0;
   // Whether the servers make OpenGL ES contexts: GLX then offers them.

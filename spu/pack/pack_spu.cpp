@@ -74,6 +74,7 @@ struct Shared {
   std::map<GLuint, GLuint> context_visual;  // context id -> visual bits of its config
   std::set<GLuint> core_contexts;
   std::set<GLuint> es_contexts;
+  std::set<GLuint> release_none;  // contexts whose release does not flush
   SpuHost* host = nullptr;
   std::mutex show_mu;  // the program's windows are shown one thread at a time
   std::unique_ptr<WindowShow> show;
@@ -98,6 +99,12 @@ class WorkerSink : public packer::Sink {
  private:
   Shared& sh_;
   const Worker& w_;
+  // The binding at the end of what this thread last sent, so at the start of what it has
+  // not sent yet: what the server must switch to before this thread's next commands when
+  // another thread's came last. Not the worker's bound_*, which is already the next
+  // context's once a context is let go without a flush (GLX_ARB_context_flush_control)
+  // while its commands wait.
+  GLuint sent_window_ = 0, sent_read_ = 0, sent_ctx_ = 0;
 };
 
 class Worker : public PackTarget, public GlxFrontend {
@@ -131,8 +138,7 @@ class Worker : public PackTarget, public GlxFrontend {
   }
 
   DispatchTable table{};
-  // The binding this thread last made current on the wire: what the server must switch to
-  // before this thread's commands when another thread's came last.
+  // The binding this thread last made current on the wire.
   GLuint bound_window = 0, bound_read = 0, bound_ctx = 0;
   bool es_ = false;  // the current context is an OpenGL ES one: its strings are ES's
 
@@ -200,6 +206,7 @@ class Worker : public PackTarget, public GlxFrontend {
       sh_.context_visual[id] = config.visual_bits();
       if (core_profile(major, minor, profile)) sh_.core_contexts.insert(id);
       if (es) sh_.es_contexts.insert(id);
+      if (releases_without_flush(profile)) sh_.release_none.insert(id);
       auto group = share ? sh_.context_names.find(ctx_id(share)) : sh_.context_names.end();
       sh_.context_names[id] =
           group != sh_.context_names.end() ? group->second : std::make_shared<NameCounters>();
@@ -213,6 +220,14 @@ class Worker : public PackTarget, public GlxFrontend {
 
   void destroy_context(GLXContext c) override {
     packer::pack_crDestroyContext(packer_, ctx_id(c));
+    packer_.flush();
+  }
+
+  void released(GLXContext old) override {
+    {
+      std::lock_guard lock(sh_.mu);
+      if (sh_.release_none.count(ctx_id(old))) return;
+    }
     packer_.flush();
   }
 
@@ -369,11 +384,14 @@ void WorkerSink::send_commands(std::span<const std::span<const std::byte>> parts
   BytesSink prefix;
   if (sh_.last_sender && sh_.last_sender != &w_) {
     packer::Packer p(prefix, 256);
-    packer::pack_crMakeCurrent(p, w_.bound_window, w_.bound_read, w_.bound_ctx);
+    packer::pack_crMakeCurrent(p, sent_window_, sent_read_, sent_ctx_);
     p.flush();
     all.push_back(prefix.bytes);
   }
   sh_.last_sender = &w_;
+  sent_window_ = w_.bound_window;
+  sent_read_ = w_.bound_read;
+  sent_ctx_ = w_.bound_ctx;
   all.insert(all.end(), parts.begin(), parts.end());
   if (net::Status s = sh_.conn->send(net::MessageType::kCommands, all); !s.is_ok())
     sh_.lost("the server connection failed: " + s.message());

@@ -26,7 +26,7 @@
 namespace tessera::render {
 namespace {
 
-constexpr GLenum kGL_DOUBLEBUFFER = 0x0C32;
+constexpr GLenum kGL_DOUBLEBUFFER = 0x0C32, kGL_CONTEXT_RELEASE_BEHAVIOR = 0x82FB;
 // crCreateContext's profile bit for the server's own probe (dispatch/spec/overlay.toml).
 constexpr GLint kProbeBit = 1 << 30;
 constexpr GLenum kGL_DRAW_FRAMEBUFFER_BINDING = 0x8CA6;
@@ -197,6 +197,9 @@ class RenderSpuImpl final : public RenderSpu {
     // set to it.
     std::shared_ptr<Window> standin;
     bool surfaced = false;
+    // Made with GLX_CONTEXT_RELEASE_BEHAVIOR_NONE_ARB (crCreateContext's flag 0x8): GL's
+    // GL_CONTEXT_RELEASE_BEHAVIOR says GL_NONE (the client does not flush it when let go).
+    bool release_none = false;
   };
   struct Window {
     GLuint id = 0;
@@ -286,6 +289,10 @@ class RenderSpuImpl final : public RenderSpu {
     // The backend's framebuffer is single-buffered (osmesa) or an FBO (egl); what the
     // program asks about is the window it chose.
     if (pname == kGL_DOUBLEBUFFER && out) r->fix_doublebuffer(out);
+    if (pname == kGL_CONTEXT_RELEASE_BEHAVIOR && out) {
+      std::shared_ptr<Context> c = r->current_context();
+      if (c && c->release_none) *out = static_cast<T>(0);
+    }
   }
 
   template <class T>
@@ -333,6 +340,7 @@ class RenderSpuImpl final : public RenderSpu {
     c->id = id;
     c->impl = std::move(impl);
     c->visual = visual;
+    c->release_none = (profile >> 16) & 0x8;
     contexts_[id] = std::move(c);
   }
 

@@ -3168,6 +3168,7 @@ class TilesortSpu : public Spu,
     // refuse; both refuse some objects of names they did not make (names_.core).
     contexts_[id].state.compat = !es && !core_profile(major, minor, profile);
     contexts_[id].state.es = es;
+    contexts_[id].release_none = releases_without_flush(profile);
     flush_state();
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -3179,6 +3180,13 @@ class TilesortSpu : public Spu,
     flush_state();
     packer::pack_crDestroyContext(packer_, ctx_id(c));
     flush_state();
+  }
+
+  void released(GLXContext old) override {
+    auto it = contexts_.find(ctx_id(old));
+    if (it != contexts_.end() && it->second.release_none) return;
+    flush_state();
+    router_.flush_all();
   }
 
   AppWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
@@ -3466,6 +3474,7 @@ class TilesortSpu : public Spu,
   struct Context {
     GLuint visual = 0;
     ContextState state;
+    bool release_none = false;  // GLX_CONTEXT_RELEASE_BEHAVIOR_NONE_ARB: no flush when let go
   };
 
   Layout layout_;

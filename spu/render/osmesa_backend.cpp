@@ -67,7 +67,6 @@ class OsmesaWindow : public BackendWindow {
   std::atomic<OsmesaContext*> holder{nullptr};
   std::atomic<bool> shared{false};  // a second context has drawn into it
   bool drawn = false;               // it has contents to hand over (not since a resize)
-  bool warned_busy = false;
   SavedDepth depth;
 };
 
@@ -129,7 +128,6 @@ class OsmesaContext : public BackendContext {
   OSMesaContext ctx;
   std::shared_ptr<Pixels> bound;
   bool warned_read = false;
-  std::uint64_t serial = 0;        // tells contexts apart for OsmesaWindow::bound_by
   bool double_buffered = false;    // the window bound for drawing is
   unsigned visual = 0;             // the context's (its depth and stencil buffers)
   bool debug = false;              // the program asked for a debug context
@@ -267,7 +265,6 @@ class OsmesaBackend : public Backend {
       return nullptr;
     }
     auto ctx = std::make_unique<OsmesaContext>(*this, c);
-    ctx->serial = ++contexts_made_;
     ctx->visual = req.visual;
     ctx->debug = req.flags() & 0x1;  // GLX_CONTEXT_DEBUG_BIT_ARB
     std::lock_guard lock(map_mu_);
@@ -858,7 +855,6 @@ class OsmesaBackend : public Backend {
   MesaNames names_;
   OwnGL gl_;
   WindowHandover handover_{&proc_of, this};
-  std::uint64_t contexts_made_ = 0;
   DispatchTable next_{};  // the slots before install() replaced any
   GLuint next_private_ = kPrivateTop;
   std::mutex map_mu_;  // by_osmesa_ is read by the translations, outside the SPU's lock

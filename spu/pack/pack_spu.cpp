@@ -19,7 +19,6 @@
 #include <map>
 #include <memory>
 #include <mutex>
-#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -65,16 +64,19 @@ struct Shared {
   net::Message reply;
   GLuint next_ctx = 0, next_window = 0;
   NameCounters names;  // for calls with no context current
-  // Each share group's names, by context: GL gives contexts that share nothing names of
-  // their own, and programs count on it (piglit's glx-multi-context-ib-1 binds the first
-  // context's buffer names in the second, meaning the second's own buffers).
-  std::map<GLuint, std::shared_ptr<NameCounters>> context_names;
   SyncObjects syncs;
   std::map<GLXDrawable, ServerWindow> windows;
-  std::map<GLuint, GLuint> context_visual;  // context id -> visual bits of its config
-  std::set<GLuint> core_contexts;
-  std::set<GLuint> es_contexts;
-  std::set<GLuint> release_none;  // contexts whose release does not flush
+  // What the client keeps of each context it made, by id.
+  struct Context {
+    GLuint visual = 0;  // the visual bits of its config
+    bool core = false, es = false;
+    bool release_none = false;  // its release does not flush
+    // Its share group's names: GL gives contexts that share nothing names of their own, and
+    // programs count on it (piglit's glx-multi-context-ib-1 binds the first context's buffer
+    // names in the second, meaning the second's own buffers).
+    std::shared_ptr<NameCounters> names;
+  };
+  std::map<GLuint, Context> contexts;
   SpuHost* host = nullptr;
   std::mutex show_mu;  // the program's windows are shown one thread at a time
   std::unique_ptr<WindowShow> show;
@@ -202,14 +204,15 @@ class Worker : public PackTarget, public GlxFrontend {
     {
       std::lock_guard lock(sh_.mu);
       id = ++sh_.next_ctx;
+      Shared::Context& made = sh_.contexts[id];
       // The server's window takes the buffers of the first context made current in it.
-      sh_.context_visual[id] = config.visual_bits();
-      if (core_profile(major, minor, profile)) sh_.core_contexts.insert(id);
-      if (es) sh_.es_contexts.insert(id);
-      if (releases_without_flush(profile)) sh_.release_none.insert(id);
-      auto group = share ? sh_.context_names.find(ctx_id(share)) : sh_.context_names.end();
-      sh_.context_names[id] =
-          group != sh_.context_names.end() ? group->second : std::make_shared<NameCounters>();
+      made.visual = config.visual_bits();
+      made.core = core_profile(major, minor, profile);
+      made.es = es;
+      made.release_none = releases_without_flush(profile);
+      auto group = share ? sh_.contexts.find(ctx_id(share)) : sh_.contexts.end();
+      made.names =
+          group != sh_.contexts.end() ? group->second.names : std::make_shared<NameCounters>();
     }
     packer::pack_crCreateContext(packer_, id, ctx_id(share), config.visual_bits(), major, minor,
                                  profile);
@@ -226,7 +229,8 @@ class Worker : public PackTarget, public GlxFrontend {
   void released(GLXContext old) override {
     {
       std::lock_guard lock(sh_.mu);
-      if (sh_.release_none.count(ctx_id(old))) return;
+      auto it = sh_.contexts.find(ctx_id(old));
+      if (it != sh_.contexts.end() && it->second.release_none) return;
     }
     packer_.flush();
   }
@@ -259,16 +263,17 @@ class Worker : public PackTarget, public GlxFrontend {
       names_.counters = &sh_.names;
       es_ = false;
     } else {
-      GLuint visual;
+      Shared::Context known;
       {
         std::lock_guard lock(sh_.mu);
-        visual = sh_.context_visual[ctx_id(c)];
-        auto group = sh_.context_names.find(ctx_id(c));
-        names_.counters = group != sh_.context_names.end() ? group->second.get() : &sh_.names;
-        es_ = sh_.es_contexts.count(ctx_id(c)) != 0;
-        // ES refuses a texture view of a name it did not make, as a core profile does.
-        names_.core = sh_.core_contexts.count(ctx_id(c)) != 0 || es_;
+        auto it = sh_.contexts.find(ctx_id(c));
+        if (it != sh_.contexts.end()) known = it->second;
       }
+      const GLuint visual = known.visual;
+      names_.counters = known.names ? known.names.get() : &sh_.names;
+      es_ = known.es;
+      // ES refuses a texture view of a name it did not make, as a core profile does.
+      names_.core = known.core || es_;
       // No drawable (EGL_KHR_surfaceless_context, GLX 1.3's None): window 0, which the
       // server binds to a stand-in of its own.
       bound_window = draw ? window_for(d, draw, visual) : 0;

@@ -410,10 +410,9 @@ class OsmesaBackend : public Backend {
   }
 
   // `c`, current here on its window, saves the window's contents (see "Windows several
-  // contexts draw into").
+  // contexts draw into"); the caller lets go of the window's holder.
   void save_contents(OsmesaContext& c, OsmesaWindow& w) {
     if (c.bound == w.pixels) handover_.save(c.visual, w.pixels->width, w.pixels->height, w.depth);
-    w.holder = nullptr;
   }
   // Binds `c`, current on no thread, here to the pixels it was last bound to.
   static bool bind_here(OsmesaContext& c) {

@@ -31,3 +31,8 @@ add_dependencies(bench_stream crfaker packspu nullspu crserver)
 target_compile_definitions(bench_stream PRIVATE
   TESSERA_FAKER_PATH="$<TARGET_FILE:crfaker>"
   TESSERA_CRSERVER_PATH="$<TARGET_FILE:crserver>")
+
+# Tilesort's thread turns around a call, against the bare call.
+add_executable(bench_thread_turns bench_thread_turns.cpp ${CMAKE_SOURCE_DIR}/spu/tilesort/thread_turns.cpp)
+target_include_directories(bench_thread_turns PRIVATE ${CMAKE_SOURCE_DIR}/spu/tilesort)
+target_link_libraries(bench_thread_turns PRIVATE tessera_spu Threads::Threads)

@@ -44,7 +44,18 @@ void Router::to_one(int server, Traffic t) {
   traffic_ = t;
 }
 
+void Router::hold(std::vector<std::byte> bytes) {
+  held_.insert(held_.end(), bytes.begin(), bytes.end());
+}
+
+void Router::place_held() {
+  if (held_.empty()) return;
+  std::vector<std::byte> held = take_held();
+  for (std::size_t s = 0; s < links_->size(); ++s) append(int(s), held, Traffic::kState);
+}
+
 void Router::send_commands(std::span<const std::span<const std::byte>> parts) {
+  place_held();  // issued before whatever comes now, a list being compiled included
   if (record_) {
     for (auto p : parts) record_->insert(record_->end(), p.begin(), p.end());
     return;
@@ -55,6 +66,7 @@ void Router::send_commands(std::span<const std::span<const std::byte>> parts) {
 }
 
 void Router::append(int server, std::span<const std::byte> bytes, Traffic t) {
+  place_held();
   ServerLink& l = (*links_)[std::size_t(server)];
   l.out.insert(l.out.end(), bytes.begin(), bytes.end());
   l.bytes[int(t)] += bytes.size();
@@ -71,6 +83,7 @@ void Router::put(int server, std::span<const std::span<const std::byte>> parts) 
 }
 
 void Router::flush(int server) {
+  place_held();
   ServerLink& l = (*links_)[std::size_t(server)];
   if (l.out.empty()) return;
   if (l.conn && !l.broken) {

@@ -10,6 +10,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tessera/net/connection.h"
@@ -52,12 +53,20 @@ class Router : public packer::Sink {
   void flush(int server);
   void flush_all();
 
+  // Commands for every server that can still be taken back: a context's queue that no flush
+  // has sent, while it may yet be let go of without one (GLX_ARB_context_flush_control) or
+  // give the next turn to another thread. Anything else routed or flushed sends them first.
+  void hold(std::vector<std::byte> bytes);
+  std::vector<std::byte> take_held() { return std::exchange(held_, {}); }
+
  private:
+  void place_held();
   void put(int server, std::span<const std::span<const std::byte>> parts);
   std::vector<ServerLink>* links_;
   std::vector<bool> dest_;
   Traffic traffic_ = Traffic::kState;
   std::vector<std::byte>* record_ = nullptr;
+  std::vector<std::byte> held_;
   SpuHost* host_ = nullptr;
 };
 

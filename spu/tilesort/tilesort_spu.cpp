@@ -39,6 +39,7 @@
 #include "tessera/packer/generated.h"
 #include "tessera/spu/spu.h"
 #include "tessera/text.h"
+#include "thread_turns.h"
 #include "tiles.h"
 #include "window_show.h"
 
@@ -177,6 +178,38 @@ class OneServerSink : public packer::Sink {
   Router* router_;
 };
 
+// What the contexts of one share group share (GLX's shareList): object names, and the
+// retained objects with what each server has of them. Contexts that share nothing count names
+// from 1 each, as GL does, and programs count on it.
+struct ShareGroup {
+  explicit ShareGroup(std::size_t servers)
+      : tex_have_(servers),
+        buf_have_(servers),
+        list_have_(servers),
+        stripped_have_(servers),
+        list_rects_key_(servers),
+        stripped_rects_key_(servers) {}
+  pack::NameCounters names;
+  std::map<GLuint, Retained> textures_, buffers_;
+  // The internal formats of the kept-back textures' levels, to raise their format errors.
+  LevelFormats levels_;
+  // A list was compiled with a texture definition: calling lists changes levels unseen.
+  bool lists_define_images_ = false;
+  std::map<GLuint, BufferCopy> buffer_data_;
+  std::vector<std::map<GLuint, std::uint64_t>> tex_have_, buf_have_;
+  std::set<GLuint> attached_;  // textures a framebuffer object uses (attach_texture)
+  std::map<GLuint, ListRecord> lists_;
+  std::vector<std::map<GLuint, std::uint64_t>> list_have_, stripped_have_;
+  // For lists with window rectangles: the window_rects_key() they were sent with.
+  std::vector<std::map<GLuint, std::uint64_t>> list_rects_key_, stripped_rects_key_;
+  // Fragment shaders rewritten for gl_FragCoord (frag_coord.h), and the programs linked with
+  // them: where their offset uniform is.
+  std::map<GLuint, GLenum> shader_types_;
+  std::map<GLuint, std::string> frag_coord_shaders_;  // what the program gave, to give back
+  std::map<GLuint, std::set<GLuint>> program_shaders_;
+  std::map<GLuint, GLint> frag_coord_programs_;
+};
+
 struct Options {
   std::string bucket, swap, stats_file;
   int frames_ahead = 1;
@@ -188,7 +221,8 @@ class TilesortSpu : public Spu,
                     public pack::PackTarget,
                     public pack::GlxFrontend,
                     public SyncRouting,
-                    public ForgetWrapper::Target {
+                    public ForgetWrapper::Target,
+                    public ThreadTurns::Target {
  public:
   TilesortSpu(Layout layout, std::vector<ServerLink> links, std::vector<net::ServerInfo> infos,
               Options options)
@@ -201,15 +235,12 @@ class TilesortSpu : public Spu,
         one_sink_(&router_),
         one_(one_sink_),
         replies_(links_.size()),
-        tex_have_(links_.size()),
-        buf_have_(links_.size()),
-        list_have_(links_.size()),
-        stripped_have_(links_.size()),
-        list_rects_key_(links_.size()),
-        stripped_rects_key_(links_.size()),
+        no_group_(std::make_shared<ShareGroup>(links_.size())),
+        g_(no_group_.get()),
         pending_finish_(links_.size()),
         show_(options_.show, options_.show_fps) {
     PackTarget::packer_ = &packer_;
+    names_.counters = &g_->names;
     grid_ = options_.bucket == "uniform_grid";
     broadcast_ = options_.bucket == "broadcast";
     pipelined_ = options_.swap == "pipelined";
@@ -247,6 +278,8 @@ class TilesortSpu : public Spu,
     // Outermost: a persistent mapping's writes go out before the command that uses them is
     // routed.
     pack::install_persistent_flush(table, &names_);
+    // Around everything: the program's threads take turns at this one encoder.
+    turns_.wrap(table, this);
   }
   ~TilesortSpu() override { shutdown(); }
 
@@ -1636,8 +1669,8 @@ class TilesortSpu : public Spu,
   // Bounds of the vertices a draw from a buffer object reads, from the copy kept here.
   bool buffer_bounds(GLint first, GLsizei count, GLenum index_type, const void* indices, Box* box) {
     ContextState& c = cs();
-    auto it = buffer_data_.find(c.vertex.buffer);
-    if (it == buffer_data_.end() || count <= 0) return false;
+    auto it = g_->buffer_data_.find(c.vertex.buffer);
+    if (it == g_->buffer_data_.end() || count <= 0) return false;
     const BufferCopy& data = it->second;
     int comp = c.vertex.type == kGL_FLOAT ? 4 : c.vertex.type == 0x140A ? 8 : 0;  // GL_DOUBLE
     if (!comp || c.vertex.size < 2) return false;
@@ -1670,9 +1703,9 @@ class TilesortSpu : public Spu,
     const std::byte* src = nullptr;
     std::size_t avail = std::size_t(count) * std::size_t(isize);
     if (c.element_buffer) {
-      auto e = buffer_data_.find(c.element_buffer);
+      auto e = g_->buffer_data_.find(c.element_buffer);
       std::uintptr_t off = reinterpret_cast<std::uintptr_t>(indices);
-      if (e == buffer_data_.end() || off + avail > e->second.size()) return false;
+      if (e == g_->buffer_data_.end() || off + avail > e->second.size()) return false;
       src = e->second.data() + off;
     } else {
       src = static_cast<const std::byte*>(indices);
@@ -1919,10 +1952,10 @@ class TilesortSpu : public Spu,
   }
 
   void ensure_texture(int s, GLuint name) {
-    auto it = textures_.find(name);
-    if (it == textures_.end()) return;
+    auto it = g_->textures_.find(name);
+    if (it == g_->textures_.end()) return;
     Retained& r = it->second;
-    std::uint64_t& have = tex_have_[std::size_t(s)][name];
+    std::uint64_t& have = g_->tex_have_[std::size_t(s)][name];
     if (r.seq <= have) return;
     GLenum target = r.target;
     GLuint restore = bound_texture(target);
@@ -1936,10 +1969,10 @@ class TilesortSpu : public Spu,
   }
 
   void ensure_buffer(int s, GLuint name) {
-    auto it = buffers_.find(name);
-    if (it == buffers_.end()) return;
+    auto it = g_->buffers_.find(name);
+    if (it == g_->buffers_.end()) return;
     Retained& r = it->second;
-    std::uint64_t& have = buf_have_[std::size_t(s)][name];
+    std::uint64_t& have = g_->buf_have_[std::size_t(s)][name];
     if (r.seq <= have) return;
     GLenum target = r.target;
     GLuint restore = target == kGL_ELEMENT_ARRAY_BUFFER ? cur_->element_buffer : cur_->array_buffer;
@@ -1956,10 +1989,10 @@ class TilesortSpu : public Spu,
   void ensure_bound_objects(int s) {
     if (!cur_) return;
     if (cur_->textures_uncertain)
-      for (auto& [name, r] : textures_) ensure_texture(s, name);
+      for (auto& [name, r] : g_->textures_) ensure_texture(s, name);
     for (auto& [key, name] : cur_->textures)
       if (name) ensure_texture(s, name);
-    for (auto& [name, r] : buffers_) ensure_buffer(s, name);
+    for (auto& [name, r] : g_->buffers_) ensure_buffer(s, name);
   }
   void ensure_all_bound() {
     for (std::size_t s = 0; s < links_.size(); ++s) ensure_bound_objects(int(s));
@@ -1970,7 +2003,7 @@ class TilesortSpu : public Spu,
   // A texture attached to a framebuffer object: it stays whole on every server.
   void attach_texture(GLuint name) {
     flush_state();
-    if (name) attached_.insert(name);
+    if (name) g_->attached_.insert(name);
     ensure_texture_everywhere(name);
   }
   // glPixelTransfer: what the next texture image definitions go through.
@@ -2007,7 +2040,7 @@ class TilesortSpu : public Spu,
       return;
     }
     flush_state();
-    Retained& r = textures_[name];
+    Retained& r = g_->textures_[name];
     r.target = base;
     Change& c = r.add(++seq_, key, full);
     router_.record_into(&c.bytes);
@@ -2016,7 +2049,7 @@ class TilesortSpu : public Spu,
     router_.record_into(nullptr);
     // Servers that have the texture get this change with their next draw that uses it; a
     // texture a framebuffer object draws into or reads from must be whole everywhere now.
-    if (attached_.count(name)) ensure_texture_everywhere(name);
+    if (g_->attached_.count(name)) ensure_texture_everywhere(name);
   }
 
   // The texture whose levels a definition of `target` changes, when that is known here;
@@ -2024,9 +2057,9 @@ class TilesortSpu : public Spu,
   // definition may change one unseen (compiled into a list, or a binding not followed).
   GLuint follow_definition(GLenum target) {
     if (is_proxy(target)) return 0;
-    if (recording_) lists_define_images_ = true;
+    if (recording_) g_->lists_define_images_ = true;
     if (recording_ || cur_->textures_uncertain) {
-      levels_.forget_all();
+      g_->levels_.forget_all();
       return 0;
     }
     return bound_texture(base_target(target));
@@ -2044,7 +2077,7 @@ class TilesortSpu : public Spu,
       refuser_.raise(e);
       return true;
     }
-    levels_.define(name, tg, l, ifmt);
+    g_->levels_.define(name, tg, l, ifmt);
     return false;
   }
 
@@ -2052,7 +2085,7 @@ class TilesortSpu : public Spu,
   bool sub_image_refused(GLenum tg, GLint l, GLenum format, bool sizes_ok) {
     if (is_proxy(tg) || recording_ || cur_->textures_uncertain || !sizes_ok) return false;
     GLuint name = bound_texture(base_target(tg));
-    GLenum e = name ? levels_.sub_image_error(name, tg, l, format) : 0;
+    GLenum e = name ? g_->levels_.sub_image_error(name, tg, l, format) : 0;
     if (e) refuser_.raise(e);
     return e != 0;
   }
@@ -2060,9 +2093,9 @@ class TilesortSpu : public Spu,
   void storage_defined(GLenum tg, GLsizei levels, GLenum ifmt) {
     if (GLuint name = follow_definition(tg)) {
       if (levels > 0)
-        levels_.storage(name, tg, levels, ifmt);
+        g_->levels_.storage(name, tg, levels, ifmt);
       else
-        levels_.forget(name);
+        g_->levels_.forget(name);
     }
   }
 
@@ -2092,7 +2125,7 @@ class TilesortSpu : public Spu,
                             this};
     t.glBindTexture = {[](void* s, GLenum target, GLuint name) {
                          TilesortSpu* ts = self(s);
-                         if (name) ts->textures_[name].target = target;
+                         if (name) ts->g_->textures_[name].target = target;
                          if (ts->recording_) ts->cur_list_->textures.insert(name);
                          ts->state_op({StateOp::kBindTexture, target, name});
                          ts->next_.glBindTexture(target, name);
@@ -2101,10 +2134,10 @@ class TilesortSpu : public Spu,
     t.glDeleteTextures = {[](void* s, GLsizei n, const GLuint* names) {
                             TilesortSpu* ts = self(s);
                             for (GLsizei i = 0; names && i < n; ++i) {
-                              ts->textures_.erase(names[i]);
-                              ts->levels_.forget(names[i]);
-                              ts->attached_.erase(names[i]);
-                              for (auto& h : ts->tex_have_) h.erase(names[i]);
+                              ts->g_->textures_.erase(names[i]);
+                              ts->g_->levels_.forget(names[i]);
+                              ts->g_->attached_.erase(names[i]);
+                              for (auto& h : ts->g_->tex_have_) h.erase(names[i]);
                               for (auto& [k, v] : ts->cs().textures)
                                 if (v == names[i]) v = 0;
                             }
@@ -2174,7 +2207,7 @@ class TilesortSpu : public Spu,
 #undef TS_TEXPARAM
     t.glGenerateMipmap = {[](void* s, GLenum tg) {
                             if (GLuint name = self(s)->follow_definition(tg))
-                              self(s)->levels_.forget(name);
+                              self(s)->g_->levels_.forget(name);
                             self(s)->texture_change(tg, 0, false,
                                                     [&] { self(s)->next_.glGenerateMipmap(tg); });
                           },
@@ -2317,22 +2350,22 @@ class TilesortSpu : public Spu,
     t.glDeleteBuffers = {[](void* s, GLsizei n, const GLuint* names) {
                            TilesortSpu* ts = self(s);
                            for (GLsizei i = 0; names && i < n; ++i) {
-                             ts->buffers_.erase(names[i]);
-                             ts->buffer_data_.erase(names[i]);
-                             for (auto& h : ts->buf_have_) h.erase(names[i]);
+                             ts->g_->buffers_.erase(names[i]);
+                             ts->g_->buffer_data_.erase(names[i]);
+                             for (auto& h : ts->g_->buf_have_) h.erase(names[i]);
                            }
                            ts->next_.glDeleteBuffers(n, names);
                          },
                          this};
     t.glMapBuffer = {[](void* s, GLenum target, GLenum access) -> void* {
-                       auto it = self(s)->buffer_data_.find(self(s)->bound_buffer(target));
+                       auto it = self(s)->g_->buffer_data_.find(self(s)->bound_buffer(target));
                        // GL_READ_ONLY, GL_WRITE_ONLY, GL_READ_WRITE as glMapBufferRange bits;
                        // the application side raises GL's error for anything else.
                        GLbitfield bits = access == 0x88B8   ? 0x1
                                          : access == 0x88B9 ? 0x2
                                          : access == 0x88BA ? 0x3
                                                             : 0;
-                       if (it == self(s)->buffer_data_.end() || it->second.empty() || !bits)
+                       if (it == self(s)->g_->buffer_data_.end() || it->second.empty() || !bits)
                          return self(s)->next_.glMapBuffer(target, access);
                        return self(s)->map_buffer(target, 0, GLsizeiptr(it->second.size()), bits);
                      },
@@ -2374,9 +2407,9 @@ class TilesortSpu : public Spu,
     t.glDeleteLists = {[](void* s, GLuint first, GLsizei range) {
                          TilesortSpu* ts = self(s);
                          for (GLsizei i = 0; i < range; ++i) {
-                           ts->lists_.erase(first + GLuint(i));
-                           for (auto& h : ts->list_have_) h.erase(first + GLuint(i));
-                           for (auto& h : ts->stripped_have_) h.erase(first + GLuint(i));
+                           ts->g_->lists_.erase(first + GLuint(i));
+                           for (auto& h : ts->g_->list_have_) h.erase(first + GLuint(i));
+                           for (auto& h : ts->g_->stripped_have_) h.erase(first + GLuint(i));
                          }
                          ts->next_.glDeleteLists(first, range);
                          if (range > 0) ts->next_.glDeleteLists(stripped_name(first), range);
@@ -2391,7 +2424,7 @@ class TilesortSpu : public Spu,
                   : target == kGL_ELEMENT_ARRAY_BUFFER ? cur_->element_buffer
                                                        : 0;
     if (name && size >= 0) {
-      BufferCopy& copy = buffer_data_[name];
+      BufferCopy& copy = g_->buffer_data_[name];
       if (full) copy.assign(std::size_t(size), std::byte{0});
       if (data && std::size_t(off) + std::size_t(size) <= copy.size())
         std::memcpy(copy.data() + off, data, std::size_t(size));
@@ -2401,7 +2434,7 @@ class TilesortSpu : public Spu,
       return;
     }
     flush_state();
-    Retained& r = buffers_[name];
+    Retained& r = g_->buffers_[name];
     r.target = target;
     Change& c = r.add(++seq_, full ? Retained::kAllKeys : 0, full);
     router_.record_into(&c.bytes);
@@ -2418,18 +2451,18 @@ class TilesortSpu : public Spu,
     if (!recording_) {
       flush_state();
       for (std::size_t s = 0; s < links_.size(); ++s)
-        for (auto& [name, r] : buffers_) ensure_buffer(int(s), name);
+        for (auto& [name, r] : g_->buffers_) ensure_buffer(int(s), name);
     }
     inner();
-    auto w = buffer_data_.find(write);
-    if (recording_ || w == buffer_data_.end()) return;
-    auto r = buffer_data_.find(read);
-    if (read && r != buffer_data_.end() && ro >= 0 && wo >= 0 && n >= 0 &&
+    auto w = g_->buffer_data_.find(write);
+    if (recording_ || w == g_->buffer_data_.end()) return;
+    auto r = g_->buffer_data_.find(read);
+    if (read && r != g_->buffer_data_.end() && ro >= 0 && wo >= 0 && n >= 0 &&
         std::size_t(ro) + std::size_t(n) <= r->second.size() &&
         std::size_t(wo) + std::size_t(n) <= w->second.size())
       std::memmove(w->second.data() + wo, r->second.data() + ro, std::size_t(n));
     else
-      buffer_data_.erase(w);  // not known here now: mapping it reads server 0's
+      g_->buffer_data_.erase(w);  // not known here now: mapping it reads server 0's
   }
   GLuint buffer_bound_to(GLenum target) const {
     switch (target) {
@@ -2449,8 +2482,8 @@ class TilesortSpu : public Spu,
   }
   void* map_buffer(GLenum target, GLintptr off, GLsizeiptr len, GLbitfield access) {
     GLuint name = bound_buffer(target);
-    auto it = buffer_data_.find(name);
-    if (!name || it == buffer_data_.end() || off < 0 || std::size_t(off) > it->second.size()) {
+    auto it = g_->buffer_data_.find(name);
+    if (!name || it == g_->buffer_data_.end() || off < 0 || std::size_t(off) > it->second.size()) {
       // No copy here (a pixel buffer, say): read from server 0, written back to every server.
       return pack::map_buffer_range(&names_, target, off, len, access);
     }
@@ -2472,7 +2505,7 @@ class TilesortSpu : public Spu,
     auto [name, off, len] = m->second;
     mapped_.erase(m);
     names_.mapped.erase(target);
-    const std::byte* data = buffer_data_[name].data() + off;
+    const std::byte* data = g_->buffer_data_[name].data() + off;
     buffer_change(target, off, len, nullptr, false,
                   [&] { next_.glBufferSubData(target, off, len, data); });
     return 1;
@@ -2490,7 +2523,7 @@ class TilesortSpu : public Spu,
     DispatchTable& t = table;
     t.glCreateShader = {[](void* s, GLenum type) -> GLuint {
                           GLuint n = self(s)->next_.glCreateShader(type);
-                          if (n) self(s)->shader_types_[n] = type;
+                          if (n) self(s)->g_->shader_types_[n] = type;
                           return n;
                         },
                         this};
@@ -2499,25 +2532,25 @@ class TilesortSpu : public Spu,
            const GLint* lengths) { self(s)->shader_source(shader, count, strings, lengths); },
         this};
     t.glAttachShader = {[](void* s, GLuint program, GLuint shader) {
-                          self(s)->program_shaders_[program].insert(shader);
+                          self(s)->g_->program_shaders_[program].insert(shader);
                           self(s)->next_.glAttachShader(program, shader);
                         },
                         this};
     t.glDetachShader = {[](void* s, GLuint program, GLuint shader) {
-                          self(s)->program_shaders_[program].erase(shader);
+                          self(s)->g_->program_shaders_[program].erase(shader);
                           self(s)->next_.glDetachShader(program, shader);
                         },
                         this};
     t.glLinkProgram = {[](void* s, GLuint program) { self(s)->link_program(program); }, this};
     t.glDeleteProgram = {[](void* s, GLuint program) {
-                           self(s)->program_shaders_.erase(program);
-                           self(s)->frag_coord_programs_.erase(program);
+                           self(s)->g_->program_shaders_.erase(program);
+                           self(s)->g_->frag_coord_programs_.erase(program);
                            self(s)->next_.glDeleteProgram(program);
                          },
                          this};
     t.glDeleteShader = {[](void* s, GLuint shader) {
-                          self(s)->shader_types_.erase(shader);
-                          self(s)->frag_coord_shaders_.erase(shader);
+                          self(s)->g_->shader_types_.erase(shader);
+                          self(s)->g_->frag_coord_shaders_.erase(shader);
                           self(s)->next_.glDeleteShader(shader);
                         },
                         this};
@@ -2528,8 +2561,8 @@ class TilesortSpu : public Spu,
                        },
                        this};
     t.glGetShaderSource = {[](void* s, GLuint shader, GLsizei size, GLsizei* length, GLchar* out) {
-                             auto it = self(s)->frag_coord_shaders_.find(shader);
-                             if (it == self(s)->frag_coord_shaders_.end() || size < 0) {
+                             auto it = self(s)->g_->frag_coord_shaders_.find(shader);
+                             if (it == self(s)->g_->frag_coord_shaders_.end() || size < 0) {
                                self(s)->next_.glGetShaderSource(shader, size, length, out);
                                return;
                              }
@@ -2552,10 +2585,10 @@ class TilesortSpu : public Spu,
     alias(t.glGetShaderSourceARB, t.glGetShaderSource);
     t.glDeleteObjectARB = {[](void* s, GLhandleARB obj) {
                              TilesortSpu* ts = self(s);
-                             ts->program_shaders_.erase(GLuint(obj));
-                             ts->frag_coord_programs_.erase(GLuint(obj));
-                             ts->shader_types_.erase(GLuint(obj));
-                             ts->frag_coord_shaders_.erase(GLuint(obj));
+                             ts->g_->program_shaders_.erase(GLuint(obj));
+                             ts->g_->frag_coord_programs_.erase(GLuint(obj));
+                             ts->g_->shader_types_.erase(GLuint(obj));
+                             ts->g_->frag_coord_shaders_.erase(GLuint(obj));
                              ts->next_.glDeleteObjectARB(obj);
                            },
                            this};
@@ -2569,18 +2602,18 @@ class TilesortSpu : public Spu,
   // GL_SHADER_SOURCE_LENGTH (GL_OBJECT_SHADER_SOURCE_LENGTH_ARB) of a rewritten shader: the
   // program's own source's, with its NUL. False for anything else.
   bool own_source_length(GLuint shader, GLenum pname, GLint* v) const {
-    auto it = frag_coord_shaders_.find(shader);
-    if (it == frag_coord_shaders_.end() || !v || pname != 0x8B88) return false;
+    auto it = g_->frag_coord_shaders_.find(shader);
+    if (it == g_->frag_coord_shaders_.end() || !v || pname != 0x8B88) return false;
     *v = GLint(it->second.size() + 1);
     return true;
   }
 
   void shader_source(GLuint shader, GLsizei count, const GLchar* const* strings,
                      const GLint* lengths) {
-    auto type = shader_types_.find(shader);
+    auto type = g_->shader_types_.find(shader);
     std::string joined, rewritten;
-    if (type != shader_types_.end() && type->second == 0x8B30 /* GL_FRAGMENT_SHADER */ && strings &&
-        count > 0) {
+    if (type != g_->shader_types_.end() && type->second == 0x8B30 /* GL_FRAGMENT_SHADER */ &&
+        strings && count > 0) {
       for (GLsizei i = 0; i < count; ++i) {
         if (!strings[i]) continue;
         if (lengths && lengths[i] >= 0)
@@ -2590,28 +2623,28 @@ class TilesortSpu : public Spu,
       }
     }
     if (!joined.empty() && rewrite_frag_coord(joined, &rewritten, cur_->es)) {
-      frag_coord_shaders_[shader] = joined;
+      g_->frag_coord_shaders_[shader] = joined;
       const GLchar* one = rewritten.c_str();
       next_.glShaderSource(shader, 1, &one, nullptr);
       return;
     }
-    frag_coord_shaders_.erase(shader);
+    g_->frag_coord_shaders_.erase(shader);
     next_.glShaderSource(shader, count, strings, lengths);
   }
 
   void link_program(GLuint program) {
     next_.glLinkProgram(program);
-    frag_coord_programs_.erase(program);
-    auto it = program_shaders_.find(program);
+    g_->frag_coord_programs_.erase(program);
+    auto it = g_->program_shaders_.find(program);
     bool rewritten = false;
-    if (it != program_shaders_.end())
-      for (GLuint sh : it->second) rewritten = rewritten || frag_coord_shaders_.count(sh);
+    if (it != g_->program_shaders_.end())
+      for (GLuint sh : it->second) rewritten = rewritten || g_->frag_coord_shaders_.count(sh);
     if (!rewritten) return;
     // One round trip a link; every server runs the same Mesa on the same source, so the
     // location is the same everywhere.
     GLint loc = table.glGetUniformLocation(program, kFragCoordUniform);
     if (loc < 0) return;
-    frag_coord_programs_[program] = loc;
+    g_->frag_coord_programs_[program] = loc;
     // Linking resets the program's uniforms.
     if (program_uniform_)
       emit_frag_coord_offsets(program, loc);
@@ -2624,11 +2657,11 @@ class TilesortSpu : public Spu,
     if (recording_ || !cur_) return;
     if (program_uniform_) {
       if (use_program) return;  // the values are the program's already
-      for (auto& [program, loc] : frag_coord_programs_) emit_frag_coord_offsets(program, loc);
+      for (auto& [program, loc] : g_->frag_coord_programs_) emit_frag_coord_offsets(program, loc);
       return;
     }
-    auto it = frag_coord_programs_.find(cur_->program);
-    if (it != frag_coord_programs_.end()) emit_frag_coord_offsets(it->first, it->second);
+    auto it = g_->frag_coord_programs_.find(cur_->program);
+    if (it != g_->frag_coord_programs_.end()) emit_frag_coord_offsets(it->first, it->second);
   }
 
   // One program's offset uniform, on every server: by glProgramUniform4f where the servers
@@ -2657,7 +2690,7 @@ class TilesortSpu : public Spu,
       return;
     }
     flush_state();
-    ListRecord& r = lists_[list];
+    ListRecord& r = g_->lists_[list];
     std::uint64_t v = r.version + 1;
     r = ListRecord{};
     r.version = v;
@@ -2692,8 +2725,8 @@ class TilesortSpu : public Spu,
   // The window box of a list's geometry when called now; the list's matrix operations are
   // applied to the tracked matrices, as calling it applies them on the servers.
   void list_bounds(GLuint list, int depth, WindowBox* wb) {
-    auto it = lists_.find(list);
-    if (it == lists_.end() || depth > 64) return;
+    auto it = g_->lists_.find(list);
+    if (it == g_->lists_.end() || depth > 64) return;
     const ListRecord& r = it->second;
     for (const ListItem& item : r.items) {
       switch (item.kind) {
@@ -2738,11 +2771,12 @@ class TilesortSpu : public Spu,
 
   // Sends list `list` (and what it calls and binds) to server `s`, in full or stripped.
   void ensure_list(int s, GLuint list, bool full, int depth = 0) {
-    auto it = lists_.find(list);
-    if (it == lists_.end() || depth > 64) return;
+    auto it = g_->lists_.find(list);
+    if (it == g_->lists_.end() || depth > 64) return;
     ListRecord& r = it->second;
-    auto& have = full ? list_have_[std::size_t(s)] : stripped_have_[std::size_t(s)];
-    auto& keys = full ? list_rects_key_[std::size_t(s)] : stripped_rects_key_[std::size_t(s)];
+    auto& have = full ? g_->list_have_[std::size_t(s)] : g_->stripped_have_[std::size_t(s)];
+    auto& keys =
+        full ? g_->list_rects_key_[std::size_t(s)] : g_->stripped_rects_key_[std::size_t(s)];
     for (GLuint child : r.lists) ensure_list(s, child, full, depth + 1);
     std::uint64_t key = r.window_rects ? window_rects_key() : 0;
     if (have[list] == r.version && (!r.window_rects || keys[list] == key)) return;
@@ -2768,7 +2802,7 @@ class TilesortSpu : public Spu,
   template <class F>
   void call_inside_primitive(F&& call) {
     for (std::size_t s = 0; s < links_.size(); ++s) {
-      for (auto& [name, r] : lists_) ensure_list(int(s), name, true);
+      for (auto& [name, r] : g_->lists_) ensure_list(int(s), name, true);
       ensure_bound_objects(int(s));
     }
     prim_unknown_ = true;
@@ -2776,7 +2810,7 @@ class TilesortSpu : public Spu,
   }
 
   void call_list(GLuint list) {
-    if (lists_define_images_) levels_.forget_all();
+    if (g_->lists_define_images_) g_->levels_.forget_all();
     if (recording_) {
       // Called inside a primitive, the list's vertices are the primitive's: not bounded here.
       if (in_begin_) prim_unknown_ = true;
@@ -2806,7 +2840,7 @@ class TilesortSpu : public Spu,
       // stripped form, so a server the geometry misses draws it clipped away.
       for (GLuint l : called_many_) ensure_list(int(s), l, true);
       if (called_unknown_)
-        for (auto& [name, r] : lists_) ensure_list(int(s), name, true);
+        for (auto& [name, r] : g_->lists_) ensure_list(int(s), name, true);
       if (full) ensure_bound_objects(int(s));
       GLuint name = full ? list : stripped_name(list);
       emit_to(int(s), full ? Traffic::kGeometry : Traffic::kState,
@@ -2815,7 +2849,7 @@ class TilesortSpu : public Spu,
   }
 
   void call_lists(GLsizei n, GLenum type, const void* lists) {
-    if (lists_define_images_) levels_.forget_all();
+    if (g_->lists_define_images_) g_->levels_.forget_all();
     if (recording_) {
       if (in_begin_) prim_unknown_ = true;
       // GL copies the names into the list; the base is added when the list runs.
@@ -2843,7 +2877,7 @@ class TilesortSpu : public Spu,
     // lists there are, and the call.
     flush_state();
     for (std::size_t s = 0; s < links_.size(); ++s) {
-      for (auto& [name, r] : lists_) ensure_list(int(s), name, true);
+      for (auto& [name, r] : g_->lists_) ensure_list(int(s), name, true);
       ensure_bound_objects(int(s));
     }
     next_.glCallLists(n, type, lists);
@@ -3058,7 +3092,7 @@ class TilesortSpu : public Spu,
 
   // The internal format of a level of the bound texture, or 0 when it is not known here.
   GLenum level_format(GLenum tg, GLint l) const {
-    return levels_.internal_format(bound_texture(base_target(tg)), tg, l);
+    return g_->levels_.internal_format(bound_texture(base_target(tg)), tg, l);
   }
 
   void copy_tex_image(GLenum tg, GLint l, GLenum ifmt, GLint x, GLint y, GLsizei w, GLsizei h,
@@ -3151,6 +3185,14 @@ class TilesortSpu : public Spu,
   }
 
   // ---- frames, contexts and windows ----
+  struct Context {
+    GLuint visual = 0;
+    ContextState state;
+    bool release_none = false;      // GLX_CONTEXT_RELEASE_BEHAVIOR_NONE_ARB: no flush when let go
+    std::vector<std::byte> parked;  // queued, not flushed, while it was not bound (park_queued)
+    std::shared_ptr<ShareGroup> group;
+  };
+
   struct AppWindow {
     GLuint id = 0;
     int width = 0, height = 0;
@@ -3163,6 +3205,10 @@ class TilesortSpu : public Spu,
            : !pack::server_makes(info_, major, minor, core_profile(major, minor, profile)))
       return nullptr;
     GLuint id = ++next_ctx_;
+    auto shared = share ? contexts_.find(ctx_id(share)) : contexts_.end();
+    contexts_[id].group = shared != contexts_.end() && shared->second.group
+                              ? shared->second.group
+                              : std::make_shared<ShareGroup>(links_.size());
     contexts_[id].visual = config.visual_bits();
     // A core profile or ES has no fixed-function caps: those queries are the server's to
     // refuse; both refuse some objects of names they did not make (names_.core).
@@ -3177,6 +3223,9 @@ class TilesortSpu : public Spu,
   }
 
   void destroy_context(GLXContext c) override {
+    // What a context let go of unflushed still queued goes with it, as GL's would.
+    if (auto it = contexts_.find(ctx_id(c)); it != contexts_.end() && it->first != current_ctx_)
+      it->second.parked.clear();
     flush_state();
     packer::pack_crDestroyContext(packer_, ctx_id(c));
     flush_state();
@@ -3189,9 +3238,10 @@ class TilesortSpu : public Spu,
     router_.flush_all();
   }
 
-  AppWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual) {
+  AppWindow& window_for(Display* d, GLXDrawable drawable, GLuint visual, bool measure = true) {
     visual = server_visual(drawable, visual);
     AppWindow& w = windows_[drawable];
+    if (!measure && w.id) return w;
     int width = 0, height = 0;
     drawable_size(d, drawable, &width, &height);
     if (layout_.follows_window() && width > 0 && height > 0 &&
@@ -3231,16 +3281,28 @@ class TilesortSpu : public Spu,
   }
 
   void make_current_on_wire(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c) override {
-    flush_state();
+    bind_on_wire(d, draw, read, c, true);
+  }
+
+  // Binds `c` to `draw` and `read` on every server. `measure`: the windows' sizes are asked of
+  // X (a make-current); else the last known ones are kept (another thread's turn).
+  void bind_on_wire(Display* d, GLXDrawable draw, GLXDrawable read, GLXContext c, bool measure) {
+    // GLX_ARB_context_flush_control: a context let go of without a flush keeps its queue.
+    auto old = contexts_.find(current_ctx_);
+    if (old != contexts_.end() && old->second.release_none && ctx_id(c) != current_ctx_)
+      park_queued();
+    else
+      flush_state();
     if (!c) {
       packer::pack_crMakeCurrent(packer_, 0, 0, 0);
       flush_state();
-      cur_ = &no_context_;
-      current_ctx_ = 0;
-      names_.core = false;
+      unbind();
       return;
     }
     Context& ctx = contexts_[ctx_id(c)];
+    if (!ctx.group) ctx.group = std::make_shared<ShareGroup>(links_.size());
+    g_ = ctx.group.get();
+    names_.counters = &g_->names;
     if (!draw) {
       // Surfaceless (EGL_KHR_surfaceless_context): window 0 on every server, which binds it
       // to a stand-in; the viewport and scissor wait for the first window.
@@ -3250,10 +3312,11 @@ class TilesortSpu : public Spu,
       current_ctx_ = ctx_id(c);
       names_.core = !ctx.state.compat;
       arrays_.upload_client_draws(ctx.state.es);
+      unpark_queued(ctx);
       return;
     }
-    AppWindow& w = window_for(d, draw, ctx.visual);
-    GLuint r = read == draw ? w.id : window_for(d, read, ctx.visual).id;
+    AppWindow& w = window_for(d, draw, ctx.visual, measure);
+    GLuint r = read == draw ? w.id : window_for(d, read, ctx.visual, measure).id;
     packer::pack_crMakeCurrent(packer_, w.id, r, ctx_id(c));
     flush_state();
     cur_ = &ctx.state;
@@ -3276,6 +3339,60 @@ class TilesortSpu : public Spu,
     } else if (resized) {
       emit_viewports();
     }
+    unpark_queued(ctx);
+  }
+
+  // No context is current (on the wire, for the calling thread).
+  void unbind() {
+    cur_ = &no_context_;
+    current_ctx_ = 0;
+    names_.core = false;
+    g_ = no_group_.get();
+    names_.counters = &g_->names;
+  }
+
+  // ---- threads (thread_turns.h) ----
+  struct ThreadBinding {
+    Display* dpy = nullptr;
+    GLXDrawable draw = 0, read = 0;
+    GLXContext ctx = nullptr;
+  };
+
+  // The commands the current context queued and nobody flushed go aside with the context,
+  // for when it is bound again: another context's reads must not see them (GL sends a
+  // context's commands when it flushes, and a thread's turn is no flush).
+  void park_queued() {
+    auto it = contexts_.find(current_ctx_);
+    if (it == contexts_.end()) return flush_state();
+    std::vector<std::byte>& parked = it->second.parked;
+    std::vector<std::byte> held = router_.take_held();
+    parked.insert(parked.end(), held.begin(), held.end());
+    if (packer_.empty()) return;
+    std::vector<std::byte>* outer = router_.recording_target();
+    router_.record_into(&parked);
+    packer_.flush();
+    router_.record_into(outer);
+  }
+  // Just bound on every server: what the context queued before is queued again, still to be
+  // taken back if it is let go of unflushed.
+  void unpark_queued(Context& ctx) {
+    if (!ctx.parked.empty()) router_.hold(std::exchange(ctx.parked, {}));
+  }
+
+  void switch_threads(std::uintptr_t from, std::uintptr_t to) override {
+    if (from) thread_bindings_[from] = {cur_dpy_, cur_draw_, cur_read_, cur_ctx_};
+    park_queued();
+    auto it = thread_bindings_.find(to);
+    ThreadBinding b = it == thread_bindings_.end() ? ThreadBinding{} : it->second;
+    cur_dpy_ = b.dpy;
+    cur_draw_ = b.draw;
+    cur_read_ = b.read;
+    cur_ctx_ = b.ctx;
+    if (!b.ctx) return unbind();  // a thread with no context makes GLX calls only
+    bind_on_wire(b.dpy, b.draw, b.read, b.ctx, false);
+  }
+  bool keeps_turn() const override {
+    return in_begin_ || cur_list_ != nullptr;
   }
 
   void swap(Display* d, GLXDrawable drawable) override {
@@ -3471,12 +3588,6 @@ class TilesortSpu : public Spu,
     out << "]}\n";
   }
 
-  struct Context {
-    GLuint visual = 0;
-    ContextState state;
-    bool release_none = false;  // GLX_CONTEXT_RELEASE_BEHAVIOR_NONE_ARB: no flush when let go
-  };
-
   Layout layout_;
   std::vector<ServerLink> links_;
   std::vector<net::ServerInfo> infos_;
@@ -3505,12 +3616,6 @@ class TilesortSpu : public Spu,
   ForgetWrapper forgets_;
   std::map<GLenum, GLint> limits_;
 
-  // Fragment shaders rewritten for gl_FragCoord (frag_coord.h), and the programs linked with
-  // them: where their offset uniform is.
-  std::map<GLuint, GLenum> shader_types_;
-  std::map<GLuint, std::string> frag_coord_shaders_;  // what the program gave, to give back
-  std::map<GLuint, std::set<GLuint>> program_shaders_;
-  std::map<GLuint, GLint> frag_coord_programs_;
   // Every server has glProgramUniform*: the offsets need not wait for glUseProgram.
   bool program_uniform_ = false;
 
@@ -3530,26 +3635,16 @@ class TilesortSpu : public Spu,
   bool prim_unknown_ = false;
   std::vector<std::byte> block_;
 
-  // Retained objects and what each server has of them.
+  // Retained objects and what each server has of them: the current context's share group's.
   std::uint64_t seq_ = 0;
-  std::map<GLuint, Retained> textures_, buffers_;
-  // The internal formats of the kept-back textures' levels, to raise their format errors.
-  LevelFormats levels_;
-  // A list was compiled with a texture definition: calling lists changes levels unseen.
-  bool lists_define_images_ = false;
-  std::map<GLuint, BufferCopy> buffer_data_;
+  std::shared_ptr<ShareGroup> no_group_;  // for calls with no context current
+  ShareGroup* g_ = nullptr;
   struct Mapping {
     GLuint name;
     GLintptr offset;
     GLsizeiptr length;
   };
   std::map<GLenum, Mapping> mapped_;
-  std::vector<std::map<GLuint, std::uint64_t>> tex_have_, buf_have_;
-  std::set<GLuint> attached_;  // textures a framebuffer object uses (attach_texture)
-  std::map<GLuint, ListRecord> lists_;
-  std::vector<std::map<GLuint, std::uint64_t>> list_have_, stripped_have_;
-  // For lists with window rectangles: the window_rects_key() they were sent with.
-  std::vector<std::map<GLuint, std::uint64_t>> list_rects_key_, stripped_rects_key_;
   ListRecord* cur_list_ = nullptr;
   GLuint cur_list_name_ = 0;
   GLenum list_mode_ = kGL_COMPILE;
@@ -3579,6 +3674,8 @@ class TilesortSpu : public Spu,
   std::vector<std::uint8_t> tile_frame_;
   std::vector<std::uint64_t> in_flight_;
   std::set<std::string> warned_;
+  std::map<std::uintptr_t, ThreadBinding> thread_bindings_;  // of threads not having the turn
+  ThreadTurns turns_;
 
  public:
   void set_host(SpuHost* host) {

@@ -365,36 +365,39 @@ class EglBackend : public Backend {
     return false;
   }
 
+  // An int, not a bool: load_gl() ands them bitwise so that every one is loaded, and clang
+  // warns of bitwise operators on bools.
   template <class F>
-  bool load(F*& fn, const char* name) {
+  int load(F*& fn, const char* name) {
     fn = reinterpret_cast<F*>(eglGetProcAddress(name));
-    return fn != nullptr;
+    return fn != nullptr ? 1 : 0;
   }
   bool load_gl() {
     OwnGL& g = gl_;
-    return load(g.GetIntegerv, "glGetIntegerv") & load(g.BindFramebuffer, "glBindFramebuffer") &
-           load(g.GenFramebuffers, "glGenFramebuffers") &
-           load(g.DeleteFramebuffers, "glDeleteFramebuffers") &
-           load(g.FramebufferRenderbuffer, "glFramebufferRenderbuffer") &
-           load(g.FramebufferTexture2D, "glFramebufferTexture2D") &
-           load(g.CheckFramebufferStatus, "glCheckFramebufferStatus") &
-           load(g.BindRenderbuffer, "glBindRenderbuffer") &
-           load(g.GenRenderbuffers, "glGenRenderbuffers") &
-           load(g.DeleteRenderbuffers, "glDeleteRenderbuffers") &
-           load(g.RenderbufferStorage, "glRenderbufferStorage") &
-           load(g.RenderbufferStorageMultisample, "glRenderbufferStorageMultisample") &
-           load(g.BindTexture, "glBindTexture") & load(g.GenTextures, "glGenTextures") &
-           load(g.DeleteTextures, "glDeleteTextures") & load(g.TexParameteri, "glTexParameteri") &
-           load(g.TexImage2D, "glTexImage2D") &
-           load(g.EGLImageTargetRenderbufferStorageOES, "glEGLImageTargetRenderbufferStorageOES") &
-           load(g.EGLImageTargetTexture2DOES, "glEGLImageTargetTexture2DOES") &
-           load(g.ReadPixels, "glReadPixels") & load(g.ReadBuffer, "glReadBuffer") &
-           load(g.DrawBuffer, "glDrawBuffer") & load(g.DrawBuffers, "glDrawBuffers") &
-           load(g.BlitFramebuffer, "glBlitFramebuffer") & load(g.Viewport, "glViewport") &
-           load(g.Scissor, "glScissor") & load(g.ClearColor, "glClearColor") &
-           load(g.Clear, "glClear") & load(g.Finish, "glFinish") &
-           load(g.IsEnabled, "glIsEnabled") & load(g.Enablei, "glEnablei") &
-           load(g.Disablei, "glDisablei");
+    return 0 !=
+           (load(g.GetIntegerv, "glGetIntegerv") & load(g.BindFramebuffer, "glBindFramebuffer") &
+            load(g.GenFramebuffers, "glGenFramebuffers") &
+            load(g.DeleteFramebuffers, "glDeleteFramebuffers") &
+            load(g.FramebufferRenderbuffer, "glFramebufferRenderbuffer") &
+            load(g.FramebufferTexture2D, "glFramebufferTexture2D") &
+            load(g.CheckFramebufferStatus, "glCheckFramebufferStatus") &
+            load(g.BindRenderbuffer, "glBindRenderbuffer") &
+            load(g.GenRenderbuffers, "glGenRenderbuffers") &
+            load(g.DeleteRenderbuffers, "glDeleteRenderbuffers") &
+            load(g.RenderbufferStorage, "glRenderbufferStorage") &
+            load(g.RenderbufferStorageMultisample, "glRenderbufferStorageMultisample") &
+            load(g.BindTexture, "glBindTexture") & load(g.GenTextures, "glGenTextures") &
+            load(g.DeleteTextures, "glDeleteTextures") & load(g.TexParameteri, "glTexParameteri") &
+            load(g.TexImage2D, "glTexImage2D") &
+            load(g.EGLImageTargetRenderbufferStorageOES, "glEGLImageTargetRenderbufferStorageOES") &
+            load(g.EGLImageTargetTexture2DOES, "glEGLImageTargetTexture2DOES") &
+            load(g.ReadPixels, "glReadPixels") & load(g.ReadBuffer, "glReadBuffer") &
+            load(g.DrawBuffer, "glDrawBuffer") & load(g.DrawBuffers, "glDrawBuffers") &
+            load(g.BlitFramebuffer, "glBlitFramebuffer") & load(g.Viewport, "glViewport") &
+            load(g.Scissor, "glScissor") & load(g.ClearColor, "glClearColor") &
+            load(g.Clear, "glClear") & load(g.Finish, "glFinish") &
+            load(g.IsEnabled, "glIsEnabled") & load(g.Enablei, "glEnablei") &
+            load(g.Disablei, "glDisablei"));
   }
 
   EGLContext new_context(EGLContext share, int major, int minor, bool core, int flags,

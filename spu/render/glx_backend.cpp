@@ -111,10 +111,12 @@ class GlxContext : public BackendContext {
   void (*destroy_)(Display*, GLXContext);
 };
 
+// An int, not a bool: init() ands them bitwise so that every one is loaded, and clang warns of
+// bitwise operators on bools.
 template <class F>
-bool load(RealGL& gl, F*& fn, const char* name) {
+int load(RealGL& gl, F*& fn, const char* name) {
   fn = reinterpret_cast<F*>(gl.proc(name));
-  return fn != nullptr;
+  return fn != nullptr ? 1 : 0;
 }
 
 class GlxBackend : public Backend {
@@ -133,20 +135,20 @@ class GlxBackend : public Backend {
     gl_ = RealGL::open(&why);
     if (!gl_) return fail(error, why);
     RealGL& g = *gl_;
-    bool all = load(g, glx_.ChooseFBConfig, "glXChooseFBConfig") &
-               load(g, glx_.GetVisualFromFBConfig, "glXGetVisualFromFBConfig") &
-               load(g, glx_.CreateNewContext, "glXCreateNewContext") &
-               load(g, glx_.DestroyContext, "glXDestroyContext") &
-               load(g, glx_.MakeContextCurrent, "glXMakeContextCurrent") &
-               load(g, glx_.GetCurrentContext, "glXGetCurrentContext") &
-               load(g, glx_.GetCurrentDrawable, "glXGetCurrentDrawable") &
-               load(g, glx_.GetCurrentReadDrawable, "glXGetCurrentReadDrawable") &
-               load(g, glx_.GetCurrentDisplay, "glXGetCurrentDisplay") &
-               load(g, glx_.SwapBuffers, "glXSwapBuffers") &
-               load(g, glx_.QueryVersion, "glXQueryVersion") &
-               load(g, glx_.GetFBConfigAttrib, "glXGetFBConfigAttrib") &
-               load(g, own_.Finish, "glFinish") & load(g, own_.ReadBuffer, "glReadBuffer") &
-               load(g, own_.ReadPixels, "glReadPixels");
+    bool all = 0 != (load(g, glx_.ChooseFBConfig, "glXChooseFBConfig") &
+                     load(g, glx_.GetVisualFromFBConfig, "glXGetVisualFromFBConfig") &
+                     load(g, glx_.CreateNewContext, "glXCreateNewContext") &
+                     load(g, glx_.DestroyContext, "glXDestroyContext") &
+                     load(g, glx_.MakeContextCurrent, "glXMakeContextCurrent") &
+                     load(g, glx_.GetCurrentContext, "glXGetCurrentContext") &
+                     load(g, glx_.GetCurrentDrawable, "glXGetCurrentDrawable") &
+                     load(g, glx_.GetCurrentReadDrawable, "glXGetCurrentReadDrawable") &
+                     load(g, glx_.GetCurrentDisplay, "glXGetCurrentDisplay") &
+                     load(g, glx_.SwapBuffers, "glXSwapBuffers") &
+                     load(g, glx_.QueryVersion, "glXQueryVersion") &
+                     load(g, glx_.GetFBConfigAttrib, "glXGetFBConfigAttrib") &
+                     load(g, own_.Finish, "glFinish") & load(g, own_.ReadBuffer, "glReadBuffer") &
+                     load(g, own_.ReadPixels, "glReadPixels"));
     if (!all)
       return fail(error, "the system libGL '" + g.path() + "' lacks a GLX 1.3 or GL 1.0 function");
     load(g, glx_.CreateContextAttribsARB, "glXCreateContextAttribsARB");

@@ -24,9 +24,12 @@ target_compile_definitions(bench_faker_call PRIVATE
   TESSERA_FAKER_PATH="${bench_faker_path}"
   TESSERA_BASELINE_PATH="$<TARGET_FILE:bench_baseline>")
 
-# The stream: pack -> loopback tcp -> crserver (null chain), against raw loopback TCP.
+# The stream: pack -> loopback tcp -> crserver (null chain), against raw loopback TCP; with
+# --encrypt also against raw TCP sealed with libsodium's XChaCha20-Poly1305.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 add_executable(bench_stream bench_stream.cpp)
-target_link_libraries(bench_stream PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+target_link_libraries(bench_stream PRIVATE ${CMAKE_DL_LIBS} Threads::Threads PkgConfig::SODIUM)
 add_dependencies(bench_stream crfaker packspu nullspu crserver)
 target_compile_definitions(bench_stream PRIVATE
   TESSERA_FAKER_PATH="$<TARGET_FILE:crfaker>"

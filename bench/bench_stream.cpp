@@ -9,6 +9,10 @@
 //       glTexSubImage2D, each from its own memory), MB/s. Target: 0.80 of raw.
 //   (c) buffer uploads: 64 MiB of glBufferData in 4 MiB pieces, MB/s (no target; the same
 //       bulk path as (b) without the pixel code).
+// --encrypt runs the same figures over the encrypted channel (pack.encrypt=on, the server
+// with a secret file), and adds a second baseline: raw TCP whose writes are sealed and
+// opened with the channel's cipher (XChaCha20-Poly1305), which is what encryption itself
+// costs on this path; the ratio of the two baselines is that cost, measured in the same run.
 // Every figure is timed until a glFinish round trip returns, so the server has decoded all of
 // it. Each is the median of --reps runs after one warm-up run (which also lets the server
 // grow its receive buffers, as it would for any program that uploads more than once).
@@ -21,8 +25,11 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <signal.h>
+#include <sodium.h>
 #include <sys/prctl.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/uio.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -63,18 +70,22 @@ struct Options {
   long calls = 20'000'000;
   int reps = 5;
   bool encode_only = false;
+  bool encrypt = false;
   std::string server;  // a running server instead of our own (for profiling it)
   std::string only;    // one figure: immediate, textures or buffers
 };
 
 [[noreturn]] void usage(const char* argv0, int status) {
   std::fprintf(status ? stderr : stdout,
-               "usage: %s [--calls N] [--reps R] [--encode-only | --server ADDR] [--only FIGURE]\n"
+               "usage: %s [--calls N] [--reps R] [--encode-only | --server ADDR | --encrypt]\n"
+               "          [--only FIGURE]\n"
                "  --calls N      glVertex3f calls per immediate-mode run (default 20000000)\n"
                "  --reps R       timed runs of each figure, after one warm-up (default 5)\n"
                "  --encode-only  the client side alone: the stream goes to null:, no server\n"
                "  --server ADDR  use a running crserver (its chain should be null) instead of\n"
                "                 starting one; no server CPU time is reported then\n"
+               "  --encrypt      the stream over the encrypted channel (a secret file for both\n"
+               "                 sides, pack.encrypt=on), against raw tcp plain and sealed\n"
                "  --only FIGURE  immediate, textures or buffers: that one alone\n",
                argv0);
   std::exit(status);
@@ -93,6 +104,8 @@ Options parse(int argc, char** argv) {
       o.reps = std::atoi(value());
     } else if (!std::strcmp(argv[i], "--encode-only")) {
       o.encode_only = true;
+    } else if (!std::strcmp(argv[i], "--encrypt")) {
+      o.encrypt = true;
     } else if (!std::strcmp(argv[i], "--server")) {
       o.server = value();
     } else if (!std::strcmp(argv[i], "--only")) {
@@ -104,7 +117,9 @@ Options parse(int argc, char** argv) {
       usage(argv[0], 2);
     }
   }
-  if (o.calls <= 0 || o.reps <= 0 || (o.encode_only && !o.server.empty())) usage(argv[0], 2);
+  if (o.calls <= 0 || o.reps <= 0 || (o.encode_only && !o.server.empty()) ||
+      (o.encrypt && (o.encode_only || !o.server.empty())))
+    usage(argv[0], 2);
   return o;
 }
 
@@ -161,6 +176,7 @@ double other_cpu_seconds(pid_t pid) {
 struct Server {
   pid_t pid = 0;
   std::string dir;
+  std::string secret_file;  // with --encrypt
 };
 Server g_server;
 
@@ -172,17 +188,27 @@ void stop_server() {
   }
   if (!g_server.dir.empty()) {
     unlink((g_server.dir + "/port").c_str());
+    unlink((g_server.dir + "/secret").c_str());
     rmdir(g_server.dir.c_str());
     g_server.dir.clear();
   }
 }
 
-std::string start_server() {
+std::string start_server(bool with_secret) {
   char tmpl[] = "/tmp/bench_stream.XXXXXX";
   if (!mkdtemp(tmpl)) die("mkdtemp failed");
   g_server.dir = tmpl;
   std::atexit(stop_server);
   std::string port_file = g_server.dir + "/port";
+  if (with_secret) {
+    // The owner's alone, as read_secret_file requires.
+    g_server.secret_file = g_server.dir + "/secret";
+    unsigned char key[32];
+    randombytes_buf(key, sizeof key);
+    std::ofstream(g_server.secret_file, std::ios::binary)
+        .write(reinterpret_cast<const char*>(key), sizeof key);
+    chmod(g_server.secret_file.c_str(), 0600);
+  }
   pid_t parent = getpid();
   g_server.pid = fork();
   if (g_server.pid < 0) die("fork failed");
@@ -190,8 +216,14 @@ std::string start_server() {
     // Goes with the benchmark even when it is killed.
     prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (getppid() != parent) _exit(1);
-    execl(TESSERA_CRSERVER_PATH, "crserver", "--listen", "tcp://127.0.0.1:0", "--chain", "null",
-          "--port-file", port_file.c_str(), static_cast<char*>(nullptr));
+    if (with_secret) {
+      execl(TESSERA_CRSERVER_PATH, "crserver", "--listen", "tcp://127.0.0.1:0", "--chain", "null",
+            "--port-file", port_file.c_str(), "--secret-file", g_server.secret_file.c_str(),
+            static_cast<char*>(nullptr));
+    } else {
+      execl(TESSERA_CRSERVER_PATH, "crserver", "--listen", "tcp://127.0.0.1:0", "--chain", "null",
+            "--port-file", port_file.c_str(), static_cast<char*>(nullptr));
+    }
     _exit(127);
   }
   for (int i = 0; i < 500; ++i) {
@@ -212,7 +244,9 @@ std::string start_server() {
 // both ends as the stream's sockets have and the kernel's default buffer sizing. A run writes
 // `bytes` in `chunk`-sized writes from one buffer; a thread reads them into a buffer of the
 // same size and drops them (the server, too, receives a message into one buffer). Timed until
-// the reader has the last byte.
+// the reader has the last byte. Sealed, every write is XChaCha20-Poly1305 ciphertext of the
+// chunk (encrypted from the buffer into a second one, as a connection encrypts a single-part
+// message) followed by its tag, and the reader checks and decrypts each chunk in place.
 class RawTcp {
  public:
   RawTcp() {
@@ -239,17 +273,19 @@ class RawTcp {
     close(in_);
   }
 
-  double seconds(std::size_t bytes, std::size_t chunk) {
+  double seconds(std::size_t bytes, std::size_t chunk, bool sealed = false) {
     if (wbuf_.size() != chunk) {
       wbuf_.assign(chunk, 'x');
-      rbuf_.assign(chunk, 0);
+      rbuf_.assign(chunk + kTag, 0);
+      cbuf_.assign(chunk + kTag, 0);
     }
+    if (sealed) return sealed_seconds(bytes, chunk);
     return timed([&] {
       std::thread reader([&] {
         double c0 = thread_cpu_seconds();
         std::size_t got = 0;
         while (got < bytes) {
-          ssize_t n = read(in_, rbuf_.data(), std::min(rbuf_.size(), bytes - got));
+          ssize_t n = read(in_, rbuf_.data(), std::min(chunk, bytes - got));
           if (n <= 0) die("raw tcp: read failed");
           got += static_cast<std::size_t>(n);
         }
@@ -270,8 +306,56 @@ class RawTcp {
   std::vector<double> send_cpu_, recv_cpu_;
 
  private:
+  static constexpr std::size_t kTag = crypto_aead_xchacha20poly1305_ietf_ABYTES;
+
+  double sealed_seconds(std::size_t bytes, std::size_t chunk) {
+    unsigned char key[crypto_aead_xchacha20poly1305_ietf_KEYBYTES];
+    randombytes_buf(key, sizeof key);
+    auto nonce = [](std::uint64_t i) {
+      std::array<unsigned char, crypto_aead_xchacha20poly1305_ietf_NPUBBYTES> n{};
+      std::memcpy(n.data(), &i, sizeof i);
+      return n;
+    };
+    return timed([&] {
+      std::thread reader([&] {
+        std::uint64_t seq = 0;
+        for (std::size_t got = 0; got < bytes;) {
+          const std::size_t n = std::min(chunk, bytes - got);
+          for (std::size_t have = 0; have < n + kTag;) {
+            ssize_t r = read(in_, rbuf_.data() + have, n + kTag - have);
+            if (r <= 0) die("raw tcp: read failed");
+            have += static_cast<std::size_t>(r);
+          }
+          auto iv = nonce(++seq);
+          if (crypto_aead_xchacha20poly1305_ietf_decrypt_detached(rbuf_.data(), nullptr,
+                                                                  rbuf_.data(), n, rbuf_.data() + n,
+                                                                  nullptr, 0, iv.data(), key) != 0)
+            die("raw tcp: a sealed chunk failed authentication");
+          got += n;
+        }
+      });
+      std::uint64_t seq = 0;
+      for (std::size_t sent = 0; sent < bytes;) {
+        const std::size_t n = std::min(chunk, bytes - sent);
+        auto iv = nonce(++seq);
+        crypto_aead_xchacha20poly1305_ietf_encrypt_detached(
+            cbuf_.data(), cbuf_.data() + n, nullptr,
+            reinterpret_cast<const unsigned char*>(wbuf_.data()), n, nullptr, 0, nullptr, iv.data(),
+            key);
+        for (std::size_t done = 0; done < n + kTag;) {
+          ssize_t w = send(out_, cbuf_.data() + done, n + kTag - done, MSG_NOSIGNAL);
+          if (w <= 0) die("raw tcp: write failed");
+          done += static_cast<std::size_t>(w);
+        }
+        sent += n;
+      }
+      reader.join();
+    });
+  }
+
   int out_ = -1, in_ = -1;
-  std::vector<char> wbuf_, rbuf_;
+  std::vector<char> wbuf_;
+  std::vector<unsigned char> rbuf_, cbuf_;
 };
 
 template <class F>
@@ -294,23 +378,21 @@ struct Gl {
                            const void*);
 };
 
-// The median of `reps` runs of stream() and of raw(), after one warm-up of each; the two
-// alternate, so a slow drift of the machine does not favour one side.
-std::pair<double, double> measure(int reps, const std::function<double()>& stream,
-                                  const std::function<double()>& raw) {
-  stream();
-  raw();
-  std::vector<double> ts, tr;
+// The median of `reps` runs of each of `runs` (the stream, raw tcp, with --encrypt sealed raw
+// tcp), after one warm-up of each; they take turns, in an order that rotates each time, so
+// a slow drift of the machine does not favour one.
+std::vector<double> measure_all(int reps, const std::vector<std::function<double()>>& runs) {
+  for (const auto& run : runs) run();
+  std::vector<std::vector<double>> t(runs.size());
   for (int i = 0; i < reps; ++i) {
-    if (i % 2) {
-      ts.push_back(stream());
-      tr.push_back(raw());
-    } else {
-      tr.push_back(raw());
-      ts.push_back(stream());
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      std::size_t j = (k + static_cast<std::size_t>(i)) % runs.size();
+      t[j].push_back(runs[j]());
     }
   }
-  return {median(ts), median(tr)};
+  std::vector<double> out;
+  for (auto& v : t) out.push_back(median(v));
+  return out;
 }
 
 // CPU time per call of each side, the warm-up run left out, and what raw TCP's sending and
@@ -338,10 +420,16 @@ void print_cpu(std::vector<double> client, std::vector<double> server, std::vect
 
 int main(int argc, char** argv) {
   const Options opt = parse(argc, argv);
-  std::string addr = opt.encode_only ? "null:" : !opt.server.empty() ? opt.server : start_server();
+  if (sodium_init() < 0) die("libsodium could not be initialised");
+  std::string addr = opt.encode_only       ? "null:"
+                     : !opt.server.empty() ? opt.server
+                                           : start_server(opt.encrypt);
 
   setenv("CR_SPU_CHAIN", "pack", 1);
-  setenv("CR_SPU_OPTIONS", ("pack.server=" + addr).c_str(), 1);
+  std::string pack_options = "pack.server=" + addr;
+  // On loopback `auto` would leave the channel plain: it has to be asked for.
+  if (opt.encrypt) pack_options += ";pack.secret_file=" + g_server.secret_file + ";pack.encrypt=on";
+  setenv("CR_SPU_OPTIONS", pack_options.c_str(), 1);
   void* h = dlopen(TESSERA_FAKER_PATH, RTLD_NOW | RTLD_GLOBAL);
   if (!h) die(dlerror());
   auto create =
@@ -364,11 +452,28 @@ int main(int argc, char** argv) {
 
   std::printf("bench_stream: faker -> pack -> %s, median of %d runs\n",
               opt.encode_only ? "null: (--encode-only: no server, no TCP)"
+              : opt.encrypt   ? "loopback tcp, encrypted channel -> crserver (chain null)"
                               : "loopback tcp -> crserver (chain null)",
               opt.reps);
 
   RawTcp raw;
   auto want = [&](const char* figure) { return opt.only.empty() || opt.only == figure; };
+  // The stream and raw tcp, and with --encrypt raw tcp sealed: medians in that order.
+  auto figure = [&](const std::function<double()>& stream, std::size_t bytes, std::size_t chunk) {
+    std::vector<std::function<double()>> runs = {stream, [&] { return raw.seconds(bytes, chunk); }};
+    if (opt.encrypt) runs.push_back([&] { return raw.seconds(bytes, chunk, true); });
+    auto m = measure_all(opt.reps, runs);
+    if (m.size() < 3) m.push_back(0);
+    return m;
+  };
+  // What encryption costs raw tcp, in the same run, and how near the stream comes to that.
+  auto sealed_note = [&](double bytes, double t_stream, double t_raw, double t_sealed) {
+    if (!opt.encrypt) return;
+    std::printf(
+        "  raw tcp sealed with XChaCha20-Poly1305 the same way: %.0f MB/s (ratio to plain raw "
+        "tcp %.2f); the encrypted stream against it: ratio %.2f\n",
+        bytes / t_sealed / 1e6, t_raw / t_sealed, t_sealed / t_stream);
+  };
 
   // (a) immediate mode.
   const double vertex_bytes = kVertexBytes * static_cast<double>(opt.calls);
@@ -398,14 +503,16 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (want("immediate")) {
-    auto [ts, tr] = measure(opt.reps, immediate, [&] {
-      return raw.seconds(static_cast<std::size_t>(vertex_bytes), kCommandBuffer);
-    });
+    auto m = figure(immediate, static_cast<std::size_t>(vertex_bytes), kCommandBuffer);
+    const double ts = m[0], tr = m[1];
     std::printf(
-        "immediate mode (glVertex3f): %.1f M calls/s (baseline %.1f M calls/s = raw tcp "
-        "%.0f MB/s at 24 B/call, ratio %.2f, target %.0f M calls/s)\n",
-        static_cast<double>(opt.calls) / ts / 1e6, vertex_bytes / kVertexBytes / tr / 1e6,
-        vertex_bytes / tr / 1e6, tr / ts, kTargetCallsPerSecond / 1e6);
+        "immediate mode (glVertex3f)%s: %.1f M calls/s (baseline %.1f M calls/s = raw tcp "
+        "%.0f MB/s at 24 B/call%s, ratio %.2f, target %.0f M calls/s)\n",
+        opt.encrypt ? ", encrypted" : "", static_cast<double>(opt.calls) / ts / 1e6,
+        vertex_bytes / kVertexBytes / tr / 1e6, vertex_bytes / tr / 1e6,
+        opt.encrypt ? " (the stream: 24 B/call and a 16 B tag per 1 MiB buffer)" : "", tr / ts,
+        kTargetCallsPerSecond / 1e6);
+    sealed_note(vertex_bytes, ts, tr, m[2]);
     print_cpu(client_cpu, server_cpu, raw.send_cpu_, raw.recv_cpu_, opt.calls, g_server.pid > 0);
   }
 
@@ -430,12 +537,15 @@ int main(int argc, char** argv) {
       });
     };
     constexpr std::size_t kTexTotal = kTexBytes * kTextures;
-    auto [tt, trt] = measure(opt.reps, textures, [&] { return raw.seconds(kTexTotal, kTexBytes); });
+    auto m = figure(textures, kTexTotal, kTexBytes);
+    const double tt = m[0], trt = m[1];
     std::printf(
-        "texture uploads (64 MiB, 2x glTexImage2D + 2x glTexSubImage2D 2048x2048 RGBA8): "
+        "texture uploads (64 MiB, 2x glTexImage2D + 2x glTexSubImage2D 2048x2048 RGBA8)%s: "
         "%.0f MB/s (baseline raw tcp %.0f MB/s in 16 MiB writes, ratio %.2f, target "
         "%.2f)\n",
-        kTexTotal / tt / 1e6, kTexTotal / trt / 1e6, trt / tt, kTargetBulkRatio);
+        opt.encrypt ? ", encrypted" : "", kTexTotal / tt / 1e6, kTexTotal / trt / 1e6, trt / tt,
+        kTargetBulkRatio);
+    sealed_note(kTexTotal, tt, trt, m[2]);
   }
 
   // (c) buffer uploads.
@@ -450,12 +560,13 @@ int main(int argc, char** argv) {
         gl.finish();
       });
     };
-    auto [tb, trb] =
-        measure(opt.reps, buffers, [&] { return raw.seconds(kBulkTotal, kBufferPiece); });
+    auto m = figure(buffers, kBulkTotal, kBufferPiece);
+    const double tb = m[0], trb = m[1];
     std::printf(
-        "buffer uploads (64 MiB of glBufferData in 4 MiB): %.0f MB/s (baseline raw tcp "
+        "buffer uploads (64 MiB of glBufferData in 4 MiB)%s: %.0f MB/s (baseline raw tcp "
         "%.0f MB/s in 4 MiB writes, ratio %.2f, no target)\n",
-        kBulkTotal / tb / 1e6, kBulkTotal / trb / 1e6, trb / tb);
+        opt.encrypt ? ", encrypted" : "", kBulkTotal / tb / 1e6, kBulkTotal / trb / 1e6, trb / tb);
+    sealed_note(kBulkTotal, tb, trb, m[2]);
   }
   make_current(nullptr, 0, nullptr);
   return 0;

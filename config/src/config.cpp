@@ -427,8 +427,16 @@ bool Loader::read_global(const toml::table& root, Config* c) {
   if (!get_table(root, "global", &g)) return false;
   std::map<std::string, std::string> vars = {{"CONFIG_DIR", c->config_dir}, {"OUT", out_dir_}};
   if (g) {
-    if (!check_keys(*g, "global", {"secret_file", "log_level", "spu_dir"})) return false;
+    if (!check_keys(*g, "global", {"secret_file", "log_level", "spu_dir", "insecure"}))
+      return false;
     if (!get_string(*g, "global", "secret_file", &c->global.secret_file, vars)) return false;
+    if (const toml::node* n = g->get("insecure")) {
+      const auto* b = n->as_boolean();
+      if (!b)
+        return fail(n, "global.insecure",
+                    std::string("expected true or false, got ") + type_name(*n));
+      c->global.insecure = b->get();
+    }
     if (!get_string(*g, "global", "log_level", &c->global.log_level, vars)) return false;
     if (!get_string(*g, "global", "spu_dir", &c->global.spu_dir, vars)) return false;
     const std::vector<std::string> levels = {"error", "warn", "info", "debug"};

@@ -49,6 +49,16 @@ Connection::Connection(std::unique_ptr<Transport> transport, ConnectionOptions o
 
 Connection::~Connection() {
   close();
+  wipe(tx_key_);
+  wipe(rx_key_);
+}
+
+void Connection::enable_encryption(const ChannelKey& tx, const ChannelKey& rx) {
+  tx_key_ = tx;
+  rx_key_ = rx;
+  tx_encrypt_ = true;
+  rx_encrypt_ = true;
+  encrypted_.store(true, std::memory_order_relaxed);
 }
 
 ConnectionStats Connection::stats() const {
@@ -129,9 +139,10 @@ bool Connection::compress(std::span<const std::span<const std::byte>> parts, std
   ZSTD_CCtx_setParameter(ctx, ZSTD_c_compressionLevel, options_.zstd_level);
   ZSTD_CCtx_setPledgedSrcSize(ctx, total);
   // Room for the raw size only: output that fills it is not worth sending compressed, and
-  // stopping there costs no more than the compression it saves.
-  tx_compressed_.resize_discarding(total);
-  ZSTD_outBuffer out{tx_compressed_.data(), tx_compressed_.size(), 0};
+  // stopping there costs no more than the compression it saves. The buffer has a tag's room
+  // more, so that encrypting after compressing never grows (and copies) it.
+  tx_wire_.resize_discarding(total + kEncryptionTagSize);
+  ZSTD_outBuffer out{tx_wire_.data(), total, 0};
   for (std::span<const std::byte> part : parts) {
     ZSTD_inBuffer in{part.data(), part.size(), 0};
     while (in.pos < in.size) {
@@ -147,8 +158,35 @@ bool Connection::compress(std::span<const std::span<const std::byte>> parts, std
     if (out.pos == out.size) return false;
   }
   if (out.pos >= total) return false;
-  tx_compressed_.resize(out.pos);
+  tx_wire_.resize(out.pos);
   return true;
+}
+
+void Connection::seal(const HeaderBytes& header, std::uint64_t sequence,
+                      std::span<const std::span<const std::byte>> parts, std::uint64_t total,
+                      bool compressed) {
+  std::span<const std::byte> plain;
+  if (compressed) {
+    const std::size_t body = tx_wire_.size();
+    tx_wire_.resize(body + kEncryptionTagSize);
+    plain = tx_wire_.span().first(body);
+  } else if (parts.size() == 1 && total != 0) {
+    // Straight from the caller's memory into the buffer: one pass over the bytes.
+    tx_wire_.resize_discarding(total + kEncryptionTagSize);
+    plain = parts[0];
+  } else {
+    // The AEAD takes one contiguous message: the parts are gathered, then encrypted in place.
+    tx_wire_.resize_discarding(total + kEncryptionTagSize);
+    std::size_t at = 0;
+    for (std::span<const std::byte> part : parts) {
+      if (!part.empty()) std::memcpy(tx_wire_.data() + at, part.data(), part.size());
+      at += part.size();
+    }
+    plain = tx_wire_.span().first(total);
+  }
+  ChannelTag tag;
+  channel_seal(tx_key_, sequence, header, plain, tx_wire_.data(), tag);
+  std::memcpy(tx_wire_.data() + plain.size(), tag.data(), tag.size());
 }
 
 Status Connection::send(MessageType type, std::span<const std::span<const std::byte>> parts) {
@@ -177,18 +215,25 @@ Status Connection::send_message(MessageType type,
                     compress(parts, total);
   if (compressed) {
     header.flags |= kFlagZstd;
-    header.length = tx_compressed_.size();
+    header.length = tx_wire_.size();
+  }
+  if (tx_encrypt_) {
+    header.flags |= kFlagEncrypted;
+    header.length += kEncryptionTagSize;
   }
   HeaderBytes header_bytes = encode_header(header);
+  // The header is the AEAD's additional data: its type, lengths and sequence are
+  // authenticated with the payload.
+  if (tx_encrypt_) seal(header_bytes, header.sequence, parts, total, compressed);
 
   // The header and up to a few parts fit on the stack; longer lists are rare.
   constexpr std::size_t kInline = 16;
   std::span<const std::byte> inline_parts[kInline + 1];
   std::vector<std::span<const std::byte>> heap_parts;
   std::span<std::span<const std::byte>> wire;
-  if (compressed) {
+  if (compressed || tx_encrypt_) {
     inline_parts[0] = header_bytes;
-    inline_parts[1] = tx_compressed_.span();
+    inline_parts[1] = tx_wire_.span();
     wire = std::span(inline_parts, 2);
   } else if (parts.size() <= kInline) {
     inline_parts[0] = header_bytes;
@@ -275,6 +320,14 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
         !v.is_ok()) {
       return fail_rx(v);
     }
+    const bool encrypted = (rx_header_.flags & kFlagEncrypted) != 0;
+    if (encrypted != rx_encrypt_) {
+      return fail_rx(Status::error(
+          std::string(encrypted ? "encrypted " : "unencrypted ") + type_name(rx_header_.type) +
+          " message (sequence " + std::to_string(rx_header_.sequence) + ") from " + peer_ +
+          (encrypted ? " on a connection whose handshake agreed on no encryption"
+                     : " on an encrypted connection: refused")));
+    }
     rx_phase_ = RxPhase::kPayload;
     rx_payload_got_ = 0;
     // `out` brings back the buffer of the caller's last message, which it is done with:
@@ -288,7 +341,8 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
     }
   }
 
-  bool compressed = (rx_header_.flags & kFlagZstd) != 0;
+  const bool compressed = (rx_header_.flags & kFlagZstd) != 0;
+  const bool encrypted = (rx_header_.flags & kFlagEncrypted) != 0;
   Buffer& wire = compressed ? rx_compressed_ : rx_payload_;
   Status s = fill(wire.span(), rx_payload_got_, deadline);
   if (!s.is_ok()) {
@@ -299,6 +353,21 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
     }
     if (s.code() == Status::Code::kTimeout || s.code() == Status::Code::kClosed) return s;
     return fail_rx(s);
+  }
+
+  if (encrypted) {
+    // Decrypted in place, where it was received; nothing of it is looked at before the tag
+    // has been checked (a forged zstd frame never reaches the decoder).
+    const std::size_t body = wire.size() - kEncryptionTagSize;
+    std::span<const std::byte, kEncryptionTagSize> tag(wire.data() + body, kEncryptionTagSize);
+    if (!channel_open(rx_key_, rx_header_.sequence, rx_header_bytes_, wire.span().first(body),
+                      tag)) {
+      return fail_rx(Status::error("message authentication failed: " + type_name(rx_header_.type) +
+                                   " message (sequence " + std::to_string(rx_header_.sequence) +
+                                   ", " + std::to_string(rx_header_.length) + " bytes) from " +
+                                   peer_ + " was altered on the way or sealed with another key"));
+    }
+    wire.resize(body);
   }
 
   if (compressed) {
@@ -323,6 +392,7 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
   out.sequence = rx_header_.sequence;
   out.wire_length = rx_header_.length;
   out.compressed = compressed;
+  out.encrypted = encrypted;
   // Swapping hands the caller the payload without a copy and keeps its old memory for the
   // next message.
   std::swap(out.payload, rx_payload_);

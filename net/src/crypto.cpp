@@ -1,167 +1,180 @@
 #include "tessera/net/crypto.h"
 
-#include <sys/random.h>
+#include <sodium.h>
 
-#include <algorithm>
-#include <cerrno>
 #include <cstring>
-#include <string>
+#include <string_view>
+
+#include "le.h"
 
 namespace tessera::net {
 
 namespace {
 
-constexpr std::array<std::uint32_t, 64> kRound = {
-    0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4, 0xab1c5ed5,
-    0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe, 0x9bdc06a7, 0xc19bf174,
-    0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f, 0x4a7484aa, 0x5cb0a9dc, 0x76f988da,
-    0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7, 0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967,
-    0x27b70a85, 0x2e1b2138, 0x4d2c6dfc, 0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85,
-    0xa2bfe8a1, 0xa81a664b, 0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070,
-    0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
-    0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2,
-};
+static_assert(sizeof(crypto_hash_sha256_state) <= sizeof(std::array<std::byte, 128>));
+static_assert(alignof(crypto_hash_sha256_state) <= 16);
+static_assert(sizeof(crypto_generichash_state) <= sizeof(std::array<std::byte, 448>));
+static_assert(alignof(crypto_generichash_state) <= 64);
+static_assert(crypto_aead_xchacha20poly1305_ietf_KEYBYTES == kChannelKeySize);
+static_assert(crypto_aead_xchacha20poly1305_ietf_ABYTES == kChannelTagSize);
+static_assert(crypto_auth_hmacsha256_BYTES == std::tuple_size_v<Sha256Digest>);
 
-constexpr std::uint32_t rotr(std::uint32_t x, int n) {
-  return (x >> n) | (x << (32 - n));
+// sodium_init() picks the fastest implementations for this CPU and opens the random source;
+// calling it again is harmless, but a function-local static does it once, thread-safely.
+bool sodium_ready() {
+  static const bool ready = sodium_init() >= 0;
+  return ready;
 }
 
-std::uint32_t load_be32(const std::byte* p) {
-  return (std::to_integer<std::uint32_t>(p[0]) << 24) |
-         (std::to_integer<std::uint32_t>(p[1]) << 16) |
-         (std::to_integer<std::uint32_t>(p[2]) << 8) | std::to_integer<std::uint32_t>(p[3]);
+const unsigned char* u8(const std::byte* p) {
+  return reinterpret_cast<const unsigned char*>(p);
+}
+unsigned char* u8(std::byte* p) {
+  return reinterpret_cast<unsigned char*>(p);
 }
 
-void store_be32(std::byte* p, std::uint32_t v) {
-  p[0] = static_cast<std::byte>(v >> 24);
-  p[1] = static_cast<std::byte>(v >> 16);
-  p[2] = static_cast<std::byte>(v >> 8);
-  p[3] = static_cast<std::byte>(v);
+crypto_hash_sha256_state* sha_state(std::array<std::byte, 128>& s) {
+  return reinterpret_cast<crypto_hash_sha256_state*>(s.data());
+}
+crypto_generichash_state* blake_state(std::array<std::byte, 448>& s) {
+  return reinterpret_cast<crypto_generichash_state*>(s.data());
+}
+
+std::array<unsigned char, crypto_aead_xchacha20poly1305_ietf_NPUBBYTES> nonce_of(
+    std::uint64_t sequence) {
+  std::array<unsigned char, crypto_aead_xchacha20poly1305_ietf_NPUBBYTES> nonce{};
+  le::store<std::uint64_t>(reinterpret_cast<std::byte*>(nonce.data()), sequence);
+  return nonce;
+}
+
+std::span<const std::byte> bytes_of(std::string_view s) {
+  return std::as_bytes(std::span(s.data(), s.size()));
 }
 
 }  // namespace
 
-Sha256::Sha256()
-    : state_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-             0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+Sha256::Sha256() {
+  (void)sodium_ready();
+  crypto_hash_sha256_init(sha_state(state_));
+}
 
-void Sha256::compress(const std::byte* block) {
-  std::array<std::uint32_t, 64> w;
-  for (int i = 0; i < 16; ++i) w[i] = load_be32(block + 4 * i);
-  for (int i = 16; i < 64; ++i) {
-    std::uint32_t s0 = rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
-    std::uint32_t s1 = rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
-    w[i] = w[i - 16] + s0 + w[i - 7] + s1;
-  }
-  std::uint32_t a = state_[0], b = state_[1], c = state_[2], d = state_[3];
-  std::uint32_t e = state_[4], f = state_[5], g = state_[6], h = state_[7];
-  for (int i = 0; i < 64; ++i) {
-    std::uint32_t s1 = rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25);
-    std::uint32_t ch = (e & f) ^ (~e & g);
-    std::uint32_t t1 = h + s1 + ch + kRound[i] + w[i];
-    std::uint32_t s0 = rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22);
-    std::uint32_t maj = (a & b) ^ (a & c) ^ (b & c);
-    std::uint32_t t2 = s0 + maj;
-    h = g;
-    g = f;
-    f = e;
-    e = d + t1;
-    d = c;
-    c = b;
-    b = a;
-    a = t1 + t2;
-  }
-  state_[0] += a;
-  state_[1] += b;
-  state_[2] += c;
-  state_[3] += d;
-  state_[4] += e;
-  state_[5] += f;
-  state_[6] += g;
-  state_[7] += h;
+Sha256::~Sha256() {
+  wipe(state_);
 }
 
 void Sha256::update(std::span<const std::byte> data) {
-  total_bytes_ += data.size();
-  const std::byte* p = data.data();
-  std::size_t n = data.size();
-  if (block_used_ != 0) {
-    std::size_t take = std::min(n, block_.size() - block_used_);
-    std::memcpy(block_.data() + block_used_, p, take);
-    block_used_ += take;
-    p += take;
-    n -= take;
-    if (block_used_ < block_.size()) return;
-    compress(block_.data());
-    block_used_ = 0;
-  }
-  for (; n >= block_.size(); p += block_.size(), n -= block_.size()) compress(p);
-  if (n != 0) std::memcpy(block_.data(), p, n);
-  block_used_ = n;
+  crypto_hash_sha256_update(sha_state(state_), u8(data.data()), data.size());
 }
 
 Sha256Digest Sha256::finish() {
-  std::uint64_t bits = total_bytes_ * 8;
-  std::array<std::byte, 72> pad{};
-  pad[0] = std::byte{0x80};
-  // Pad to 56 mod 64, then the 64-bit big-endian length.
-  std::size_t pad_len = (block_used_ < 56 ? 56 : 120) - block_used_;
-  for (int i = 0; i < 8; ++i) pad[pad_len + i] = static_cast<std::byte>(bits >> (56 - 8 * i));
-  update(std::span(pad.data(), pad_len + 8));
   Sha256Digest out;
-  for (int i = 0; i < 8; ++i) store_be32(out.data() + 4 * i, state_[i]);
+  crypto_hash_sha256_final(sha_state(state_), u8(out.data()));
   return out;
 }
 
 Sha256Digest sha256(std::span<const std::byte> data) {
-  Sha256 h;
-  h.update(data);
-  return h.finish();
+  (void)sodium_ready();
+  Sha256Digest out;
+  crypto_hash_sha256(u8(out.data()), u8(data.data()), data.size());
+  return out;
 }
 
 Sha256Digest hmac_sha256(std::span<const std::byte> key, std::span<const std::byte> data) {
-  std::array<std::byte, 64> k{};
-  if (key.size() > k.size()) {
-    Sha256Digest hashed = sha256(key);
-    std::memcpy(k.data(), hashed.data(), hashed.size());
-  } else if (!key.empty()) {
-    std::memcpy(k.data(), key.data(), key.size());
-  }
-  std::array<std::byte, 64> ipad, opad;
-  for (std::size_t i = 0; i < k.size(); ++i) {
-    ipad[i] = k[i] ^ std::byte{0x36};
-    opad[i] = k[i] ^ std::byte{0x5c};
-  }
-  Sha256 inner;
-  inner.update(ipad);
-  inner.update(data);
-  Sha256Digest inner_digest = inner.finish();
-  Sha256 outer;
-  outer.update(opad);
-  outer.update(inner_digest);
-  return outer.finish();
+  (void)sodium_ready();
+  // The _init form: crypto_auth_hmacsha256() itself takes 32-byte keys only, and a secret
+  // file is whatever length its owner made it.
+  crypto_auth_hmacsha256_state state;
+  crypto_auth_hmacsha256_init(&state, u8(key.data()), key.size());
+  crypto_auth_hmacsha256_update(&state, u8(data.data()), data.size());
+  Sha256Digest out;
+  crypto_auth_hmacsha256_final(&state, u8(out.data()));
+  sodium_memzero(&state, sizeof state);
+  return out;
 }
 
 bool constant_time_equal(std::span<const std::byte> a, std::span<const std::byte> b) {
   if (a.size() != b.size()) return false;
-  volatile std::uint8_t diff = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    diff = diff | std::to_integer<std::uint8_t>(a[i] ^ b[i]);
-  }
-  return diff == 0;
+  if (a.empty()) return true;
+  return sodium_memcmp(a.data(), b.data(), a.size()) == 0;
 }
 
 Status random_bytes(std::span<std::byte> out) {
-  std::size_t done = 0;
-  while (done < out.size()) {
-    ssize_t n = ::getrandom(out.data() + done, out.size() - done, 0);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return Status::error(std::string("getrandom failed: ") + std::strerror(errno));
-    }
-    done += static_cast<std::size_t>(n);
-  }
+  if (!sodium_ready()) return Status::error("libsodium could not be initialised");
+  randombytes_buf(out.data(), out.size());
   return Status::ok();
+}
+
+void wipe(std::span<std::byte> bytes) {
+  sodium_memzero(bytes.data(), bytes.size());
+}
+
+ChannelKeys::~ChannelKeys() {
+  wipe(client_to_server);
+  wipe(server_to_client);
+}
+
+Transcript::Transcript() {
+  (void)sodium_ready();
+  crypto_generichash_init(blake_state(state_), nullptr, 0, 32);
+}
+
+void Transcript::add(std::span<const std::byte> payload) {
+  std::byte length[8];
+  le::store<std::uint64_t>(length, payload.size());
+  crypto_generichash_update(blake_state(state_), u8(length), sizeof length);
+  crypto_generichash_update(blake_state(state_), u8(payload.data()), payload.size());
+}
+
+std::array<std::byte, 32> Transcript::finish() {
+  std::array<std::byte, 32> out;
+  crypto_generichash_final(blake_state(state_), u8(out.data()), out.size());
+  return out;
+}
+
+ChannelKeys derive_channel_keys(std::span<const std::byte> secret,
+                                std::span<const std::byte, 32> transcript) {
+  (void)sodium_ready();
+  // The secret may be up to 64 KiB and BLAKE2b takes keys of at most 64 bytes: its digest,
+  // under a label of its own, is the key of the two derivations.
+  std::array<std::byte, 32> master;
+  crypto_generichash_state state;
+  crypto_generichash_init(&state, nullptr, 0, master.size());
+  auto label = bytes_of("tessera channel secret 1");
+  crypto_generichash_update(&state, u8(label.data()), label.size());
+  crypto_generichash_update(&state, u8(secret.data()), secret.size());
+  crypto_generichash_final(&state, u8(master.data()), master.size());
+
+  ChannelKeys keys;
+  auto derive = [&](std::string_view direction, ChannelKey& out) {
+    crypto_generichash_state s;
+    crypto_generichash_init(&s, u8(master.data()), master.size(), out.size());
+    auto d = bytes_of(direction);
+    crypto_generichash_update(&s, u8(d.data()), d.size());
+    crypto_generichash_update(&s, u8(transcript.data()), transcript.size());
+    crypto_generichash_final(&s, u8(out.data()), out.size());
+  };
+  // Labels of the same length: the two inputs differ in the label alone.
+  derive("tessera client->server", keys.client_to_server);
+  derive("tessera server->client", keys.server_to_client);
+  wipe(master);
+  sodium_memzero(&state, sizeof state);
+  return keys;
+}
+
+void channel_seal(const ChannelKey& key, std::uint64_t sequence, std::span<const std::byte> ad,
+                  std::span<const std::byte> plain, std::byte* cipher, ChannelTag& tag) {
+  auto nonce = nonce_of(sequence);
+  crypto_aead_xchacha20poly1305_ietf_encrypt_detached(
+      u8(cipher), u8(tag.data()), nullptr, u8(plain.data()), plain.size(), u8(ad.data()), ad.size(),
+      nullptr, nonce.data(), u8(key.data()));
+}
+
+bool channel_open(const ChannelKey& key, std::uint64_t sequence, std::span<const std::byte> ad,
+                  std::span<std::byte> data, std::span<const std::byte, kChannelTagSize> tag) {
+  auto nonce = nonce_of(sequence);
+  return crypto_aead_xchacha20poly1305_ietf_decrypt_detached(
+             u8(data.data()), nullptr, u8(data.data()), data.size(), u8(tag.data()), u8(ad.data()),
+             ad.size(), nonce.data(), u8(key.data())) == 0;
 }
 
 }  // namespace tessera::net

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 #include "fd.h"
@@ -18,7 +19,7 @@ namespace tessera::net {
 namespace {
 
 constexpr std::size_t kMaxSecretSize = 64 * 1024;
-constexpr std::uint32_t kKnownClientFlags = kClientWantsZstd;
+constexpr std::uint32_t kKnownClientFlags = kClientWantsZstd | kClientWantsEncryption;
 
 // Length of the valid UTF-8 sequence at the start of `s`, or 0 when it is not one (overlong
 // forms, surrogates and code points past U+10FFFF included).
@@ -149,9 +150,13 @@ Buffer encode_hello(const ClientHello& hello) {
   std::string name = clean_utf8(hello.name, kMaxClientNameLength);
   Writer w;
   w.u32(hello.protocol_version);
-  w.u32(hello.wants_zstd ? kClientWantsZstd : 0);
+  w.u32((hello.wants_zstd ? kClientWantsZstd : 0) |
+        (hello.wants_encryption ? kClientWantsEncryption : 0));
   w.u32(static_cast<std::uint32_t>(name.size()));
   w.bytes(name);
+  if (hello.wants_encryption) {
+    w.bytes({reinterpret_cast<const char*>(hello.nonce.data()), hello.nonce.size()});
+  }
   return w.take();
 }
 
@@ -172,15 +177,20 @@ Result<ClientHello> decode_hello(std::span<const std::byte> payload) {
     return Status::error("unknown client flags " + std::to_string(flags & ~kKnownClientFlags));
   }
   hello.wants_zstd = (flags & kClientWantsZstd) != 0;
+  hello.wants_encryption = (flags & kClientWantsEncryption) != 0;
   if (name_length > kMaxClientNameLength) {
     return Status::error("client name of " + std::to_string(name_length) + " bytes (at most " +
                          std::to_string(kMaxClientNameLength) + ")");
   }
-  std::span<const std::byte> name;
-  if (!r.bytes(name_length, name) || r.left() != 0) {
-    return Status::error("HELLO of " + std::to_string(payload.size()) +
-                         " bytes does not match its name length " + std::to_string(name_length));
+  std::span<const std::byte> name, nonce;
+  const std::size_t nonce_size = hello.wants_encryption ? kClientNonceSize : 0;
+  if (!r.bytes(name_length, name) || !r.bytes(nonce_size, nonce) || r.left() != 0) {
+    return Status::error(
+        "HELLO of " + std::to_string(payload.size()) + " bytes does not match its name length " +
+        std::to_string(name_length) +
+        (nonce_size != 0 ? " and " + std::to_string(nonce_size) + "-byte nonce" : std::string()));
   }
+  if (nonce_size != 0) std::memcpy(hello.nonce.data(), nonce.data(), nonce_size);
   hello.name = as_string(name);
   if (!is_valid_utf8(hello.name)) return Status::error("client name is not UTF-8");
   return hello;
@@ -213,6 +223,9 @@ Buffer encode_welcome(const ServerInfo& info) {
   w.u32(static_cast<std::uint32_t>(WelcomeKey::kCompression));
   w.u32(4);
   w.u32(info.compression ? 1 : 0);
+  w.u32(static_cast<std::uint32_t>(WelcomeKey::kEncryption));
+  w.u32(4);
+  w.u32(info.encryption ? 1 : 0);
   return w.take();
 }
 
@@ -285,6 +298,13 @@ Result<ServerInfo> decode_welcome(std::span<const std::byte> payload) {
         info.compression = v == 1;
         break;
       }
+      case WelcomeKey::kEncryption: {
+        Reader flag(value);
+        std::uint32_t v = 0;
+        if (size != 4 || !flag.u32(v) || v > 1) return bad("encryption is not a u32 0 or 1");
+        info.encryption = v == 1;
+        break;
+      }
       default:
         // A later server may describe more; what this client does not know it ignores.
         break;
@@ -305,11 +325,22 @@ Result<ServerInfo> client_handshake(Connection& connection, std::span<const std:
                          std::string(transport_kind_name(connection.kind())) +
                          " connection: there is no server on the other side");
   }
+  if (options.encrypt && secret.empty()) {
+    return give_up(
+        "encryption needs a shared secret to make its keys from, and this client has none "
+        "(give it a secret file)");
+  }
   Deadline deadline = deadline_after(options.timeout);
   ClientHello hello;
   hello.name = std::string(client_name);
   hello.wants_zstd = wants_zstd;
+  hello.wants_encryption = options.encrypt;
+  if (options.encrypt) {
+    if (Status r = random_bytes(hello.nonce); !r.is_ok()) return give_up(r.message());
+  }
   Buffer hello_bytes = encode_hello(hello);
+  Transcript transcript;
+  transcript.add(hello_bytes.span());
   if (Status s = connection.send(MessageType::kHello, hello_bytes.span()); !s.is_ok()) {
     return give_up("sending HELLO: " + s.message());
   }
@@ -332,6 +363,7 @@ Result<ServerInfo> client_handshake(Connection& connection, std::span<const std:
     return give_up("CHALLENGE of " + std::to_string(m.payload.size()) + " bytes, expected " +
                    std::to_string(kChallengeSize));
   }
+  transcript.add(m.bytes());
   Sha256Digest mac = hmac_sha256(secret, m.bytes());
   if (Status s = connection.send(MessageType::kAuth, mac); !s.is_ok()) {
     return give_up("sending AUTH: " + s.message());
@@ -342,7 +374,17 @@ Result<ServerInfo> client_handshake(Connection& connection, std::span<const std:
   if (info->compression && !wants_zstd) {
     return give_up("the server turned compression on, which this client did not ask for");
   }
+  if (info->encryption != options.encrypt) {
+    return give_up(options.encrypt
+                       ? "the server did not turn on the encryption this client asked for"
+                       : "the server turned encryption on, which this client did not ask for");
+  }
   connection.set_compression(info->compression);
+  if (options.encrypt) {
+    transcript.add(m.bytes());
+    ChannelKeys keys = derive_channel_keys(secret, transcript.finish());
+    connection.enable_encryption(keys.client_to_server, keys.server_to_client);
+  }
   return info;
 }
 
@@ -361,12 +403,20 @@ Result<ClientHello> server_handshake(Connection& connection, std::span<const std
   if (m.type != MessageType::kHello) return refuse("expected HELLO, got " + describe(m));
   auto hello = decode_hello(m.bytes());
   if (!hello) return refuse(hello.error());
+  if (hello->wants_encryption && secret.empty()) {
+    return refuse(
+        "encryption was asked for, but this server has no shared secret to make its keys "
+        "from (start crserver with --secret-file)");
+  }
+  Transcript transcript;
+  transcript.add(m.bytes());
 
   std::array<std::byte, kChallengeSize> challenge;
   if (Status r = random_bytes(challenge); !r.is_ok()) {
     log_error(r.message());
     return refuse("the server cannot make a challenge");
   }
+  transcript.add(challenge);
   if (Status w = connection.send(MessageType::kChallenge, challenge); !w.is_ok()) {
     connection.close();
     return Status::error("handshake with " + connection.peer() + ": " + w.message());
@@ -382,13 +432,22 @@ Result<ClientHello> server_handshake(Connection& connection, std::span<const std
 
   ServerInfo answer = info;
   answer.compression = info.compression && hello->wants_zstd;
+  answer.encryption = hello->wants_encryption;
   Buffer welcome = encode_welcome(answer);
   if (Status w = connection.send(MessageType::kWelcome, welcome.span()); !w.is_ok()) {
     connection.close();
     return Status::error("handshake with " + connection.peer() + ": " + w.message());
   }
   connection.set_compression(answer.compression);
+  if (answer.encryption) {
+    // WELCOME went in clear: being part of the keys, a WELCOME (or HELLO) that someone changed
+    // on the way makes the first encrypted message that either side receives fail.
+    transcript.add(welcome.span());
+    ChannelKeys keys = derive_channel_keys(secret, transcript.finish());
+    connection.enable_encryption(keys.server_to_client, keys.client_to_server);
+  }
   hello->compression = answer.compression;
+  hello->encryption = answer.encryption;
   return hello;
 }
 
@@ -403,7 +462,12 @@ Result<std::vector<std::byte>> read_secret_file(const std::string& path) {
   }
   if (!S_ISREG(st.st_mode)) return Status::error("the secret file " + path + " is no file");
   if ((st.st_mode & 077) != 0) {
-    log_warn("the secret file " + path + " can be read by other users (chmod 600 it)");
+    // A secret others can read is no secret, and one others can write lets them choose it.
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    return Status::error("the secret file " + path +
+                         " can be read or written by other users (mode " + mode +
+                         "): make it the owner's alone with chmod 600 " + path);
   }
   std::vector<std::byte> secret;
   std::byte chunk[4096];

@@ -22,11 +22,13 @@ using detail::errno_text;
 
 class SocketListener final : public Listener {
  public:
-  SocketListener(UniqueFd fd, UniqueFd wake, Address address, ListenOptions options)
+  SocketListener(UniqueFd fd, UniqueFd wake, Address address, ListenOptions options,
+                 bool loopback_only)
       : fd_(std::move(fd)),
         wake_(std::move(wake)),
         address_(std::move(address)),
-        options_(std::move(options)) {}
+        options_(std::move(options)),
+        loopback_only_(loopback_only) {}
 
   ~SocketListener() override {
     // Only our own socket file: a newer server may have replaced it after we stopped.
@@ -99,12 +101,14 @@ class SocketListener final : public Listener {
   }
 
   const Address& address() const override { return address_; }
+  bool loopback_only() const override { return loopback_only_; }
 
  private:
   UniqueFd fd_;
   UniqueFd wake_;
   Address address_;
   ListenOptions options_;
+  bool loopback_only_;
   ino_t socket_inode_ = 0;
   dev_t socket_device_ = 0;
 };
@@ -148,7 +152,9 @@ Result<std::unique_ptr<Listener>> listen_tcp(const Address& address, const Liste
   Address bound = address;
   sockaddr_storage self{};
   socklen_t len = sizeof self;
+  bool loopback = false;
   if (::getsockname(fd.get(), reinterpret_cast<sockaddr*>(&self), &len) == 0) {
+    loopback = detail::is_loopback(reinterpret_cast<sockaddr*>(&self));
     if (self.ss_family == AF_INET) {
       bound.port = ntohs(reinterpret_cast<sockaddr_in*>(&self)->sin_port);
     } else if (self.ss_family == AF_INET6) {
@@ -158,7 +164,7 @@ Result<std::unique_ptr<Listener>> listen_tcp(const Address& address, const Liste
   auto wake = make_wake_fd();
   if (!wake) return wake.status();
   return std::unique_ptr<Listener>(
-      std::make_unique<SocketListener>(std::move(fd), std::move(*wake), bound, options));
+      std::make_unique<SocketListener>(std::move(fd), std::move(*wake), bound, options, loopback));
 }
 
 Result<std::unique_ptr<Listener>> listen_unix(const Address& address,
@@ -200,7 +206,7 @@ Result<std::unique_ptr<Listener>> listen_unix(const Address& address,
     return wake.status();
   }
   auto listener =
-      std::make_unique<SocketListener>(std::move(fd), std::move(*wake), address, options);
+      std::make_unique<SocketListener>(std::move(fd), std::move(*wake), address, options, true);
   listener->remember_socket_file();
   return std::unique_ptr<Listener>(std::move(listener));
 }

@@ -112,19 +112,28 @@ Status validate_header(const MessageHeader& h, std::uint64_t max_length,
                          std::string(message_type_name(static_cast<MessageType>(h.type))) +
                          " message");
   }
-  if (h.length > max_length) {
-    return Status::error("message length " + std::to_string(h.length) + " exceeds limit " +
+  const bool encrypted = (h.flags & kFlagEncrypted) != 0;
+  if (encrypted && h.length < kEncryptionTagSize) {
+    return Status::error("encrypted message of " + std::to_string(h.length) +
+                         " bytes is shorter than its " + std::to_string(kEncryptionTagSize) +
+                         "-byte tag");
+  }
+  // The tag is not part of the limit: a payload of exactly the limit can still be encrypted.
+  const std::uint64_t length = h.length - (encrypted ? kEncryptionTagSize : 0);
+  if (length > max_length) {
+    return Status::error("message length " + std::to_string(length) + " exceeds limit " +
                          std::to_string(max_length));
   }
   if (h.raw_length > max_length) {
     return Status::error("message raw length " + std::to_string(h.raw_length) + " exceeds limit " +
                          std::to_string(max_length));
   }
-  if ((h.flags & kFlagZstd) == 0 && h.raw_length != h.length) {
+  if ((h.flags & kFlagZstd) == 0 && h.raw_length != length) {
     return Status::error("uncompressed message with raw length " + std::to_string(h.raw_length) +
-                         " but length " + std::to_string(h.length));
+                         " but length " + std::to_string(length) +
+                         (encrypted ? " (after the tag)" : ""));
   }
-  if ((h.flags & kFlagZstd) != 0 && (h.length == 0 || h.raw_length == 0)) {
+  if ((h.flags & kFlagZstd) != 0 && (length == 0 || h.raw_length == 0)) {
     return Status::error("compressed message with an empty payload");
   }
   if (h.sequence != expected_sequence) {

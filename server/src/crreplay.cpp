@@ -43,7 +43,11 @@ int into_server(const std::string& file, const std::string& where, const std::st
     }
     secret = std::move(s.value());
   }
-  auto hello = net::client_handshake(*conn.value(), secret, "crreplay", false);
+  // As pack's encrypt=auto: the channel is encrypted to another machine when there is a
+  // secret to make its keys from.
+  net::HandshakeOptions options;
+  options.encrypt = !conn.value()->is_local() && !secret.empty();
+  auto hello = net::client_handshake(*conn.value(), secret, "crreplay", false, options);
   if (!hello) {
     log_error("handshake with '" + where + "' failed: " + hello.status().message());
     return 1;

@@ -31,7 +31,7 @@ namespace {
 
 const char* kUsage =
     "usage: crserver [--listen ADDR] [--chain SPUS] [--options OPTS] [--secret-file FILE]\n"
-    "                [--spu-dir DIR] [--port-file FILE] [--clients N]\n"
+    "                [--insecure] [--spu-dir DIR] [--port-file FILE] [--clients N]\n"
     "                [--deadlock-timeout SECONDS]\n"
     "       crserver --replay FILE [--chain SPUS] [--options OPTS]\n"
     "       crserver --config FILE --name NAME [--out DIR] [--port-file FILE] [--spu-dir DIR]\n"
@@ -40,7 +40,12 @@ const char* kUsage =
     "  --chain SPUS        server-side SPU chain, head first (default render)\n"
     "  --options OPTS      SPU options, spu.option=value;... (e.g.\n"
     "                      \"render.frame_dir=/tmp/frames;render.frame_every=1\")\n"
-    "  --secret-file FILE  shared secret clients must prove they know (default: none)\n"
+    "  --secret-file FILE  shared secret clients must prove they know (default: none);\n"
+    "                      only its owner may read it (chmod 600). With it, clients that\n"
+    "                      ask get an encrypted channel (docs/wire-format.md)\n"
+    "  --insecure          allow listening beyond loopback (tcp://0.0.0.0, a host name)\n"
+    "                      without --secret-file: any machine that reaches the port may\n"
+    "                      draw. Without it such a server refuses to start\n"
     "  --port-file FILE    write the listening address here once accepting clients\n"
     "  --clients N         exit after N clients have come and gone (default: run until\n"
     "                      SIGINT/SIGTERM)\n"
@@ -67,6 +72,7 @@ struct Flags {
   std::string name;
   std::string out;
   std::vector<std::string> given;  // flags given, to refuse those --config decides
+  bool insecure = false;
   long clients = 0;
   long deadlock_timeout = 30;
 };
@@ -95,6 +101,8 @@ bool parse_flags(int argc, char** argv, Flags* f) {
       if (!value(&f->options)) return false;
     } else if (a == "--secret-file") {
       if (!value(&f->secret_file)) return false;
+    } else if (a == "--insecure") {
+      f->insecure = true;
     } else if (a == "--spu-dir") {
       if (!value(&f->spu_dir)) return false;
     } else if (a == "--port-file") {
@@ -138,8 +146,8 @@ bool parse_flags(int argc, char** argv, Flags* f) {
 
 // --config FILE --name NAME: the flags and chain of that server of the file.
 bool apply_config(Flags* f, ChainConfig* chain) {
-  for (const char* own :
-       {"--listen", "--chain", "--options", "--secret-file", "--replay", "--deadlock-timeout"}) {
+  for (const char* own : {"--listen", "--chain", "--options", "--secret-file", "--insecure",
+                          "--replay", "--deadlock-timeout"}) {
     if (std::find(f->given.begin(), f->given.end(), own) != f->given.end()) {
       std::fprintf(stderr, "crserver: %s cannot be combined with --config (the file says it)\n",
                    own);
@@ -180,6 +188,7 @@ bool apply_config(Flags* f, ChainConfig* chain) {
     f->listen = s.listen_address();
   }
   f->secret_file = c.global.secret_file;
+  f->insecure = c.global.insecure;
   f->deadlock_timeout = s.deadlock_timeout;
   chain->entries = s.chain;
   chain->spu_dir = c.global.spu_dir;
@@ -244,6 +253,23 @@ int serve(const Flags& f, const ChainConfig& config) {
     log_error("cannot listen on " + f.listen + ": " + listener.status().message());
     return 1;
   }
+  if (!listener.value()->loopback_only()) {
+    // Reachable from other machines: without a secret, anyone who can reach the port could
+    // draw on the wall, read frames back and use the server's memory and CPU.
+    if (secret.empty() && !f.insecure) {
+      log_error("refusing to listen on " + f.listen +
+                " without a shared secret: other machines can reach it, and every one of them "
+                "would be let in. Give --secret-file FILE (global.secret_file in a "
+                "configuration), or --insecure (global.insecure = true) on a network you "
+                "trust");
+      return 1;
+    }
+    if (secret.empty()) {
+      log_warn("listening on " + f.listen +
+               " beyond loopback without a secret, as --insecure allows: any machine that "
+               "reaches it may connect");
+    }
+  }
   g_listener = listener.value().get();
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -290,7 +316,8 @@ int serve(const Flags& f, const ChainConfig& config) {
         log_warn(name + ": handshake failed: " + hello.status().message());
       } else {
         ClientSession session(std::move(conn), core->scheduler(), core->head(),
-                              name + " '" + hello.value().name + "'");
+                              name + " '" + hello.value().name + "'" +
+                                  (hello.value().encryption ? " (encrypted)" : ""));
         {
           std::lock_guard lock(mu);
           live.push_back(&session);

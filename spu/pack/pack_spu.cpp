@@ -501,6 +501,8 @@ const OptionSpec kOptions[] = {
     {"secret_file", OptionType::kString, "", "file holding the shared secret (default: none)"},
     {"compress", OptionType::kEnum, "auto", "zstd: auto (only off this machine), on, off",
      "auto|on|off"},
+    {"encrypt", OptionType::kEnum, "auto",
+     "encrypted channel: auto (only off this machine, with a secret_file), on, off", "auto|on|off"},
     {"swap_sync", OptionType::kBool, "true",
      "wait at every glXSwapBuffers until the server has drawn the frame"},
     {"show", OptionType::kBool, "true",
@@ -512,7 +514,8 @@ const OptionSpec kOptions[] = {
 std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
   ServerStream stream;
   if (!open_server_stream(args.options.get_string("server"), args.options.get_string("secret_file"),
-                          args.options.get_string("compress"), "pack", &stream, error))
+                          args.options.get_string("compress"), args.options.get_string("encrypt"),
+                          "pack", &stream, error))
     return nullptr;
   long long fps = args.options.get_int("show_fps");
   if (fps < 0 || fps > WindowShow::kMaxFps) {

@@ -60,8 +60,15 @@ bool server_makes_es(const net::ServerInfo& info, int major, int minor) {
 }
 
 bool open_server_stream(const std::string& where, const std::string& secret_file,
-                        const std::string& compress, const std::string& client_name,
-                        ServerStream* out, std::string* error) {
+                        const std::string& compress, const std::string& encrypt,
+                        const std::string& client_name, ServerStream* out, std::string* error) {
+  // Before connecting: a configuration that cannot work is refused whether or not the server
+  // is up.
+  if (encrypt == "on" && secret_file.empty()) {
+    *error = client_name + ".encrypt=on needs a shared secret: set " + client_name +
+             ".secret_file (global.secret_file in a configuration file)";
+    return false;
+  }
   auto addr = net::parse_address(where);
   if (!addr) {
     *error = "server '" + where + "': " + addr.status().message();
@@ -91,8 +98,19 @@ bool open_server_stream(const std::string& where, const std::string& secret_file
     }
     secret = std::move(s.value());
   }
-  bool zstd = compress == "on" || (compress == "auto" && !out->conn->is_local());
-  auto welcome = net::client_handshake(*out->conn, secret, client_name, zstd);
+  if (encrypt == "on" && secret.empty()) {
+    *error = client_name + ".encrypt=on needs a shared secret, and the secret file " + secret_file +
+             " is empty";
+    return false;
+  }
+  const bool remote = !out->conn->is_local();
+  bool zstd = compress == "on" || (compress == "auto" && remote);
+  net::HandshakeOptions options;
+  // On this machine there is no one on the path to hide from, and encrypting cuts what
+  // loopback carries to about a fifth (docs/hardening.md); without a secret there is nothing
+  // to make the keys from.
+  options.encrypt = encrypt == "on" || (encrypt == "auto" && remote && !secret.empty());
+  auto welcome = net::client_handshake(*out->conn, secret, client_name, zstd, options);
   if (!welcome) {
     *error = "handshake with '" + where + "' failed: " + welcome.status().message();
     return false;

@@ -33,11 +33,12 @@ bool server_makes(const net::ServerInfo& info, int major, int minor, bool core);
 // or 3.2, not above the server's ES version; none from a server that makes no ES contexts.
 bool server_makes_es(const net::ServerInfo& info, int major, int minor);
 
-// `compress`: auto (only off this machine), on, off. On failure returns false and says why,
-// naming the address.
+// `compress`: auto (only off this machine), on, off. `encrypt`: the encrypted channel, auto
+// (only off this machine, and only with a secret), on (needs a secret), off; a recording or
+// null: is never encrypted. On failure returns false and says why, naming the address.
 bool open_server_stream(const std::string& where, const std::string& secret_file,
-                        const std::string& compress, const std::string& client_name,
-                        ServerStream* out, std::string* error);
+                        const std::string& compress, const std::string& encrypt,
+                        const std::string& client_name, ServerStream* out, std::string* error);
 
 }  // namespace tessera::pack
 

@@ -3710,6 +3710,8 @@ const OptionSpec kOptions[] = {
     {"secret_file", OptionType::kString, "", "file holding the shared secret (default: none)"},
     {"compress", OptionType::kEnum, "auto", "zstd: auto (only off this machine), on, off",
      "auto|on|off"},
+    {"encrypt", OptionType::kEnum, "auto",
+     "encrypted channel: auto (only off this machine, with a secret_file), on, off", "auto|on|off"},
     {"stats_file", OptionType::kString, "",
      "at exit, write the bytes sent to each tile by kind (state, geometry, texture, list, "
      "buffer) as JSON"},
@@ -3740,7 +3742,8 @@ std::unique_ptr<Spu> create(const SpuArgs& args, std::string* error) {
     pack::ServerStream stream;
     const std::string& where = servers[std::size_t(t.server)];
     if (!pack::open_server_stream(where, args.options.get_string("secret_file"),
-                                  args.options.get_string("compress"), "tilesort", &stream, error))
+                                  args.options.get_string("compress"),
+                                  args.options.get_string("encrypt"), "tilesort", &stream, error))
       return nullptr;
     if (!stream.has_server) {
       *error = "server '" + where + "': tilesort needs real servers (tcp:// or unix://)";

@@ -101,6 +101,8 @@ tessera_integration_test(vtk)
 tessera_integration_test(gliv)
 # glxdemo's and glxgears' own windows (xwd) through one server and the wall.
 tessera_integration_test(window_show)
+# Shared secrets and the encrypted channel, one server and a wall; refused set-ups.
+tessera_integration_test(secure)
 # The heaviest tests each keep both cores busy (a wall of four servers and a program, over
 # and over): one at a time, so that none of them runs on a machine the others have loaded.
 set_tests_properties(integration.piglit_stream integration.piglit_wall integration.piglit_modern

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
+#include <sodium.h>
 
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -100,12 +102,115 @@ TEST(ConstantTimeEqual, Compares) {
   EXPECT_TRUE(constant_time_equal({}, {}));
 }
 
+// RFC 2104's key rules, which a secret file of any length relies on: a key shorter than the
+// 64-byte block is padded with zeros, a longer one is replaced by its SHA-256.
+TEST(HmacSha256, KeyOfAnyLength) {
+  std::vector<std::byte> short_key = repeat(0x61, 20);
+  std::vector<std::byte> zero_padded = short_key;
+  zero_padded.resize(64, std::byte{0});
+  EXPECT_EQ(hmac_sha256(short_key, bytes_of("abc")), hmac_sha256(zero_padded, bytes_of("abc")));
+  auto long_key = testing::random_payload(5000, 3);
+  Sha256Digest hashed = sha256(long_key);
+  EXPECT_EQ(hmac_sha256(long_key, bytes_of("abc")), hmac_sha256(hashed, bytes_of("abc")));
+  EXPECT_NE(hmac_sha256(repeat(0x61, 64), bytes_of("x")),
+            hmac_sha256(repeat(0x61, 65), bytes_of("x")));
+}
+
 TEST(RandomBytes, FillsAndDiffers) {
   std::array<std::byte, 32> a{}, b{};
   ASSERT_TRUE(random_bytes(a).is_ok());
   ASSERT_TRUE(random_bytes(b).is_ok());
   EXPECT_NE(a, b);
   EXPECT_NE(a, (std::array<std::byte, 32>{}));
+}
+
+// The derivation as docs/wire-format.md ("Encryption") states it, checked against Python's
+// hashlib.blake2b: master = BLAKE2b-256("tessera channel secret 1" || secret), each key =
+// BLAKE2b-256 keyed by master over the direction's label and the transcript digest.
+TEST(Channel, KeysAsDocumented) {
+  Transcript t;
+  t.add(bytes_of("hello"));
+  t.add({});
+  std::vector<std::byte> ramp;
+  for (int i = 0; i < 32; ++i) ramp.push_back(static_cast<std::byte>(i));
+  t.add(ramp);
+  auto digest = t.finish();
+  EXPECT_EQ(hex(digest), "186f62b12cbaaaf8b05ea6b7890acfa2bfecb9e2ac95fe46975f355d3be38413");
+  ChannelKeys keys = derive_channel_keys(bytes_of("tile-wall\n"), digest);
+  EXPECT_EQ(hex(keys.client_to_server),
+            "1fcc0aa322c1469152f9fdf4ed13ff4ba53c06c78fb2f4a37a0e28291248db7d");
+  EXPECT_EQ(hex(keys.server_to_client),
+            "8d595a3df1c3f4a096923047801f7e85f60a5b58c9a272dbf63c9a57281e0106");
+  ChannelKeys other = derive_channel_keys(bytes_of("tile-wall"), digest);
+  EXPECT_NE(other.client_to_server, keys.client_to_server);
+}
+
+ChannelKey test_key(std::uint32_t seed) {
+  ChannelKey k;
+  auto r = testing::random_payload(k.size(), seed);
+  std::copy(r.begin(), r.end(), k.begin());
+  return k;
+}
+
+TEST(Channel, SealOpenAndTheNonceAsDocumented) {
+  ChannelKey key = test_key(7);
+  auto ad = testing::random_payload(32, 8);
+  auto plain = testing::random_payload(1000, 9);
+  std::vector<std::byte> cipher(plain.size());
+  ChannelTag tag;
+  channel_seal(key, 5, ad, plain, cipher.data(), tag);
+  EXPECT_NE(cipher, plain);
+
+  // libsodium's own AEAD with the nonce the doc describes: the sequence, little-endian, in
+  // the first 8 of 24 bytes.
+  unsigned char nonce[24] = {5};
+  std::vector<unsigned char> check(plain.size());
+  ASSERT_EQ(crypto_aead_xchacha20poly1305_ietf_decrypt_detached(
+                check.data(), nullptr, reinterpret_cast<const unsigned char*>(cipher.data()),
+                cipher.size(), reinterpret_cast<const unsigned char*>(tag.data()),
+                reinterpret_cast<const unsigned char*>(ad.data()), ad.size(), nonce,
+                reinterpret_cast<const unsigned char*>(key.data())),
+            0);
+  EXPECT_EQ(std::memcmp(check.data(), plain.data(), plain.size()), 0);
+
+  auto opened = cipher;
+  ASSERT_TRUE(channel_open(key, 5, ad, opened, tag));
+  EXPECT_EQ(opened, plain);
+
+  // Another sequence, additional data, key, tag or ciphertext: refused, and zeroed.
+  auto refused = [&](const ChannelKey& k, std::uint64_t seq, std::vector<std::byte> a,
+                     std::vector<std::byte> c, ChannelTag t) {
+    bool ok = channel_open(k, seq, a, c, t);
+    return !ok && c == std::vector<std::byte>(c.size());
+  };
+  EXPECT_TRUE(refused(key, 6, ad, cipher, tag));
+  auto ad2 = ad;
+  ad2[6] ^= std::byte{1};
+  EXPECT_TRUE(refused(key, 5, ad2, cipher, tag));
+  EXPECT_TRUE(refused(test_key(70), 5, ad, cipher, tag));
+  auto tag2 = tag;
+  tag2[15] ^= std::byte{0x80};
+  EXPECT_TRUE(refused(key, 5, ad, cipher, tag2));
+  auto cipher2 = cipher;
+  cipher2[999] ^= std::byte{4};
+  EXPECT_TRUE(refused(key, 5, ad, cipher2, tag));
+}
+
+TEST(Channel, InPlaceAndEmpty) {
+  ChannelKey key = test_key(11);
+  auto ad = testing::random_payload(32, 12);
+  auto data = testing::random_payload(100000, 13);
+  auto plain = data;
+  ChannelTag tag;
+  channel_seal(key, 1, ad, data, data.data(), tag);
+  EXPECT_NE(data, plain);
+  ASSERT_TRUE(channel_open(key, 1, ad, data, tag));
+  EXPECT_EQ(data, plain);
+
+  // An empty payload still has a tag, which authenticates the header.
+  channel_seal(key, 2, ad, {}, nullptr, tag);
+  EXPECT_TRUE(channel_open(key, 2, ad, {}, tag));
+  EXPECT_FALSE(channel_open(key, 3, ad, {}, tag));
 }
 
 }  // namespace

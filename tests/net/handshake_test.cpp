@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <cstdio>
 #include <fstream>
 #include <thread>
 
@@ -279,7 +280,18 @@ TEST(HandshakeCodec, HelloErrors) {
   auto short_hello = hello_bytes(1, 0, 0, "");
   EXPECT_EQ(decode_hello(std::span<const std::byte>(short_hello).first(8)).error(),
             "HELLO of 8 bytes is shorter than its 12 fixed bytes");
-  EXPECT_EQ(decode_hello(hello_bytes(1, 2, 0, "")).error(), "unknown client flags 2");
+  EXPECT_EQ(decode_hello(hello_bytes(1, 4, 0, "")).error(), "unknown client flags 4");
+  // Asking for encryption, the name is followed by the 32-byte nonce, exactly.
+  EXPECT_EQ(decode_hello(hello_bytes(1, 2, 3, "abc")).error(),
+            "HELLO of 15 bytes does not match its name length 3 and 32-byte nonce");
+  auto with_nonce = hello_bytes(1, 2, 3, "abc" + std::string(32, 'n'));
+  auto hello = decode_hello(with_nonce);
+  ASSERT_TRUE(hello) << hello.error();
+  EXPECT_TRUE(hello->wants_encryption);
+  EXPECT_EQ(hello->name, "abc");
+  EXPECT_EQ(hello->nonce[31], std::byte{'n'});
+  with_nonce.push_back(std::byte{0});
+  EXPECT_FALSE(decode_hello(with_nonce));
   EXPECT_EQ(decode_hello(hello_bytes(1, 0, 300, std::string(300, 'a'))).error(),
             "client name of 300 bytes (at most 256)");
   EXPECT_EQ(decode_hello(hello_bytes(1, 0, 5, "abc")).error(),
@@ -340,6 +352,14 @@ TEST(HandshakeCodec, WelcomeRoundTripAndErrors) {
   }
   EXPECT_EQ(decode_welcome(bad_flag).error(),
             "WELCOME entry 7 of 4 bytes: compression is not a u32 0 or 1");
+  bad_flag[0] = std::byte{14};
+  EXPECT_EQ(decode_welcome(bad_flag).error(),
+            "WELCOME entry 14 of 4 bytes: encryption is not a u32 0 or 1");
+  ServerInfo encrypting = info;
+  encrypting.encryption = true;
+  back = decode_welcome(encode_welcome(encrypting).span());
+  ASSERT_TRUE(back) << back.error();
+  EXPECT_TRUE(back->encryption);
 }
 
 TEST(SecretFile, ReadsExactBytes) {
@@ -368,6 +388,29 @@ TEST(SecretFile, ReadsExactBytes) {
   auto big = read_secret_file(path);
   ASSERT_FALSE(big);
   EXPECT_NE(big.error().find("larger than 65536 bytes"), std::string::npos);
+}
+
+TEST(SecretFile, OthersMustNotReadOrWriteIt) {
+  testing::TempDir dir;
+  std::string path = dir.file("secret");
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << "tile-wall\n";
+  }
+  for (mode_t mode : {0644, 0640, 0604, 0620, 0602}) {
+    ASSERT_EQ(::chmod(path.c_str(), mode), 0);
+    auto secret = read_secret_file(path);
+    ASSERT_FALSE(secret) << std::oct << mode;
+    char text[8];
+    std::snprintf(text, sizeof text, "%04o", static_cast<unsigned>(mode));
+    EXPECT_EQ(secret.error(), "the secret file " + path +
+                                  " can be read or written by other users (mode " + text +
+                                  "): make it the owner's alone with chmod 600 " + path);
+  }
+  for (mode_t mode : {0600, 0400}) {
+    ASSERT_EQ(::chmod(path.c_str(), mode), 0);
+    EXPECT_TRUE(read_secret_file(path)) << std::oct << mode;
+  }
 }
 
 }  // namespace

@@ -48,6 +48,23 @@ TEST(Listener, TcpPortZeroAndAccept) {
   EXPECT_EQ(m.text(), "hi");
 }
 
+// crserver refuses to listen beyond loopback without a secret: this is how it knows.
+TEST(Listener, SaysWhetherOnlyThisMachineCanConnect) {
+  for (const char* local : {"tcp://127.0.0.1:0", "tcp://127.0.0.2:0", "tcp://localhost:0"}) {
+    auto l = listen(addr(local));
+    ASSERT_TRUE(l) << l.error();
+    EXPECT_TRUE((*l)->loopback_only()) << local;
+  }
+  testing::TempDir dir;
+  auto u = listen(addr("unix://" + dir.file("s")));
+  ASSERT_TRUE(u) << u.error();
+  EXPECT_TRUE((*u)->loopback_only());
+  // Bound for a moment, never accepting: nothing is sent anywhere.
+  auto any = listen(addr("tcp://0.0.0.0:0"));
+  ASSERT_TRUE(any) << any.error();
+  EXPECT_FALSE((*any)->loopback_only());
+}
+
 TEST(Listener, AcceptTimesOut) {
   auto l = listen(addr("tcp://127.0.0.1:0"));
   ASSERT_TRUE(l) << l.error();

@@ -83,8 +83,9 @@ TEST(MessageHeader, UnknownType) {
 
 TEST(MessageHeader, UnknownFlags) {
   MessageHeader h = valid();
-  h.flags = 0x80000002;
-  EXPECT_EQ(check(h), "unknown flags 0x80000002 in a REPLY message");
+  // Bits 0 (zstd) and 1 (encrypted) are known; every other one is an error.
+  h.flags = 0x80000006;
+  EXPECT_EQ(check(h), "unknown flags 0x80000004 in a REPLY message");
 }
 
 TEST(MessageHeader, LengthOverLimit) {

@@ -7,6 +7,8 @@ PACKAGES=(
   cmake g++ python3 pkg-config
   khronos-api libgl-dev libegl-dev libx11-dev libosmesa6-dev libglm-dev
   libffi-dev libgtest-dev libzstd-dev libtomlplusplus-dev libpng-dev
+  # The handshake's SHA-256/HMAC and the encrypted channel (net/src/crypto.cpp).
+  libsodium-dev
   xvfb x11-utils mesa-utils glmark2-x11 apitrace piglit python3-pil clang-format
   # The program's window shows the picture over an XCB connection of the client's own
   # (spu/pack/window_show.cpp); glvnd's vendor ABI headers for the faker as a vendor library.

@@ -17,6 +17,9 @@ struct Global {
   std::string secret_file;  // empty: no shared secret
   std::string log_level;    // empty: the processes' own default (CR_LOG_LEVEL, else warn)
   std::string spu_dir;      // the directory the SPUs were checked against (always set)
+  // Servers may listen beyond loopback without a secret (crserver --insecure): a trusted
+  // network's choice, never the default.
+  bool insecure = false;
 };
 
 enum class Transport { kTcp, kUnix, kFile };

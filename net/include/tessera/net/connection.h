@@ -14,6 +14,7 @@
 
 #include "tessera/net/address.h"
 #include "tessera/net/buffer.h"
+#include "tessera/net/crypto.h"
 #include "tessera/net/message.h"
 #include "tessera/net/status.h"
 #include "tessera/net/transport.h"
@@ -44,15 +45,18 @@ struct ConnectionStats {
   std::uint64_t messages_received_compressed = 0;
 };
 
-// One peer: framing, sequence numbers, validation and compression over a Transport.
+// One peer: framing, sequence numbers, validation, compression and encryption over a
+// Transport.
 //
 // Threads: at most one thread sending and one thread receiving at a time (they may be two
-// different threads working at once). close(), stats(), peer(), kind(), is_local() and
-// compression() may be called from any thread at any time; set_compression() between
-// sends. close() from another thread is how a blocked receive or send is woken.
+// different threads working at once). close(), stats(), peer(), kind(), is_local(),
+// compression() and encryption() may be called from any thread at any time;
+// set_compression() between sends; enable_encryption() while no thread sends or receives.
+// close() from another thread is how a blocked receive or send is woken.
 //
 // Errors: any failure of the stream (a malformed or out-of-sequence header, a truncated
-// message, bad compressed data, an I/O error) is logged with the peer and what was wrong,
+// message, bad compressed data, a message that fails authentication or comes unencrypted
+// once encryption is on, an I/O error) is logged with the peer and what was wrong,
 // and is returned by that call and every later send and receive. A failed send closes the
 // connection at once. After a failed receive nothing more is read, but the sending half
 // stays open until the owner ends the connection, so that it can tell the peer why with
@@ -66,7 +70,8 @@ class Connection {
   Connection& operator=(const Connection&) = delete;
 
   // Sends one message whose payload is the concatenation of `parts`, without copying them
-  // together (one sendmsg with the header and every part), unless it is compressed.
+  // together (one sendmsg with the header and every part), unless it is compressed or
+  // encrypted: then the payload goes through one buffer of the connection's.
   Status send(MessageType type, std::span<const std::span<const std::byte>> parts);
   Status send(MessageType type, std::span<const std::byte> payload);
   Status send_text(MessageType type, std::string_view text);
@@ -95,6 +100,12 @@ class Connection {
   void set_compression(bool on) { compress_.store(on, std::memory_order_relaxed); }
   bool compression() const { return compress_.load(std::memory_order_relaxed); }
 
+  // From now on every message sent is encrypted with `tx` and every message received must be
+  // encrypted with `rx` (docs/wire-format.md, "Encryption"). For good: there is no way back
+  // to plain text. client_handshake and server_handshake call it once WELCOME has agreed.
+  void enable_encryption(const ChannelKey& tx, const ChannelKey& rx);
+  bool encryption() const { return encrypted_.load(std::memory_order_relaxed); }
+
   TransportKind kind() const { return kind_; }
   const std::string& peer() const { return peer_; }
   // Compression does not pay on this machine (loopback tcp, unix, files): see
@@ -119,8 +130,14 @@ class Connection {
   Status fail(const Status& status, bool sending);
   Status failure() const;
   Status fill(std::span<std::byte> dest, std::size_t& got, Deadline deadline);
-  // Compresses `parts` into tx_compressed_; false when that would not be smaller.
+  // Compresses `parts` into tx_wire_ (with room after it for a tag); false when that would not
+  // be smaller.
   bool compress(std::span<const std::span<const std::byte>> parts, std::uint64_t total);
+  // Encrypts the payload (tx_wire_ when `compressed`, else `parts`) into tx_wire_, tag last;
+  // `header` is the message's, already marked encrypted.
+  void seal(const HeaderBytes& header, std::uint64_t sequence,
+            std::span<const std::span<const std::byte>> parts, std::uint64_t total,
+            bool compressed);
 
   std::unique_ptr<Transport> transport_;
   ConnectionOptions options_;
@@ -129,6 +146,7 @@ class Connection {
   bool local_;
   std::atomic<bool> closed_{false};
   std::atomic<bool> compress_{false};
+  std::atomic<bool> encrypted_{false};
   std::atomic<bool> failed_{false};
   std::atomic<bool> send_broken_{false};
   mutable std::mutex failure_mutex_;
@@ -137,10 +155,16 @@ class Connection {
 
   // Sender side.
   std::uint64_t tx_sequence_ = 0;
-  Buffer tx_compressed_;
+  // What goes on the wire in place of the caller's parts: the compressed and/or encrypted
+  // payload.
+  Buffer tx_wire_;
+  bool tx_encrypt_ = false;
+  ChannelKey tx_key_{};
   std::unique_ptr<Compressor> compressor_;
   // Receiver side.
   std::uint64_t rx_sequence_ = 0;
+  bool rx_encrypt_ = false;
+  ChannelKey rx_key_{};
   RxPhase rx_phase_ = RxPhase::kHeader;
   HeaderBytes rx_header_bytes_{};
   std::size_t rx_header_got_ = 0;

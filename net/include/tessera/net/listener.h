@@ -31,6 +31,10 @@ class Listener {
   virtual void stop() = 0;
   // Where it listens; for tcp port 0 the port the system chose.
   virtual const Address& address() const = 0;
+  // Only this machine can connect: a unix socket, or tcp bound to a loopback address
+  // (127.0.0.0/8, ::1), as the system resolved the host. tcp://0.0.0.0 or a host's own
+  // name is reachable from other machines.
+  virtual bool loopback_only() const = 0;
 };
 
 // tcp://HOST:PORT binds HOST (tcp://:PORT means 127.0.0.1: serving other machines is asked

@@ -16,7 +16,11 @@ inline constexpr std::uint32_t kMagic = 0x41525354;  // "TSRA" in little-endian 
 inline constexpr std::uint16_t kProtocolVersion = 1;
 inline constexpr std::size_t kHeaderSize = 32;
 inline constexpr std::uint32_t kFlagZstd = 1u << 0;
-inline constexpr std::uint32_t kKnownFlags = kFlagZstd;
+// The payload is XChaCha20-Poly1305 ciphertext followed by its 16-byte tag (docs/wire-format.md,
+// "Encryption"); only on a connection whose handshake agreed on it.
+inline constexpr std::uint32_t kFlagEncrypted = 1u << 1;
+inline constexpr std::uint32_t kKnownFlags = kFlagZstd | kFlagEncrypted;
+inline constexpr std::size_t kEncryptionTagSize = 16;
 inline constexpr std::uint64_t kDefaultMaxMessageLength = std::uint64_t{256} << 20;
 // raw_length is a u32 field: no payload can be larger, whatever a connection's limit says.
 inline constexpr std::uint64_t kLargestMessageLength = 0xFFFFFFFFu;
@@ -59,10 +63,11 @@ HeaderBytes encode_header(const MessageHeader& header);
 MessageHeader decode_header(std::span<const std::byte, kHeaderSize> bytes);
 
 // Checks a received header as the doc requires, in this order: magic, version, type, flags,
-// length and raw_length against `max_length`, raw_length == length when uncompressed, and
-// `expected_sequence`. The error says what was wrong, e.g. "bad magic 0x12345678 (expected
-// 0x41525354 "TSRA")", "message length 1234567890 exceeds limit 268435456",
-// "sequence 5, expected 3".
+// the tag's room in an encrypted message, length (less the tag) and raw_length against
+// `max_length`, raw_length == length (less the tag) when uncompressed, and
+// `expected_sequence`. Whether encryption is on is the connection's to check. The error says what
+// was wrong, e.g. "bad magic 0x12345678 (expected 0x41525354 "TSRA")", "message length 1234567890
+// exceeds limit 268435456", "sequence 5, expected 3".
 Status validate_header(const MessageHeader& header, std::uint64_t max_length,
                        std::uint64_t expected_sequence);
 
@@ -70,9 +75,11 @@ Status validate_header(const MessageHeader& header, std::uint64_t max_length,
 struct Message {
   MessageType type = MessageType::kBye;
   std::uint64_t sequence = 0;
-  // Payload bytes as they travelled: the compressed size when `compressed`.
+  // Payload bytes as they travelled: the compressed size when `compressed`, the tag included
+  // when `encrypted`.
   std::uint64_t wire_length = 0;
   bool compressed = false;
+  bool encrypted = false;
   Buffer payload;
 
   std::span<const std::byte> bytes() const { return payload.span(); }

@@ -3,6 +3,7 @@
 // (scheduler.h: barriers, semaphores, combined swaps). Set with flags, or as one server of a
 // configuration file (--config FILE --name NAME, docs/config.md); see `crserver --help`.
 
+#include <malloc.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -290,11 +291,29 @@ int serve(const Flags& f, const ChainConfig& config) {
   log_info("crserver: " + info.renderer + ", listening on " + where);
 
   std::mutex mu;
-  std::list<std::thread> threads;
+  // Each client's thread, and whether it has ended: ended ones are joined as the server goes
+  // on, so a server that has seen many clients come and go holds only the live ones' threads
+  // (an unjoined thread keeps its stack and descriptor).
+  struct ClientThread {
+    std::thread thread;
+    std::atomic<bool> ended{false};
+  };
+  std::list<ClientThread> threads;
   std::list<ClientSession*> live;
   std::atomic<long> finished{0};
   long accepted = 0;
+  auto join_ended = [&] {
+    for (auto it = threads.begin(); it != threads.end();) {
+      if (!it->ended.load()) {
+        ++it;
+        continue;
+      }
+      it->thread.join();
+      it = threads.erase(it);
+    }
+  };
   for (;;) {
+    join_ended();
     if (f.clients && finished.load() >= f.clients) break;
     auto c = listener.value()->accept(std::chrono::milliseconds(200));
     if (!c) {
@@ -310,7 +329,8 @@ int serve(const Flags& f, const ChainConfig& config) {
     }
     ++accepted;
     std::string name = "client " + std::to_string(accepted) + " (" + conn->peer() + ")";
-    threads.emplace_back([&, conn = std::move(conn), name]() mutable {
+    ClientThread& slot = threads.emplace_back();
+    slot.thread = std::thread([&, &ended = slot.ended, conn = std::move(conn), name]() mutable {
       auto hello = net::server_handshake(*conn, secret, info);
       if (!hello) {
         log_warn(name + ": handshake failed: " + hello.status().message());
@@ -326,7 +346,12 @@ int serve(const Flags& f, const ChainConfig& config) {
         std::lock_guard lock(mu);
         live.remove(&session);
       }
+      // What the client's stream, decoder and connection took is free now; give it back to
+      // the system, or a server that many clients came and went from keeps its high water
+      // (malloc's per-thread arenas hold freed memory).
+      malloc_trim(0);
       ++finished;
+      ended.store(true);
     });
   }
   listener.value()->stop();
@@ -335,7 +360,7 @@ int serve(const Flags& f, const ChainConfig& config) {
     for (ClientSession* s : live) s->stop();
   }
   core->stop();  // streams parked at a barrier or semaphore give up
-  for (std::thread& t : threads) t.join();
+  for (ClientThread& t : threads) t.thread.join();
   core->shutdown();
   g_listener = nullptr;
   return 0;

@@ -193,8 +193,9 @@ bool Scheduler::barrier_exec(Stream& s, GLuint name) {
   }
   Barrier& b = it->second;
   std::size_t need = b.count ? b.count : streams_.size();
-  if (b.waiting.size() + 1 >= need) {
+  if (b.waiting.size() + b.ghosts + 1 >= need) {
     release(b.waiting);
+    b.ghosts = 0;
     return true;
   }
   b.waiting.push_back(&s);
@@ -419,6 +420,21 @@ std::string Scheduler::report() const {
   return r;
 }
 
+void Scheduler::give_up(Stream& s) {
+  if (s.wait_ == Stream::Wait::kBarrier) {
+    auto it = barriers_.find(s.wait_name_);
+    if (it != barriers_.end()) {
+      erase_value(it->second.waiting, &s);
+      if (it->second.count) ++it->second.ghosts;
+    }
+  } else if (s.wait_ == Stream::Wait::kSemaphore) {
+    auto it = semaphores_.find(s.wait_name_);
+    if (it != semaphores_.end()) erase_value(it->second.waiting, &s);
+  }
+  s.cancelled_ = true;
+  s.cv_.notify_all();
+}
+
 void Scheduler::watchdog() {
   std::unique_lock lock(mu_);
   auto period = std::min<std::chrono::milliseconds>(options_.deadlock_timeout / 4,
@@ -436,6 +452,18 @@ void Scheduler::watchdog() {
       if (s->gone_) ++gone;
       if (!s->reported_ && now - s->parked_at_ >= options_.deadlock_timeout) fresh = true;
     }
+    // A stream that has waited that long after its client went away is given up, whatever
+    // the others do: a program drawing throughout must not find the server holding every
+    // vanished client's connection, thread and queued messages.
+    std::size_t given_up = 0;
+    for (Stream* s : streams_) {
+      if (s->wait_ == Stream::Wait::kNone || s->granted_ || s->cancelled_ || !s->gone_) continue;
+      if (now - s->parked_at_ < options_.deadlock_timeout) continue;
+      if (given_up++ < 5) log_error("crserver: giving up the waiting stream of " + describe(*s));
+      give_up(*s);
+    }
+    if (given_up > 5)
+      log_error("crserver: and " + num(given_up - 5) + " more client(s) that had gone away");
     if (!fresh) continue;
     bool all = parked == streams_.size();
     std::string report = all ? "deadlock: every client's stream waits, for more than " +
@@ -447,7 +475,7 @@ void Scheduler::watchdog() {
       if (s->wait_ != Stream::Wait::kNone) s->reported_ = true;
     }
     log_error("crserver: " + report);
-    if (all && gone == parked) {
+    if (all && gone == parked && given_up < gone) {
       // Nobody is left to release them: their programs have ended.
       log_error("crserver: dropping the waiting streams of the " + num(gone) +
                 " client(s) that have gone away");

@@ -117,6 +117,9 @@ class Scheduler {
   struct Barrier {
     GLuint count = 0;  // 0: every connected client
     std::vector<Stream*> waiting;
+    // Arrivals of streams given up while they waited (their clients had gone): still counted,
+    // so the live ones are released when they would have been.
+    std::size_t ghosts = 0;
   };
   struct Semaphore {
     std::int64_t value = 0;
@@ -151,6 +154,8 @@ class Scheduler {
   void wake_next();
   std::string describe(const Stream& s) const;
   void watchdog();
+  // mu_ held: gives up a parked stream whose client has gone (watchdog).
+  void give_up(Stream& s);
 
   const DispatchTable& head_;
   const DispatchTable& terminal_;

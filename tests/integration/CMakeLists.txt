@@ -101,6 +101,8 @@ tessera_integration_test(vtk)
 tessera_integration_test(gliv)
 # glxdemo's and glxgears' own windows (xwd) through one server and the wall.
 tessera_integration_test(window_show)
+# 1000 clients that vanish in every way a client can, while a program draws throughout.
+tessera_integration_test(soak)
 # Shared secrets and the encrypted channel, one server and a wall; refused set-ups.
 tessera_integration_test(secure)
 # The heaviest tests each keep both cores busy (a wall of four servers and a program, over
@@ -108,7 +110,7 @@ tessera_integration_test(secure)
 set_tests_properties(integration.piglit_stream integration.piglit_wall integration.piglit_modern
                      integration.launch_programs_one integration.launch_programs_wall
                      integration.wall_programs integration.volren_wall integration.vtk
-                     integration.gliv integration.window_show
+                     integration.gliv integration.window_show integration.soak
                      PROPERTIES RESOURCE_LOCK both_cores)
 # A fixed slice of the conformance run (tests/conformance/slice.txt) in three runs, in the
 # default run (measured: 106 s); it runs two piglit tests at once itself, so it runs alone.

@@ -25,3 +25,7 @@ target_include_directories(tessera-ranks PRIVATE ${CMAKE_SOURCE_DIR}/sdk/include
 add_executable(tessera-glvnd-probe glvnd_probe.cpp)
 target_link_libraries(tessera-glvnd-probe PRIVATE OpenGL GLX X11::X11 tessera_png
                                                   ${CMAKE_DL_LIBS})
+
+# Many short-lived clients of one crserver, ending in every way a client can (integration.soak).
+add_executable(tessera-soak soak.cpp)
+target_link_libraries(tessera-soak PRIVATE tessera_net tessera_packer Threads::Threads)

@@ -219,6 +219,31 @@ TEST_F(SchedulerTest, StreamsOfGoneClientsParkedForeverAreDroppedByTheWatchdog) 
   EXPECT_EQ(watched.report(), "");
 }
 
+// A client drawing throughout must not find the server holding every vanished client: one
+// gone and parked longer than the deadlock timeout is given up although another stream is
+// live, and its arrival still counts for the barrier's live waiters.
+TEST_F(SchedulerTest, AGoneStreamParkedTooLongIsGivenUpWhileOthersLiveAndItsArrivalCounts) {
+  Scheduler watched(chain.table, chain.table, SchedulerOptions{20ms});
+  Stream ghost("ghost", nullptr), live("live", nullptr), late("late", nullptr);
+  for (Stream* s : {&ghost, &live, &late}) watched.join(*s);
+  std::thread tg([&] {
+    ASSERT_TRUE(watched.take_turn(ghost));
+    watched.barrier_create(ghost, 9, 2);
+    watched.client_gone(ghost);
+    EXPECT_FALSE(watched.barrier_exec(ghost, 9));  // given up, not released
+    watched.take_final_turn(ghost);
+    watched.leave(ghost);
+    watched.give_turn(ghost);
+  });
+  tg.join();  // returns only once the watchdog gave it up: `live` never parked
+  // The barrier of two had the ghost's arrival: the next stream to reach it passes at once.
+  ASSERT_TRUE(watched.take_turn(late));
+  EXPECT_TRUE(watched.barrier_exec(late, 9));
+  watched.give_turn(late);
+  for (Stream* s : {&live, &late}) watched.leave(*s);
+  EXPECT_EQ(watched.report(), "");
+}
+
 TEST_F(SchedulerTest, SessionsKeepTheTurnInsideBeginEndAndListsAndRefuseToParkThere) {
   Stream a("a", nullptr), b("b", nullptr);
   scheduler.join(a);

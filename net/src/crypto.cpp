@@ -26,11 +26,15 @@ bool sodium_ready() {
   return ready;
 }
 
+// An empty span's data() may be null, and libsodium declares its pointers non-null (UBSan
+// holds it to that, whatever the length): an empty input points at a byte of its own, which
+// a length of 0 never reads or writes.
+unsigned char g_empty[1];
 const unsigned char* u8(const std::byte* p) {
-  return reinterpret_cast<const unsigned char*>(p);
+  return p ? reinterpret_cast<const unsigned char*>(p) : g_empty;
 }
 unsigned char* u8(std::byte* p) {
-  return reinterpret_cast<unsigned char*>(p);
+  return p ? reinterpret_cast<unsigned char*>(p) : g_empty;
 }
 
 crypto_hash_sha256_state* sha_state(std::array<std::byte, 128>& s) {

@@ -95,7 +95,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }();
   // Commands are 8-aligned in a payload, and so in the buffer the decoder reads.
   std::vector<std::uint64_t> aligned((size + 7) / 8);
-  std::memcpy(aligned.data(), data, size);
+  if (size) std::memcpy(aligned.data(), data, size);
   std::span<const std::byte> payload(reinterpret_cast<const std::byte*>(aligned.data()), size);
 
   // As ClientSession does, with a client that has gone already: a barrier or semaphore

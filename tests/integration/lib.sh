@@ -221,6 +221,24 @@ same_image() {
   return 0
 }
 
+# start_crserver NAME [CRSERVER ARGS...]: a crserver on a free loopback port with these
+# arguments, logging to NAME.log, stopped with the test; sets ADDR to its address and
+# SERVER_PID to its process. (start_server is the usual case: frames to NAME/.)
+start_crserver() {
+  local name=$1
+  shift
+  rm -f "$name.port"
+  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$name.port" "$@" >"$name.log" 2>&1 </dev/null &
+  SERVER_PID=$!
+  it_pids+=("$SERVER_PID")
+  for _ in $(seq 500); do
+    [ -s "$name.port" ] && break
+    sleep 0.1
+  done
+  [ -s "$name.port" ] || { show_tail "$name.log"; fail "crserver $name did not start"; }
+  ADDR=$(cat "$name.port")
+}
+
 # start_server NAME [OPTIONS]: a crserver on a free loopback port (the system picks it)
 # writing frames to NAME/, with more SPU options if given (e.g. render.backend=egl), stopped
 # with the test; sets ADDR to its address.

@@ -17,19 +17,12 @@ chmod 600 wrong
 "$TESSERA_TESTDRAW" --out direct.png >direct.log 2>&1
 check_exit $? ok "testdraw directly" || fail "the direct run failed"
 
-# start_secret_server NAME: a crserver on loopback that wants the secret; sets ADDR.
+# start_secret_server NAME: a crserver on loopback that wants the secret; sets ADDR. Info
+# messages: its log names each client's channel ("(encrypted)").
 start_secret_server() {
   mkdir -p "$1"
-  # Info messages: the log names each client's channel ("(encrypted)").
-  CR_LOG_LEVEL=info "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
-    --secret-file "$PWD/secret" --options "render.frame_dir=$PWD/$1" >"$1.log" 2>&1 </dev/null &
-  it_pids+=("$!")
-  for _ in $(seq 500); do
-    [ -s "$1.port" ] && break
-    sleep 0.1
-  done
-  [ -s "$1.port" ] || { show_tail "$1.log"; fail "crserver $1 did not start"; }
-  ADDR=$(cat "$1.port")
+  CR_LOG_LEVEL=info start_crserver "$1" --secret-file "$PWD/secret" \
+    --options "render.frame_dir=$PWD/$1"
 }
 
 say "one server, encrypted"

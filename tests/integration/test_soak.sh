@@ -18,16 +18,8 @@ FRAMES=200
 check_exit $? ok "testdraw directly" || fail "the direct run failed"
 
 mkdir -p frames
-"$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file server.port --deadlock-timeout 2 \
-  --options "render.frame_dir=$PWD/frames" >server.log 2>&1 </dev/null &
-server=$!
-it_pids+=("$server")
-for _ in $(seq 500); do
-  [ -s server.port ] && break
-  sleep 0.1
-done
-[ -s server.port ] || { show_tail server.log; fail "crserver did not start"; }
-ADDR=$(cat server.port)
+start_crserver server --deadlock-timeout 2 --options "render.frame_dir=$PWD/frames"
+server=$SERVER_PID
 
 fds() { ls "/proc/$server/fd" | wc -l; }
 rss_kb() { awk '/^VmRSS/ { print $2 }' "/proc/$server/status"; }

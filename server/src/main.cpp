@@ -33,7 +33,7 @@ namespace {
 const char* kUsage =
     "usage: crserver [--listen ADDR] [--chain SPUS] [--options OPTS] [--secret-file FILE]\n"
     "                [--insecure] [--spu-dir DIR] [--port-file FILE] [--clients N]\n"
-    "                [--deadlock-timeout SECONDS]\n"
+    "                [--deadlock-timeout SECONDS] [--max-clients N]\n"
     "       crserver --replay FILE [--chain SPUS] [--options OPTS]\n"
     "       crserver --config FILE --name NAME [--out DIR] [--port-file FILE] [--spu-dir DIR]\n"
     "  --listen ADDR       tcp://HOST:PORT or unix:///PATH (default tcp://127.0.0.1:7000;\n"
@@ -54,6 +54,8 @@ const char* kUsage =
     "                      report streams that waited this long at a barrier, semaphore or\n"
     "                      combined swap, naming every client and what it waits on\n"
     "                      (default 30; 0: never; with --config the server's deadlock_timeout)\n"
+    "  --max-clients N     clients served at once (default 256); one more is refused, with\n"
+    "                      the reason, until one leaves (with --config: max_clients)\n"
     "  --replay FILE       decode a recorded stream (crreplay) instead of listening\n"
     "  --config FILE       run server NAME of a configuration file (docs/config.md): its\n"
     "                      address, chain, frames and the file's secret; a server whose\n"
@@ -76,6 +78,7 @@ struct Flags {
   bool insecure = false;
   long clients = 0;
   long deadlock_timeout = 30;
+  long max_clients = 256;
 };
 
 bool parse_flags(int argc, char** argv, Flags* f) {
@@ -116,6 +119,15 @@ bool parse_flags(int argc, char** argv, Flags* f) {
       if (!value(&f->name)) return false;
     } else if (a == "--out") {
       if (!value(&f->out)) return false;
+    } else if (a == "--max-clients") {
+      std::string n;
+      if (!value(&n)) return false;
+      char* end = nullptr;
+      f->max_clients = std::strtol(n.c_str(), &end, 10);
+      if (n.empty() || *end || f->max_clients < 1 || f->max_clients > 4096) {
+        std::fprintf(stderr, "crserver: --max-clients '%s' is not 1 to 4096\n", n.c_str());
+        return false;
+      }
     } else if (a == "--deadlock-timeout") {
       if (!value(&n)) return false;
       char* end = nullptr;
@@ -148,7 +160,7 @@ bool parse_flags(int argc, char** argv, Flags* f) {
 // --config FILE --name NAME: the flags and chain of that server of the file.
 bool apply_config(Flags* f, ChainConfig* chain) {
   for (const char* own : {"--listen", "--chain", "--options", "--secret-file", "--insecure",
-                          "--replay", "--deadlock-timeout"}) {
+                          "--replay", "--deadlock-timeout", "--max-clients"}) {
     if (std::find(f->given.begin(), f->given.end(), own) != f->given.end()) {
       std::fprintf(stderr, "crserver: %s cannot be combined with --config (the file says it)\n",
                    own);
@@ -191,6 +203,7 @@ bool apply_config(Flags* f, ChainConfig* chain) {
   f->secret_file = c.global.secret_file;
   f->insecure = c.global.insecure;
   f->deadlock_timeout = s.deadlock_timeout;
+  f->max_clients = s.max_clients;
   chain->entries = s.chain;
   chain->spu_dir = c.global.spu_dir;
   return true;
@@ -325,6 +338,18 @@ int serve(const Flags& f, const ChainConfig& config) {
     std::unique_ptr<net::Connection> conn = std::move(c.value());
     if (f.clients && accepted >= f.clients) {
       (void)conn->close_with(net::MessageType::kRefused, "this server takes no more clients");
+      continue;
+    }
+    // Each client costs two threads, a descriptor and its inbox: beyond the limit one more is
+    // told so, and the others are not slowed by it.
+    if (long(threads.size()) >= f.max_clients) {
+      log_warn("refusing " + conn->peer() + ": " + std::to_string(threads.size()) +
+               " clients are connected, the server's max_clients");
+      (void)conn->close_with(net::MessageType::kRefused,
+                             "the server serves " + std::to_string(f.max_clients) +
+                                 " clients at most (max_clients), and has as many; try again "
+                                 "when one has left",
+                             std::chrono::milliseconds(50));
       continue;
     }
     ++accepted;

@@ -18,7 +18,9 @@ FRAMES=200
 check_exit $? ok "testdraw directly" || fail "the direct run failed"
 
 mkdir -p frames
-start_crserver server --deadlock-timeout 2 --options "render.frame_dir=$PWD/frames"
+# They vanish faster than the server gets through their streams: hundreds wait at once, more
+# than the default max_clients (256), which the end of this test checks by itself.
+start_crserver server --deadlock-timeout 2 --max-clients 4096 --options "render.frame_dir=$PWD/frames"
 server=$SERVER_PID
 
 fds() { ls "/proc/$server/fd" | wc -l; }
@@ -71,4 +73,16 @@ done
 [ $missing = 0 ] || soft_fail "$missing of the program's $FRAMES frames are missing on the server"
 same_image direct.png through.png --diff diff-through.png
 kill -0 "$server" 2>/dev/null || { show_tail server.log; fail "the server died"; }
+
+# A server of one client at most, held by a client parked at a barrier (given up only after
+# the deadlock timeout, far away): the next client is refused with the reason, and nothing
+# else happens to the server.
+start_crserver full --max-clients 1 --deadlock-timeout 600
+"$SOAK" --server "$ADDR" --clients 1 --ending mid-barrier >full-soak.log 2>&1 ||
+  { cat full-soak.log; fail "the client holding the full server failed"; }
+LD_PRELOAD=$TESSERA_PRELOAD CR_SPU_CHAIN=pack CR_SPU_OPTIONS="pack.server=$ADDR" \
+  "$TESSERA_TESTDRAW" --out full.png >full.out 2>&1
+[ $? != 0 ] || soft_fail "a client beyond max_clients was served"
+expect_lines full.out "refused the connection: the server serves 1 clients at most \(max_clients\)"
+kill -0 "$SERVER_PID" 2>/dev/null || { show_tail full.log; fail "the full server died"; }
 finish

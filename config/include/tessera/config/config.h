@@ -38,6 +38,7 @@ struct Server {
   std::string frame_dir;          // where its render SPU writes frames (empty: none)
   std::string frame_prefix = "frame";
   int deadlock_timeout = 30;  // seconds a parked stream waits before it is reported; 0 never
+  int max_clients = 256;      // clients served at once; more are refused until one leaves
   int line = 0;               // of its table in the file, for messages
 
   // The address crserver listens on ("tcp://HOST:PORT", "unix:///PATH").

@@ -386,8 +386,8 @@ std::string Scheduler::describe(const Stream& s) const {
       auto it = barriers_.find(s.wait_name_);
       if (it == barriers_.end()) return d + "waits at barrier " + num(s.wait_name_);
       std::size_t need = it->second.count ? it->second.count : streams_.size();
-      return d + "waits at barrier " + num(s.wait_name_) + " (" + num(it->second.waiting.size()) +
-             " of " + num(need) + " arrived)";
+      return d + "waits at barrier " + num(s.wait_name_) + " (" +
+             num(it->second.waiting.size() + it->second.ghosts) + " of " + num(need) + " arrived)";
     }
     case Stream::Wait::kSemaphore: {
       auto it = semaphores_.find(s.wait_name_);
@@ -452,6 +452,28 @@ void Scheduler::watchdog() {
       if (s->gone_) ++gone;
       if (!s->reported_ && now - s->parked_at_ >= options_.deadlock_timeout) fresh = true;
     }
+    if (fresh) {
+      bool all = parked == streams_.size();
+      std::string report = all ? "deadlock: every client's stream waits, for more than " +
+                                     num(options_.deadlock_timeout.count()) + " ms:"
+                               : "possible deadlock: streams have waited more than " +
+                                     num(options_.deadlock_timeout.count()) + " ms:";
+      for (Stream* s : streams_) {
+        report += "\n  " + describe(*s);
+        if (s->wait_ != Stream::Wait::kNone) s->reported_ = true;
+      }
+      log_error("crserver: " + report);
+      if (all && gone == parked) {
+        // Nobody is left to release them: their programs have ended.
+        log_error("crserver: dropping the waiting streams of the " + num(gone) +
+                  " client(s) that have gone away");
+        for (Stream* s : streams_) {
+          s->cancelled_ = true;
+          s->cv_.notify_all();
+        }
+        continue;
+      }
+    }
     // A stream that has waited that long after its client went away is given up, whatever
     // the others do: a program drawing throughout must not find the server holding every
     // vanished client's connection, thread and queued messages.
@@ -464,26 +486,6 @@ void Scheduler::watchdog() {
     }
     if (given_up > 5)
       log_error("crserver: and " + num(given_up - 5) + " more client(s) that had gone away");
-    if (!fresh) continue;
-    bool all = parked == streams_.size();
-    std::string report = all ? "deadlock: every client's stream waits, for more than " +
-                                   num(options_.deadlock_timeout.count()) + " ms:"
-                             : "possible deadlock: streams have waited more than " +
-                                   num(options_.deadlock_timeout.count()) + " ms:";
-    for (Stream* s : streams_) {
-      report += "\n  " + describe(*s);
-      if (s->wait_ != Stream::Wait::kNone) s->reported_ = true;
-    }
-    log_error("crserver: " + report);
-    if (all && gone == parked && given_up < gone) {
-      // Nobody is left to release them: their programs have ended.
-      log_error("crserver: dropping the waiting streams of the " + num(gone) +
-                " client(s) that have gone away");
-      for (Stream* s : streams_) {
-        s->cancelled_ = true;
-        s->cv_.notify_all();
-      }
-    }
   }
 }
 

@@ -66,7 +66,8 @@ class FuzzTarget final : public pack::PackTarget {
 };
 
 // Every output buffer is this large and guarded by ASan's redzones past its end.
-constexpr std::size_t kOut = 64;
+// 128: what glGetPolygonStipple writes (32x32 bits), the largest output GL fixes by itself.
+constexpr std::size_t kOut = 128;
 
 void call_one(DispatchTable& t, FuzzTarget& f) {
   std::vector<std::uint8_t> out(kOut, 0);
@@ -100,7 +101,7 @@ void call_one(DispatchTable& t, FuzzTarget& f) {
       break;
     }
     case 8:
-      t.glReadPixels(0, 0, 4, 4, 0x1908, 0x1401, p);  // 4x4 RGBA bytes: exactly kOut
+      t.glReadPixels(0, 0, 8, 4, 0x1908, 0x1401, p);  // 8x4 RGBA bytes: exactly kOut
       break;
     case 9:
       (void)t.glGetUniformLocation(1, "u");

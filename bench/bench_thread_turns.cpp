@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <thread>
 #include <vector>
 
@@ -41,9 +42,17 @@ double time_calls(const tessera::DispatchTable& t, long calls, int reps) {
 
 }  // namespace
 
+// bench_thread_turns [--calls N] [--reps N]: other arguments (bench/run.sh hands every
+// benchmark the same ones) are left to the benchmarks that know them.
 int main(int argc, char** argv) {
-  long calls = argc > 1 ? std::atol(argv[1]) : 20'000'000;
-  const int reps = 5;
+  long calls = 20'000'000;
+  int reps = 5;
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (std::strcmp(argv[i], "--calls") == 0)
+      calls = std::max(1L, std::atol(argv[++i]));
+    else if (std::strcmp(argv[i], "--reps") == 0)
+      reps = std::max(1, std::atoi(argv[++i]));
+  }
   Count count;
   tessera::DispatchTable direct{};
   direct.glVertex3f = {[](void* s, GLfloat, GLfloat, GLfloat) {

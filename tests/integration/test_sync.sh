@@ -26,17 +26,9 @@ serve() {
   local name=$1
   shift
   mkdir -p "$name"
-  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$name.port" --chain perf,print,render \
+  start_crserver "$name" --chain perf,print,render \
     --options "perf.file=$PWD/$name.perf.jsonl;print.file=$PWD/$name.calls;print.filter=glClearStencil;render.backend=egl;render.frame_dir=$PWD/$name" \
-    "$@" >"$name.log" 2>&1 </dev/null &
-  SERVER_PID=$!
-  it_pids+=("$SERVER_PID")
-  for _ in $(seq 500); do
-    [ -s "$name.port" ] && break
-    sleep 0.1
-  done
-  [ -s "$name.port" ] || { show_tail "$name.log"; fail "crserver $name did not start"; }
-  ADDR=$(cat "$name.port")
+    "$@"
 }
 
 # ranks NAME N SCENARIO: N ranks of tessera-ranks at once against ADDR; false if one failed.

@@ -62,8 +62,12 @@ say "after 1000 more: $(fds) descriptors, $(threads) threads, $((rss / 1024)) Mi
 # A margin for the allocator's arenas and Mesa's caches, far below what 1000 clients' streams,
 # threads and contexts would leave behind (about 0.7 GB before the fixes of this test's commit).
 margin=$((base_rss / 4 + 32768))
-[ "$rss" -le $((base_rss + margin)) ] ||
+if ldd "$TESSERA_CRSERVER" | grep -Eq 'lib(a|t)san'; then
+  # A sanitizer's quarantine and shadow memory hold what the server frees, by design.
+  say "the server's memory is not compared in a sanitizer build"
+elif [ "$rss" -gt $((base_rss + margin)) ]; then
   soft_fail "the server grew from $((base_rss / 1024)) to $((rss / 1024)) MiB over 1000 clients"
+fi
 
 # Every frame the program drew, and its last one as directly.
 missing=0

@@ -242,6 +242,14 @@ Result<ServerInfo> decode_welcome(std::span<const std::byte> payload) {
       return Status::error("WELCOME entry " + std::to_string(key) + " of " + std::to_string(size) +
                            " bytes: " + why);
     };
+    // A yes/no entry: a u32 of 0 or 1.
+    auto flag = [&](bool* out) {
+      Reader f(value);
+      std::uint32_t v = 0;
+      if (size != 4 || !f.u32(v) || v > 1) return false;
+      *out = v == 1;
+      return true;
+    };
     switch (static_cast<WelcomeKey>(key)) {
       case WelcomeKey::kVendor:
         info.vendor = as_string(value);
@@ -291,20 +299,12 @@ Result<ServerInfo> decode_welcome(std::span<const std::byte> payload) {
         }
         break;
       }
-      case WelcomeKey::kCompression: {
-        Reader flag(value);
-        std::uint32_t v = 0;
-        if (size != 4 || !flag.u32(v) || v > 1) return bad("compression is not a u32 0 or 1");
-        info.compression = v == 1;
+      case WelcomeKey::kCompression:
+        if (!flag(&info.compression)) return bad("compression is not a u32 0 or 1");
         break;
-      }
-      case WelcomeKey::kEncryption: {
-        Reader flag(value);
-        std::uint32_t v = 0;
-        if (size != 4 || !flag.u32(v) || v > 1) return bad("encryption is not a u32 0 or 1");
-        info.encryption = v == 1;
+      case WelcomeKey::kEncryption:
+        if (!flag(&info.encryption)) return bad("encryption is not a u32 0 or 1");
         break;
-      }
       default:
         // A later server may describe more; what this client does not know it ignores.
         break;

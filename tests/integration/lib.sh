@@ -244,15 +244,7 @@ start_crserver() {
 # with the test; sets ADDR to its address.
 start_server() {
   mkdir -p "$1"
-  "$TESSERA_CRSERVER" --listen tcp://127.0.0.1:0 --port-file "$1.port" \
-    --options "render.frame_dir=$PWD/$1${2:+;$2}" >"$1.log" 2>&1 </dev/null &
-  it_pids+=("$!")
-  for _ in $(seq 500); do
-    [ -s "$1.port" ] && break
-    sleep 0.1
-  done
-  [ -s "$1.port" ] || { show_tail "$1.log"; fail "crserver did not start"; }
-  ADDR=$(cat "$1.port")
+  start_crserver "$1" --options "render.frame_dir=$PWD/$1${2:+;$2}"
   say "crserver $1 on $ADDR"
 }
 

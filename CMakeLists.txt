@@ -24,6 +24,12 @@ if(TESSERA_SANITIZE)
   if(TESSERA_SANITIZE MATCHES "undefined")
     add_compile_options(-fno-sanitize-recover=undefined)
   endif()
+  # GCC's manual warns that the sanitizers' instrumentation makes -Wmaybe-uninitialized report
+  # what is not so: GCC 12 reports libstdc++'s own <regex> under ASan. The normal build keeps
+  # the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 
 # libFuzzer targets (tests/fuzz, bench/fuzz.sh), clang only: everything is built with ASan,

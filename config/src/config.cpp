@@ -514,9 +514,10 @@ bool Loader::apply_frame_options(const toml::table& t, const std::string& where,
 }
 
 bool Loader::read_server(const toml::table& t, const std::string& where, Server* s) {
-  if (!check_keys(t, where,
-                  {"name", "host", "transport", "port", "listen", "path", "display", "chain",
-                   "frame_dir", "frame_every", "frame_prefix", "deadlock_timeout", "max_clients"}))
+  if (!check_keys(
+          t, where,
+          {"name", "host", "transport", "port", "listen", "path", "display", "chain", "frame_dir",
+           "frame_every", "frame_prefix", "deadlock_timeout", "max_clients", "client_memory_mb"}))
     return false;
   s->line = line_of(t);
   const toml::node* name = t.get("name");
@@ -551,6 +552,7 @@ bool Loader::read_server(const toml::table& t, const std::string& where, Server*
   if (!get_string(t, where, "display", &s->display, vars)) return false;
   if (!get_int(t, where, "deadlock_timeout", 0, 86400, &s->deadlock_timeout)) return false;
   if (!get_int(t, where, "max_clients", 1, 4096, &s->max_clients)) return false;
+  if (!get_int(t, where, "client_memory_mb", 1, 1 << 24, &s->client_memory_mb)) return false;
   if (s->transport == Transport::kTcp) {
     if (t.get("path")) {
       return fail(t.get("path"), where + ".path", "only for transport \"unix\" or \"file\"");

@@ -217,6 +217,19 @@ def gen_unpacker(api: apispec.Api, ps: list[Plan]) -> str:
             base = o.param.ctype.replace("*", "").strip()
             out.append(f"  Output<{base}> {o.param.name}(r_, codec::byte_count({o.count}, {o.elem}), \"{o.param.name}\");")
             out.append(f"  if (!{o.param.name}.ok()) return false;")
+        if pl.outputs:
+            # Past the client's memory cap: GL_OUT_OF_MEMORY, the query not made.
+            refused = " || ".join(f"{o.param.name}.refused()" for o in pl.outputs)
+            out.append(f"  if ({refused}) {{")
+            if c.sync:
+                out.append("    ReplyWriter w_(reply_, request_id_);")
+                if c.returns:
+                    out.append(f"    w_.result(static_cast<{c.ret}>(0));")
+                for o in pl.outputs:
+                    out.append("    w_.no_output();")
+                out.append("    w_.send();")
+            out.append("    return true;")
+            out.append("  }")
         call_args = ", ".join(p.name if not any(o.param is p for o in pl.outputs) else f"{p.name}.data()"
                               for p in c.params)
         if pl.outputs:

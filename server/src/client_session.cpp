@@ -81,11 +81,12 @@ class Inbox {
 }  // namespace
 
 ClientSession::ClientSession(std::unique_ptr<net::Connection> connection, Scheduler& scheduler,
-                             const DispatchTable& head, std::string name)
+                             const DispatchTable& head, std::string name, std::uint64_t memory_cap)
     : connection_(std::move(connection)),
       scheduler_(scheduler),
       head_(head),
-      name_(std::move(name)) {}
+      name_(std::move(name)),
+      memory_cap_(memory_cap) {}
 
 bool ClientSession::run() {
   Stream stream(name_, connection_.get());
@@ -109,9 +110,10 @@ bool ClientSession::run() {
     scheduler_.client_gone(stream);
   });
 
-  SessionTable table(scheduler_, stream, head_);
   unpacker::Unpacker unpacker;
   unpacker::register_pixel_decoders(unpacker);
+  unpacker.stream_errors().memory_cap = memory_cap_;
+  SessionTable table(scheduler_, stream, head_, &unpacker.stream_errors(), memory_cap_);
   ConnectionReplies replies(*connection_);
   net::Message msg;
   std::string error;

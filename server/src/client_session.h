@@ -1,6 +1,7 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -16,8 +17,11 @@ namespace tessera::server {
 // stream ends this session only.
 class ClientSession {
  public:
+  // `memory_cap`: bytes the client's objects may take on the server (ClientMemory).
   ClientSession(std::unique_ptr<net::Connection> connection, Scheduler& scheduler,
-                const DispatchTable& head, std::string name);
+                const DispatchTable& head, std::string name,
+                std::uint64_t memory_cap = kDefaultMemoryCap);
+  static constexpr std::uint64_t kDefaultMemoryCap = std::uint64_t{4096} << 20;
   // Decodes until the client says BYE, goes away, or sends something malformed. Returns
   // false when it ended on an error (already logged).
   bool run();
@@ -29,6 +33,7 @@ class ClientSession {
   Scheduler& scheduler_;
   const DispatchTable& head_;
   std::string name_;
+  std::uint64_t memory_cap_;
   std::uint64_t commands_ = 0;
 };
 

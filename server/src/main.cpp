@@ -33,7 +33,7 @@ namespace {
 const char* kUsage =
     "usage: crserver [--listen ADDR] [--chain SPUS] [--options OPTS] [--secret-file FILE]\n"
     "                [--insecure] [--spu-dir DIR] [--port-file FILE] [--clients N]\n"
-    "                [--deadlock-timeout SECONDS] [--max-clients N]\n"
+    "                [--deadlock-timeout SECONDS] [--max-clients N] [--client-memory-mb MB]\n"
     "       crserver --replay FILE [--chain SPUS] [--options OPTS]\n"
     "       crserver --config FILE --name NAME [--out DIR] [--port-file FILE] [--spu-dir DIR]\n"
     "  --listen ADDR       tcp://HOST:PORT or unix:///PATH (default tcp://127.0.0.1:7000;\n"
@@ -56,6 +56,9 @@ const char* kUsage =
     "                      (default 30; 0: never; with --config the server's deadlock_timeout)\n"
     "  --max-clients N     clients served at once (default 256); one more is refused, with\n"
     "                      the reason, until one leaves (with --config: max_clients)\n"
+    "  --client-memory-mb MB  what one client's textures, buffers and renderbuffers may take\n"
+    "                      on this server (default 4096); past it a call is the client's\n"
+    "                      GL_OUT_OF_MEMORY (with --config: client_memory_mb)\n"
     "  --replay FILE       decode a recorded stream (crreplay) instead of listening\n"
     "  --config FILE       run server NAME of a configuration file (docs/config.md): its\n"
     "                      address, chain, frames and the file's secret; a server whose\n"
@@ -79,6 +82,7 @@ struct Flags {
   long clients = 0;
   long deadlock_timeout = 30;
   long max_clients = 256;
+  long client_memory_mb = 4096;
 };
 
 bool parse_flags(int argc, char** argv, Flags* f) {
@@ -128,6 +132,14 @@ bool parse_flags(int argc, char** argv, Flags* f) {
         std::fprintf(stderr, "crserver: --max-clients '%s' is not 1 to 4096\n", n.c_str());
         return false;
       }
+    } else if (a == "--client-memory-mb") {
+      if (!value(&n)) return false;
+      char* end = nullptr;
+      f->client_memory_mb = std::strtol(n.c_str(), &end, 10);
+      if (n.empty() || *end || f->client_memory_mb < 1 || f->client_memory_mb > (1L << 24)) {
+        std::fprintf(stderr, "crserver: --client-memory-mb '%s' is not 1 to 16777216\n", n.c_str());
+        return false;
+      }
     } else if (a == "--deadlock-timeout") {
       if (!value(&n)) return false;
       char* end = nullptr;
@@ -159,8 +171,9 @@ bool parse_flags(int argc, char** argv, Flags* f) {
 
 // --config FILE --name NAME: the flags and chain of that server of the file.
 bool apply_config(Flags* f, ChainConfig* chain) {
-  for (const char* own : {"--listen", "--chain", "--options", "--secret-file", "--insecure",
-                          "--replay", "--deadlock-timeout", "--max-clients"}) {
+  for (const char* own :
+       {"--listen", "--chain", "--options", "--secret-file", "--insecure", "--replay",
+        "--deadlock-timeout", "--max-clients", "--client-memory-mb"}) {
     if (std::find(f->given.begin(), f->given.end(), own) != f->given.end()) {
       std::fprintf(stderr, "crserver: %s cannot be combined with --config (the file says it)\n",
                    own);
@@ -204,6 +217,7 @@ bool apply_config(Flags* f, ChainConfig* chain) {
   f->insecure = c.global.insecure;
   f->deadlock_timeout = s.deadlock_timeout;
   f->max_clients = s.max_clients;
+  f->client_memory_mb = s.client_memory_mb;
   chain->entries = s.chain;
   chain->spu_dir = c.global.spu_dir;
   return true;
@@ -362,7 +376,8 @@ int serve(const Flags& f, const ChainConfig& config) {
       } else {
         ClientSession session(std::move(conn), core->scheduler(), core->head(),
                               name + " '" + hello.value().name + "'" +
-                                  (hello.value().encryption ? " (encrypted)" : ""));
+                                  (hello.value().encryption ? " (encrypted)" : ""),
+                              static_cast<std::uint64_t>(f.client_memory_mb) << 20);
         {
           std::lock_guard lock(mu);
           live.push_back(&session);

@@ -18,9 +18,15 @@ constexpr GLuint kMaxClientWindow = 0x40000000u;
 
 }  // namespace
 
-SessionTable::SessionTable(Scheduler& scheduler, Stream& stream, const DispatchTable& head)
-    : scheduler_(scheduler), stream_(stream), head_(head), table_(head) {
+SessionTable::SessionTable(Scheduler& scheduler, Stream& stream, const DispatchTable& head,
+                           unpacker::StreamErrors* errors, std::uint64_t memory_cap)
+    : scheduler_(scheduler),
+      stream_(stream),
+      head_(head),
+      table_(head),
+      memory_(memory_cap, head, errors, stream.name()) {
   install();
+  memory_.install(table_);
 }
 
 void SessionTable::install() {
@@ -56,23 +62,31 @@ void SessionTable::install() {
                    },
                    this};
 
+  // GL allocates nothing between glBegin and glEnd, or in a list it only compiles, and the
+  // memory cap's queries would be errors there.
   t.glBegin = {[](void* s, GLenum mode) {
                  self(s)->in_begin_ = true;
+                 self(s)->memory_.set_passing(true);
                  self(s)->head_.glBegin(mode);
                },
                this};
   t.glEnd = {[](void* s) {
                self(s)->in_begin_ = false;
+               self(s)->memory_.set_passing(self(s)->compile_only_);
                self(s)->head_.glEnd();
              },
              this};
   t.glNewList = {[](void* s, GLuint list, GLenum mode) {
                    self(s)->in_list_ = true;
+                   self(s)->compile_only_ = mode == 0x1300;  // GL_COMPILE
+                   self(s)->memory_.set_passing(self(s)->in_begin_ || self(s)->compile_only_);
                    self(s)->head_.glNewList(list, mode);
                  },
                  this};
   t.glEndList = {[](void* s) {
                    self(s)->in_list_ = false;
+                   self(s)->compile_only_ = false;
+                   self(s)->memory_.set_passing(self(s)->in_begin_);
                    self(s)->head_.glEndList();
                  },
                  this};
@@ -201,6 +215,7 @@ void SessionTable::create_context(GLuint id, GLuint share, GLuint visual, GLint 
   GLuint shared = share ? context(share, "crCreateContext (its share context)") : 0;
   GLuint sid = scheduler_.new_context_id();
   contexts_[id] = sid;
+  memory_.context_created(id, shared ? share : 0);
   head_.crCreateContext(sid, shared, visual, major, minor, profile);
 }
 
@@ -213,12 +228,14 @@ void SessionTable::destroy_context(GLuint id) {
   }
   GLuint sid = it->second;
   contexts_.erase(it);
+  memory_.context_destroyed(id);
   head_.crDestroyContext(sid);
 }
 
 void SessionTable::make_current(GLuint window_id, GLuint read_id, GLuint ctx) {
   if (ctx == 0) {
     head_.crMakeCurrent(0, 0, 0);
+    memory_.made_current(0);
     scheduler_.set_current(stream_, false);
     return;
   }
@@ -227,6 +244,7 @@ void SessionTable::make_current(GLuint window_id, GLuint read_id, GLuint ctx) {
     // Surfaceless (EGL_KHR_surfaceless_context): the render SPU binds a stand-in.
     if (!sctx) return;
     head_.crMakeCurrent(0, 0, sctx);
+    memory_.made_current(ctx);
     scheduler_.set_current(stream_, true);
     return;
   }
@@ -234,6 +252,7 @@ void SessionTable::make_current(GLuint window_id, GLuint read_id, GLuint ctx) {
   GLuint sr = read_id == window_id ? sw : window(read_id, "crMakeCurrent (read window)");
   if (!sctx || !sw || !sr) return;  // said why; the binding stays, as the render SPU's would
   head_.crMakeCurrent(sw, sr, sctx);
+  memory_.made_current(ctx);
   scheduler_.set_current(stream_, true);
 }
 

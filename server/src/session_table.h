@@ -9,12 +9,17 @@
 //   crWindowCreate, so a window is made at the first call that names it.
 // - glBarrier*CR, glSemaphore*CR and crSwapBuffers go to the scheduler, which may park the
 //   stream; never inside glBegin/glEnd or a list being compiled, where they are refused.
+// - Texture, buffer and renderbuffer storage is charged against the client's memory cap
+//   (ClientMemory).
 // When the stream is cancelled (the server stops while it waits), every slot is replaced by
 // one that does nothing, so the rest of the message being decoded never reaches the chain.
 
+#include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 
+#include "client_memory.h"
 #include "scheduler.h"
 #include "tessera/dispatch_table.h"
 
@@ -22,11 +27,16 @@ namespace tessera::server {
 
 class SessionTable {
  public:
-  SessionTable(Scheduler& scheduler, Stream& stream, const DispatchTable& head);
+  // `errors`: the decoder's, where a GL_OUT_OF_MEMORY of the memory cap waits for the
+  // program's glGetError; `memory_cap`: bytes the client's objects may take.
+  SessionTable(Scheduler& scheduler, Stream& stream, const DispatchTable& head,
+               unpacker::StreamErrors* errors = nullptr,
+               std::uint64_t memory_cap = std::numeric_limits<std::uint64_t>::max());
   SessionTable(const SessionTable&) = delete;
   SessionTable& operator=(const SessionTable&) = delete;
 
   const DispatchTable& table() const { return table_; }
+  const ClientMemory& memory() const { return memory_; }
   // Inside glBegin/glEnd or compiling a list: the stream keeps the turn past the message.
   bool keeps_turn() const { return in_begin_ || in_list_; }
   bool cancelled() const { return cancelled_; }
@@ -65,7 +75,9 @@ class SessionTable {
   std::map<GLuint, GLuint> contexts_;
   bool in_begin_ = false;
   bool in_list_ = false;
+  bool compile_only_ = false;  // the list being made is not run (GL_COMPILE)
   bool cancelled_ = false;
+  ClientMemory memory_;
 };
 
 }  // namespace tessera::server

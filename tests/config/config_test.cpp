@@ -161,6 +161,8 @@ TEST(ConfigErrors, WrongType) {
   EXPECT_HAS(e, "server[0].port = 70000: out of range; allowed 0 to 65535");
   e = error_of(std::string(kOneServer) + "max_clients = 0\n");
   EXPECT_HAS(e, "server[0].max_clients = 0: out of range; allowed 1 to 4096");
+  e = error_of(std::string(kOneServer) + "client_memory_mb = 0\n");
+  EXPECT_HAS(e, "server[0].client_memory_mb = 0: out of range; allowed 1 to 16777216");
   e = error_of("[global]\nlog_level = 3\n");
   EXPECT_HAS(e, "test.toml:2: global.log_level = 3: expected a string");
   e = error_of("[global]\nlog_level = \"loud\"\n");
@@ -298,6 +300,9 @@ TEST(Config, OneServerDefaults) {
   EXPECT_TRUE(s.frame_dir.empty()) << "no frames unless asked";
   EXPECT_EQ(s.max_clients, 256);
   EXPECT_EQ(parsed("[[server]]\nname = \"s0\"\nmax_clients = 8\n").servers[0].max_clients, 8);
+  EXPECT_EQ(s.client_memory_mb, 4096);
+  EXPECT_EQ(
+      parsed("[[server]]\nname = \"s0\"\nclient_memory_mb = 64\n").servers[0].client_memory_mb, 64);
   ASSERT_EQ(c.application.chain.size(), 1u);
   EXPECT_EQ(c.application.chain[0].name, "pack");
   EXPECT_EQ(c.application.processes, 1);

@@ -31,7 +31,8 @@ foreach(chain render null)
   tessera_fuzz_target(${t} fuzz_unpacker.cpp tessera_unpacker tessera_spu tessera_net
                       Threads::Threads)
   target_sources(${t} PRIVATE ${CMAKE_SOURCE_DIR}/server/src/scheduler.cpp
-                              ${CMAKE_SOURCE_DIR}/server/src/session_table.cpp)
+                              ${CMAKE_SOURCE_DIR}/server/src/session_table.cpp
+                              ${CMAKE_SOURCE_DIR}/server/src/client_memory.cpp)
   target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/server/src)
   target_compile_definitions(${t} PRIVATE TESSERA_FUZZ_CHAIN="${chain}"
                                           TESSERA_FUZZ_SPU_DIR="${TESSERA_SPU_DIR}")

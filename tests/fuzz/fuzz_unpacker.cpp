@@ -29,6 +29,8 @@ namespace {
 
 using namespace tessera;
 
+constexpr std::uint64_t kMemoryCap = std::uint64_t{256} << 20;
+
 class FuzzHost final : public SpuHost {
  public:
   void enter() override {}
@@ -107,7 +109,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   bool turn = s->scheduler->take_turn(stream);
   {
     Replies replies;
-    server::SessionTable table(*s->scheduler, stream, s->chain->head());
+    // A fresh client's decoder state, and a cap low enough that no input takes the target
+    // past libFuzzer's memory limit (2 GB, with ASan's shadow).
+    u->stream_errors() = {};
+    u->stream_errors().memory_cap = kMemoryCap;
+    server::SessionTable table(*s->scheduler, stream, s->chain->head(), &u->stream_errors(),
+                               kMemoryCap);
     std::string error;
     if (turn && u->decode(s->setup, table.table(), replies, &error) && !table.cancelled())
       (void)u->decode(payload, table.table(), replies, &error);

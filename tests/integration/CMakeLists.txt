@@ -105,6 +105,8 @@ tessera_integration_test(window_show)
 tessera_integration_test(soak)
 # Shared secrets and the encrypted channel, one server and a wall; refused set-ups.
 tessera_integration_test(secure)
+# One client past its memory cap gets GL_OUT_OF_MEMORY; another draws on, every frame.
+tessera_integration_test(memory_cap)
 # The heaviest tests each keep both cores busy (a wall of four servers and a program, over
 # and over): one at a time, so that none of them runs on a machine the others have loaded.
 set_tests_properties(integration.piglit_stream integration.piglit_wall integration.piglit_modern

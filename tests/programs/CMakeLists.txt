@@ -29,3 +29,8 @@ target_link_libraries(tessera-glvnd-probe PRIVATE OpenGL GLX X11::X11 tessera_pn
 # Many short-lived clients of one crserver, ending in every way a client can (integration.soak).
 add_executable(tessera-soak soak.cpp)
 target_link_libraries(tessera-soak PRIVATE tessera_net tessera_packer Threads::Threads)
+
+# A client that asks for more texture and buffer memory than the server's cap
+# (integration.memory_cap).
+add_executable(tessera-memory-cap memory_cap.cpp)
+target_link_libraries(tessera-memory-cap PRIVATE GL X11::X11)

@@ -259,6 +259,11 @@ bool d_glReadPixels(Reader& r, const DispatchTable& t, ReplySink& reply) {
   }
   Output<unsigned char> pixels(r, *tight, "pixels");
   if (!pixels.ok()) return false;
+  if (pixels.refused()) {
+    out.no_output();
+    out.send();
+    return true;
+  }
   if (!with_image(r, t, true, img,
                   [&](const void*) { t.glReadPixels(x, y, w, h, format, type, pixels.data()); }))
     return false;
@@ -320,6 +325,11 @@ bool d_glGetTexImage(Reader& r, const DispatchTable& t, ReplySink& reply) {
   }
   Output<unsigned char> pixels(r, *tight, "pixels");
   if (!pixels.ok()) return false;
+  if (pixels.refused()) {
+    out.no_output();
+    out.send();
+    return true;
+  }
   if (!with_image(r, t, true, img, [&](const void*) {
         t.glGetTexImage(target, level, format, type, pixels.data());
       }))

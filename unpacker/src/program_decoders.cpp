@@ -40,6 +40,7 @@ bool d_get_active_uniform_blockiv(Reader& r, const DispatchTable& t, ReplySink& 
   if (count < 0 || count > kMaxCount) return r.fail("value count " + std::to_string(count));
   Output<GLint> out(r, codec::byte_count(codec::elems(count), 4), "params");
   if (!out.ok()) return false;
+  if (out.refused()) return reply_with(reply, request_id, true, out);
   std::size_t have = 1;
   if (pname == kUNIFORM_BLOCK_ACTIVE_UNIFORM_INDICES) {
     GLint n = 0;
@@ -65,6 +66,7 @@ bool d_get_uniform_indices(Reader& r, const DispatchTable& t, ReplySink& reply) 
   if (!split_strings(r, joined, bytes, count, &names)) return false;
   Output<GLuint> out(r, codec::byte_count(codec::elems(count), 4), "indices");
   if (!out.ok()) return false;
+  if (out.refused()) return reply_with(reply, request_id, true, out);
   ErrorWatch watch(r, t);
   t.glGetUniformIndices(program, count, names.data(), out.data());
   bool failed = watch.failed();
@@ -98,6 +100,7 @@ bool d_get_map_values(Reader& r, const DispatchTable& t, ReplySink& reply) {
     return r.fail("map value type " + std::to_string(type));
   Output<GLuint> out(r, codec::typed_values_bytes(count, type), "data");
   if (!out.ok()) return false;
+  if (out.refused()) return reply_with(reply, request_id, true, out);
   ErrorWatch watch(r, t);
   GLint order[2] = {0, 0};
   t.glGetMapiv(target, 0x0A01 /* GL_ORDER */, order);
@@ -138,6 +141,7 @@ bool d_get_pixel_map_values(Reader& r, const DispatchTable& t, ReplySink& reply)
   if (!pixel_map_type_ok(r, type)) return false;
   Output<GLuint> out(r, codec::pixel_map_words(count, type) * 4, "data");
   if (!out.ok()) return false;
+  if (out.refused()) return reply_with(reply, request_id, true, out);
   ErrorWatch watch(r, t);
   GLint size = 0;
   if (GLenum pname = pixel_map_size_pname(map)) t.glGetIntegerv(pname, &size);

@@ -37,9 +37,10 @@ struct Server {
   std::vector<ChainEntry> chain;  // head first, terminal last; frame options already applied
   std::string frame_dir;          // where its render SPU writes frames (empty: none)
   std::string frame_prefix = "frame";
-  int deadlock_timeout = 30;  // seconds a parked stream waits before it is reported; 0 never
-  int max_clients = 256;      // clients served at once; more are refused until one leaves
-  int line = 0;               // of its table in the file, for messages
+  int deadlock_timeout = 30;    // seconds a parked stream waits before it is reported; 0 never
+  int max_clients = 256;        // clients served at once; more are refused until one leaves
+  int client_memory_mb = 4096;  // MiB one client's textures, buffers and renderbuffers may take
+  int line = 0;                 // of its table in the file, for messages
 
   // The address crserver listens on ("tcp://HOST:PORT", "unix:///PATH").
   std::string listen_address() const;

@@ -50,7 +50,10 @@ struct StreamErrors {
   int core_profile = -1;
   // Whether it is an OpenGL ES context, which has no GL_*_SWAP_BYTES or GL_*_LSB_FIRST pixel
   // store (pixel_decoders.cpp): -1 until asked after crMakeCurrent.
-  int es_context = -1;
+  int es_context =
+      -1;  // The client's memory cap (the server's client_memory_mb): a query whose output would be
+  // larger is GL_OUT_OF_MEMORY, as GL's own allocation failing would be, and is not made.
+  std::uint64_t memory_cap = ~std::uint64_t{0};
 };
 
 // Reads the operands of one command: [begin, end) is the command after its 8-byte header.
@@ -176,7 +179,9 @@ class ReplySink {
   virtual void send_reply(std::span<const std::byte> payload) = 0;
 };
 
-// Storage for an output parameter; too large a size is refused, never allocated.
+// Storage for an output parameter; too large a size is refused, never allocated: past the
+// protocol's limit the stream is malformed (!ok()); past the client's memory cap the query
+// is GL_OUT_OF_MEMORY (refused(): not made, its reply carries no output).
 template <class T>
 class Output {
  public:
@@ -186,11 +191,18 @@ class Output {
                    " bytes is over the limit");
       return;
     }
+    if (r.stream_errors() && bytes > r.stream_errors()->memory_cap) {
+      refused_ = r.gl_error(0x0505 /* GL_OUT_OF_MEMORY */,
+                            std::string("output ") + what + " of " + std::to_string(bytes) +
+                                " bytes is over the client's memory cap; the query was not made");
+      return;
+    }
     // Zeroed, whole 8-byte words, and at least 256 bytes: a glGet of a parameter whose count
     // the description underestimates (it says 1 when it does not know) cannot write past it.
     store_.assign(std::max<std::uint64_t>(bytes, 256) / 8 + 2, 0);
   }
   bool ok() const { return ok_; }
+  bool refused() const { return refused_; }
   T* data() { return reinterpret_cast<T*>(store_.data()); }
   std::uint64_t bytes() const { return bytes_; }
 
@@ -198,6 +210,7 @@ class Output {
   std::uint64_t bytes_;
   std::vector<std::uint64_t> store_;
   bool ok_ = true;
+  bool refused_ = false;
 };
 
 class ReplyWriter {

@@ -18,6 +18,7 @@ namespace {
 // start of its payload) in the same call. Bytes that land in the stage are copied once more,
 // so the stage is small next to a large payload: at most this much of each is copied twice.
 constexpr std::size_t kStageSize = 16 * 1024;
+constexpr std::size_t kFirstPayloadBytes = 64 * 1024;
 
 std::string type_name(std::uint16_t type) {
   if (is_known_message_type(type)) {
@@ -334,25 +335,31 @@ Status Connection::receive(Message& out, std::optional<std::chrono::milliseconds
     // receiving into that same memory again keeps one buffer warm in the cache instead of
     // two taking turns (the swap at the end hands it back filled).
     std::swap(rx_payload_, out.payload);
-    if ((rx_header_.flags & kFlagZstd) != 0) {
-      rx_compressed_.resize_discarding(rx_header_.length);
-    } else {
-      rx_payload_.resize_discarding(rx_header_.length);
-    }
+    // The header alone does not get its whole length: a peer that names 64 MiB and sends a
+    // few bytes would otherwise make every connection hold that much. What the buffer
+    // already has (a warm one) or 64 KiB is filled first, and the buffer doubles as bytes
+    // arrive, so memory follows what was received (at most twice it).
+    Buffer& first = (rx_header_.flags & kFlagZstd) != 0 ? rx_compressed_ : rx_payload_;
+    first.resize_discarding(std::min<std::uint64_t>(
+        rx_header_.length, std::max<std::size_t>(first.capacity(), kFirstPayloadBytes)));
   }
 
   const bool compressed = (rx_header_.flags & kFlagZstd) != 0;
   const bool encrypted = (rx_header_.flags & kFlagEncrypted) != 0;
   Buffer& wire = compressed ? rx_compressed_ : rx_payload_;
-  Status s = fill(wire.span(), rx_payload_got_, deadline);
-  if (!s.is_ok()) {
-    if (s.code() == Status::Code::kEndOfStream) {
-      return fail_rx(Status::error(ended() + " inside a " + type_name(rx_header_.type) +
-                                   " message (" + std::to_string(rx_payload_got_) + " of " +
-                                   std::to_string(rx_header_.length) + " payload bytes)"));
+  for (;;) {
+    Status s = fill(wire.span(), rx_payload_got_, deadline);
+    if (!s.is_ok()) {
+      if (s.code() == Status::Code::kEndOfStream) {
+        return fail_rx(Status::error(ended() + " inside a " + type_name(rx_header_.type) +
+                                     " message (" + std::to_string(rx_payload_got_) + " of " +
+                                     std::to_string(rx_header_.length) + " payload bytes)"));
+      }
+      if (s.code() == Status::Code::kTimeout || s.code() == Status::Code::kClosed) return s;
+      return fail_rx(s);
     }
-    if (s.code() == Status::Code::kTimeout || s.code() == Status::Code::kClosed) return s;
-    return fail_rx(s);
+    if (wire.size() == rx_header_.length) break;
+    wire.resize(std::min<std::uint64_t>(rx_header_.length, std::uint64_t{wire.size()} * 2));
   }
 
   if (encrypted) {

@@ -175,6 +175,38 @@ TEST(Connection, LengthLimitOnSendLeavesTheConnectionUsable) {
   EXPECT_EQ(m.text(), "small");
 }
 
+TEST(Connection, AHeaderAloneDoesNotGetItsWholeLength) {
+  // A peer that claims 200 MiB and sends 10 bytes: the receiver holds kilobytes, not the claim.
+  {
+    RawPeer p;
+    p.write(raw_header(MessageType::kCommands, 200 * kMiB, 1));
+    p.write(testing::random_payload(10, 1));
+    Message m;
+    EXPECT_EQ(p.conn->receive(m, 20ms).code(), Status::Code::kTimeout);
+    EXPECT_LT(p.conn->receive_buffer_bytes(), kMiB);
+  }
+  // A real large message, in pieces with timeouts between them: the buffer grows as its
+  // bytes arrive and the payload is whole.
+  RawPeer p;
+  auto payload = testing::random_payload(3 * kMiB + 123, 2);
+  p.write(raw_header(MessageType::kCommands, payload.size(), 1));
+  std::span<const std::byte> rest(payload);
+  Message m;
+  // Pieces smaller than the socket's buffer, so that a write with nobody reading returns.
+  for (int i = 0; i < 20; ++i) {
+    p.write(rest.first(64 << 10));
+    rest = rest.subspan(64 << 10);
+    EXPECT_EQ(p.conn->receive(m, 20ms).code(), Status::Code::kTimeout);
+    const std::size_t got = payload.size() - rest.size();
+    EXPECT_LE(p.conn->receive_buffer_bytes(), 2 * got + (64 << 10)) << "after " << got;
+  }
+  std::thread writer([&] { p.write(rest); });
+  Status s = p.conn->receive(m, 10s);
+  writer.join();
+  ASSERT_TRUE(s.is_ok()) << s.message();
+  EXPECT_TRUE(same_bytes(m.bytes(), payload));
+}
+
 TEST(Connection, TimeoutKeepsAPartialMessage) {
   RawPeer p;
   Message m;

@@ -113,6 +113,11 @@ class Connection {
   bool is_local() const { return local_; }
   const ConnectionOptions& options() const { return options_; }
   ConnectionStats stats() const;
+  // The memory the receiving side holds for a message in progress (receiver's thread only):
+  // it follows the bytes received, not the length a header claims.
+  std::size_t receive_buffer_bytes() const {
+    return rx_payload_.capacity() + rx_compressed_.capacity();
+  }
 
  private:
   struct Counters {

@@ -62,16 +62,18 @@ struct ThreadBinding {
 };
 thread_local ThreadBinding tls_binding;
 
+// A routed slot's two destinations, by kind.
+struct RouteEntry {
+  RawSlot by_kind[2];
+};
+
 template <class S>
 struct Route;
 
 template <class R, class... A>
 struct Route<Slot<R, A...>> {
-  struct Entry {
-    RawSlot by_kind[2];
-  };
   static R call(void* self, A... a) {
-    const RawSlot& s = static_cast<Entry*>(self)->by_kind[tls_binding.kind];
+    const RawSlot& s = static_cast<RouteEntry*>(self)->by_kind[tls_binding.kind];
     Slot<R, A...> inner{reinterpret_cast<typename Slot<R, A...>::Fn>(s.fn), s.self};
     return inner(a...);
   }
@@ -112,17 +114,22 @@ class AutoBackend : public Backend {
     const RawSlot* base = raw_slots(table);
     const RawSlot* o = raw_slots(by_kind[kOsmesa]);
     const RawSlot* e = raw_slots(by_kind[kEgl]);
-    auto same = [](const RawSlot& a, const RawSlot& b) { return a.fn == b.fn && a.self == b.self; };
-#define TESSERA_ROUTE_SLOT(i, name)                                  \
-  if (!same(o[i], base[i]) || !same(e[i], base[i])) {                \
-    using R = Route<decltype(table.name)>;                           \
-    auto entry = std::make_shared<R::Entry>(R::Entry{{o[i], e[i]}}); \
-    table.name.fn = &R::call;                                        \
-    table.name.self = entry.get();                                   \
-    entries_.push_back(std::move(entry));                            \
-  }
+    RawSlot* slots = raw_slots(table);
+    // One out-of-line call a slot: the thousands of slots expanded inline made this the
+    // slowest file of the build by far (an hour under ASan).
+#define TESSERA_ROUTE_SLOT(i, name) \
+  route(slots[i], base[i], o[i], e[i], reinterpret_cast<RawFn>(&Route<decltype(table.name)>::call));
     TESSERA_COMMANDS(TESSERA_ROUTE_SLOT)
 #undef TESSERA_ROUTE_SLOT
+  }
+
+  // A slot either backend changed goes through `call`, which picks the thread's kind.
+  [[gnu::noinline]] void route(RawSlot& slot, const RawSlot& base, const RawSlot& o,
+                               const RawSlot& e, RawFn call) {
+    auto same = [](const RawSlot& a, const RawSlot& b) { return a.fn == b.fn && a.self == b.self; };
+    if (same(o, base) && same(e, base)) return;
+    entries_.push_back(std::make_unique<RouteEntry>(RouteEntry{{o, e}}));
+    slot = {call, entries_.back().get()};
   }
 
   std::unique_ptr<BackendContext> create_context(const ContextRequest& req, BackendContext* share,
@@ -254,7 +261,7 @@ class AutoBackend : public Backend {
   std::unique_ptr<Backend> osmesa_, egl_;
   std::string description_ =
       "the auto backend (osmesa, and egl for core profiles and multisample visuals)";
-  std::vector<std::shared_ptr<void>> entries_;
+  std::vector<std::unique_ptr<RouteEntry>> entries_;
 };
 
 AutoContext::~AutoContext() {

@@ -129,7 +129,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::size_t split = std::min<std::size_t>(size - 1, std::size_t{data[0]} * 16);
   {
     Drop drop;
-    packer::Packer pk(drop);
+    // A small buffer: the default megabyte is a fresh mmap under ASan for every input, and
+    // its page faults were most of the target's time.
+    packer::Packer pk(drop, 4096);
     FuzzTarget f(data + 1, split);
     f.packer_ = &pk;
     DispatchTable t{};

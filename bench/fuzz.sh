@@ -38,7 +38,10 @@ cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPython3_EXECUTABL
   -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 -DTESSERA_FUZZ=ON >/dev/null
 cmake --build "$BUILD_DIR" -j"$(nproc)" --target "${targets[@]}"
 
-# Tessera's warnings for every refused input would be most of the time spent.
+# Tessera's warnings for every refused input would be most of the time spent; its errors are
+# too (fuzz_replies: 6,800 inputs/s with them, 13,400 without), so the targets' stderr is
+# closed (-close_fd_mask=2). libFuzzer keeps a copy of it for its own output and the
+# sanitizers' reports, which still reach the log.
 export CR_LOG_LEVEL=error
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
@@ -48,7 +51,7 @@ run_one() {
   mkdir -p "$work" "$art" "$(dirname "$log")"
   local start end rc=0
   start=$(date +%s)
-  "$BUILD_DIR/bin/$t" "${limit[@]}" -print_final_stats=1 -max_len=65536 -timeout=60 \
+  "$BUILD_DIR/bin/$t" "${limit[@]}" -print_final_stats=1 -max_len=65536 -timeout=60 -close_fd_mask=2 \
     -artifact_prefix="$art/" "$work" "tests/fuzz/corpus/$t" >"$log" 2>&1 || rc=$?
   end=$(date +%s)
   local runs crashes

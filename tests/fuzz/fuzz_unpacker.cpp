@@ -29,7 +29,9 @@ namespace {
 
 using namespace tessera;
 
-constexpr std::uint64_t kMemoryCap = std::uint64_t{256} << 20;
+// Low, so that the decoder's outputs stay small: a glSelectBuffer of a fuzzed size made the
+// target spend 84% of its time zeroing and replying with buffers of up to 256 MiB.
+constexpr std::uint64_t kMemoryCap = std::uint64_t{16} << 20;
 
 class FuzzHost final : public SpuHost {
  public:

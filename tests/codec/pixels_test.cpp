@@ -291,9 +291,14 @@ TEST(PixelCodec, SubImage3DAndBitmapAndStipple) {
             "");
   ASSERT_EQ(r2.data.size(), 24u);
   EXPECT_EQ(r2.data[2], arrow[4]);
+  // A stipple is 32 rows of 32 bits, whatever the bitmap before it (ASan found this test
+  // reading 128 bytes from the bitmap's 48).
+  std::vector<unsigned char> mask = pattern(32 * 4);
+  pixels::Source stipple{mask.data(), false, 0, &four};
   Recorder r3;
-  ASSERT_EQ(decode(packed([&](packer::Packer& pk) { pixels::pack_glPolygonStipple(pk, bm); }), r3),
-            "");
+  ASSERT_EQ(
+      decode(packed([&](packer::Packer& pk) { pixels::pack_glPolygonStipple(pk, stipple); }), r3),
+      "");
   EXPECT_EQ(r3.data.size(), 128u);
   // A NULL bitmap only moves the raster position.
   pixels::Source none{nullptr, false, 0, &four};

@@ -25,10 +25,14 @@ start_xvfb
 if ldd "$PROBE" | grep -q 'libGL\.so'; then fail "$PROBE needs libGL.so: $(ldd "$PROBE")"; fi
 
 # vendor NAME: sets VENDOR to an env(1) prefix that runs a program through the GLX and EGL
-# vendors to a new server NAME (no LD_PRELOAD).
+# vendors to a new server NAME (no LD_PRELOAD of the faker; in a sanitizer build the
+# sanitizer's runtime alone, which a program we did not build needs before the vendor library
+# that links it).
 vendor() {
   start_server "$1"
-  VENDOR=(env -u LD_PRELOAD "__GLX_VENDOR_LIBRARY_NAME=tessera" "LD_LIBRARY_PATH=$GLVND_DIR"
+  local preload=(-u LD_PRELOAD)
+  [ -n "${TESSERA_SANITIZER_RT:-}" ] && preload=("LD_PRELOAD=$TESSERA_SANITIZER_RT")
+  VENDOR=(env "${preload[@]}" "__GLX_VENDOR_LIBRARY_NAME=tessera" "LD_LIBRARY_PATH=$GLVND_DIR"
     "__EGL_VENDOR_LIBRARY_FILENAMES=$EGL_JSON" "CR_SPU_DIR=$TESSERA_SPU_DIR"
     "CR_SPU_CHAIN=pack" "CR_SPU_OPTIONS=pack.server=$ADDR")
 }

@@ -64,10 +64,13 @@ wait_exit() {
   RC=$?
 }
 
+# Under ASan (a sanitizer build preloads its runtime into the program) a SIGSEGV is ASan's
+# report and exit status 1; these crashes are the test's own kill, which must stay a signal.
+crash_env=(env "ASAN_OPTIONS=handle_segv=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}")
 say "a program that crashes, leaving a child behind"
 printf 'while :; do sleep 1; done\n' >"$PWD/crash-child.sh"
 mkdir crash
-timeout -k 5 300 "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash" -- \
+timeout -k 5 300 "${crash_env[@]}" "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash" -- \
   sh -c "sh $PWD/crash/../crash-child.sh & kill -SEGV \$\$" >crash.out 2>crash.err
 rc=$?
 [ $rc = 139 ] || { soft_fail "crashed program: crlaunch returned $rc, expected 139"; show_tail crash.err; }
@@ -75,7 +78,7 @@ grep -q "the program ended: killed by signal 11" crash.err || soft_fail "no mess
 no_leftovers crash
 
 say "a GL program that crashes while it draws"
-timeout -k 5 300 "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash-gl" -- \
+timeout -k 5 300 "${crash_env[@]}" "$TESSERA_CRLAUNCH" "$conf/one-server.toml" --out "$PWD/crash-gl" -- \
   sh -c "$TESSERA_TESTDRAW --scene basic --size 64x64 --frames 100000 --out $PWD/crash-gl/x.png & \
          p=\$!; while [ ! -e $PWD/crash-gl/frames/frame-w1-000003.png ]; do sleep 0.1; done; \
          kill -SEGV \$p; wait \$p" >crash-gl.out 2>crash-gl.err

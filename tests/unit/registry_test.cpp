@@ -57,11 +57,16 @@ std::string our_prototype(int slot) {
 
 std::set<std::string> commands_of_block(const std::string& xml, const std::string& open_re) {
   std::set<std::string> names;
-  std::regex block_re(open_re + "([\\s\\S]*?)</(feature|extension)>");
+  // The block's end is found by text, not by a lazy `[\s\S]*?`: libstdc++'s regex recurses
+  // once a character, which overflows the stack over a block of the registry under ASan.
+  std::regex open(open_re);
   std::regex cmd_re("<command name=\"(\\w+)\"");
-  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), block_re);
-       it != std::sregex_iterator(); ++it) {
-    std::string body = (*it)[1];
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), open); it != std::sregex_iterator();
+       ++it) {
+    const std::size_t from = static_cast<std::size_t>(it->position(0) + it->length(0));
+    const std::size_t to = std::min(xml.find("</feature>", from), xml.find("</extension>", from));
+    const std::string body =
+        xml.substr(from, to == std::string::npos ? std::string::npos : to - from);
     for (auto c = std::sregex_iterator(body.begin(), body.end(), cmd_re);
          c != std::sregex_iterator(); ++c)
       names.insert((*c)[1]);

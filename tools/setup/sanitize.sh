@@ -36,6 +36,7 @@ cmake --build "$BUILD_DIR" -j"$(nproc)"
 
 # A report fails the test that made it: ASan and UBSan stop at the first, TSan exits non-zero.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=0:halt_on_error=1:strict_string_checks=1}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$REPO_ROOT/tools/setup/lsan.supp:print_suppressions=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=0:second_deadlock_stack=1:suppressions=$REPO_ROOT/tools/setup/tsan.supp}"
 

@@ -68,7 +68,8 @@ say "$(grep -c . tests.txt) tests, modes $modes, $jobs jobs, timeout $timeout s"
 start_xvfb
 t0=$(date +%s)
 
-faker_env=("LD_PRELOAD=$TESSERA_FAKER" "CR_SPU_DIR=$TESSERA_SPU_DIR")
+# TESSERA_PRELOAD (lib.sh): the faker, after the sanitizer runtime in a sanitizer build.
+faker_env=("LD_PRELOAD=$TESSERA_PRELOAD" "CR_SPU_DIR=$TESSERA_SPU_DIR")
 report=(--tests tests.txt --direct direct --out . --expectations "$CONFORM_DIR/expectations")
 [ -n "$results_dir" ] && report+=(--results-dir "$results_dir")
 for mode in ${modes//,/ }; do
@@ -83,7 +84,7 @@ for mode in ${modes//,/ }; do
       check_slots "$mode"
       stop_slots
       report+=("--$mode" "$mode" --env "$mode" \
-        "LD_PRELOAD=$TESSERA_FAKER CR_SPU_CHAIN=$SLOT_CHAIN CR_SPU_OPTIONS='$(tr '\n' ';' <"slots-$mode/slot-0" | sed 's/;$//')' (the options of one of the run's slots; by hand, start servers of your own) PIGLIT_PLATFORM=${PIGLIT_RUN_PLATFORM:-glx} PIGLIT_SOURCE_DIR=$CONFORM_PIGLIT")
+        "LD_PRELOAD=$TESSERA_PRELOAD CR_SPU_CHAIN=$SLOT_CHAIN CR_SPU_OPTIONS='$(tr '\n' ';' <"slots-$mode/slot-0" | sed 's/;$//')' (the options of one of the run's slots; by hand, start servers of your own) PIGLIT_PLATFORM=${PIGLIT_RUN_PLATFORM:-glx} PIGLIT_SOURCE_DIR=$CONFORM_PIGLIT")
       ;;
     *) fail "unknown mode $mode (direct, one, wall)" ;;
   esac

@@ -209,6 +209,16 @@ show_tail() {
 }
 
 # same_image A B [crimgcmp args]: exact comparison unless args say otherwise.
+# every_frame DIR FRAMES WHO: DIR has window 1's frames 0 to FRAMES-1, all that WHO drew
+# (the render SPU's frame_dir of a server whose first window was WHO's).
+every_frame() {
+  local missing=0 k
+  for ((k = 0; k < $2; k++)); do
+    [ -e "$1/frame-w1-$(printf '%06d' "$k").png" ] || missing=$((missing + 1))
+  done
+  [ $missing = 0 ] || soft_fail "$missing of $3's $2 frames are missing on the server"
+}
+
 same_image() {
   local a=$1 b=$2 out rc
   shift 2

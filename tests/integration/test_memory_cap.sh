@@ -47,11 +47,7 @@ grep -q "glBufferData: GL_OUT_OF_MEMORY" server.log ||
 grep -q "over the client's memory cap" server.log ||
   soft_fail "the server did not say why it refused a glReadPixels"
 
-missing=0
-for ((k = 0; k < FRAMES; k++)); do
-  [ -e "frames/frame-w1-$(printf '%06d' $k).png" ] || missing=$((missing + 1))
-done
-[ $missing = 0 ] || soft_fail "$missing of the drawing program's $FRAMES frames are missing"
+every_frame frames $FRAMES "the drawing program"
 same_image direct.png through.png --diff diff-through.png
 kill -0 "$server" 2>/dev/null || { show_tail server.log; fail "the server died"; }
 finish

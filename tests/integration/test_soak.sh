@@ -70,11 +70,7 @@ elif [ "$rss" -gt $((base_rss + margin)) ]; then
 fi
 
 # Every frame the program drew, and its last one as directly.
-missing=0
-for ((k = 0; k < FRAMES; k++)); do
-  [ -e "frames/frame-w1-$(printf '%06d' $k).png" ] || missing=$((missing + 1))
-done
-[ $missing = 0 ] || soft_fail "$missing of the program's $FRAMES frames are missing on the server"
+every_frame frames $FRAMES "the program"
 same_image direct.png through.png --diff diff-through.png
 kill -0 "$server" 2>/dev/null || { show_tail server.log; fail "the server died"; }
 

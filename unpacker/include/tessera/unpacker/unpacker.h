@@ -50,8 +50,8 @@ struct StreamErrors {
   int core_profile = -1;
   // Whether it is an OpenGL ES context, which has no GL_*_SWAP_BYTES or GL_*_LSB_FIRST pixel
   // store (pixel_decoders.cpp): -1 until asked after crMakeCurrent.
-  int es_context =
-      -1;  // The client's memory cap (the server's client_memory_mb): a query whose output would be
+  int es_context = -1;
+  // The client's memory cap (the server's client_memory_mb): a query whose output would be
   // larger is GL_OUT_OF_MEMORY, as GL's own allocation failing would be, and is not made.
   std::uint64_t memory_cap = ~std::uint64_t{0};
 };

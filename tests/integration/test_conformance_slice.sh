@@ -20,7 +20,7 @@ say "$(grep -c . tests.txt) tests of $slice"
 piglit_run direct tests.txt 1 300
 for mode in one wall; do
   start_slots $mode 2 slots-$mode
-  piglit_run $mode tests.txt 1 300 "LD_PRELOAD=$TESSERA_FAKER" "CR_SPU_DIR=$TESSERA_SPU_DIR" \
+  piglit_run $mode tests.txt 1 300 "LD_PRELOAD=$TESSERA_PRELOAD" "CR_SPU_DIR=$TESSERA_SPU_DIR" \
     "CR_SPU_CHAIN=$SLOT_CHAIN" "CR_SERVER_SLOTS=$PWD/slots-$mode"
   check_slots $mode
   stop_slots

@@ -409,6 +409,28 @@ long ClientMemory::bound(GLenum binding) {
   return name;
 }
 
+bool ClientMemory::over_cap(const Key& key, std::uint64_t bytes, bool whole) const {
+  const std::uint64_t old = whole ? object_bytes(key.group, key.kind, key.name, false)
+                                  : (held_.count(key) ? held_.at(key) : 0);
+  return add(used_ - old, bytes) > cap_;
+}
+
+bool ClientMemory::beyond_limits(GLenum target, GLsizei w, GLsizei h, GLsizei d) {
+  // GL's own limits come first: a size past them is the program's GL_INVALID_VALUE, which GL
+  // raises without allocating (piglit's teximage-errors asks for exactly that).
+  auto limit = [&](GLenum pname) {
+    keep_program_error();
+    GLint v = 0;
+    head_.glGetIntegerv(pname, &v);
+    if (head_.glGetError()) v = 0x7FFFFFFF;
+    return v;
+  };
+  if (target == kRenderbuffer) return std::max(w, h) > limit(0x84E8);  // MAX_RENDERBUFFER_SIZE
+  if (target == 0x806F) return std::max({w, h, d}) > limit(0x8073);    // MAX_3D_TEXTURE_SIZE
+  if (std::max(w, h) > limit(0x0D33)) return true;                     // MAX_TEXTURE_SIZE
+  return layered(target) && d > limit(0x88FF);                         // MAX_ARRAY_TEXTURE_LAYERS
+}
+
 bool ClientMemory::charge(const Key& key, std::uint64_t bytes, bool whole, const char* call) {
   const std::uint64_t old = whole ? object_bytes(key.group, key.kind, key.name, false)
                                   : (held_.count(key) ? held_.at(key) : 0);
@@ -471,9 +493,10 @@ bool ClientMemory::tex_image(GLenum target, GLint level, GLenum internalformat, 
           std::max<std::uint64_t>(extent(samples), 1));
   std::uint32_t face =
       target >= kCubeMapPositiveX && target <= kCubeMapNegativeZ ? target - kCubeMapPositiveX : 0;
-  return charge(Key{g, Kind::kTexture, static_cast<GLuint>(name),
-                    static_cast<std::uint32_t>(level) * 8 + face},
-                bytes, false, call);
+  Key key{g, Kind::kTexture, static_cast<GLuint>(name),
+          static_cast<std::uint32_t>(level) * 8 + face};
+  if (over_cap(key, bytes, false) && beyond_limits(target, w, h, d)) return true;
+  return charge(key, bytes, false, call);
 }
 
 bool ClientMemory::compressed_image(GLenum target, GLint level, GLsizei bytes, const char* call) {
@@ -517,8 +540,9 @@ bool ClientMemory::tex_storage(GLenum target, GLuint texture, GLsizei levels, GL
     if (!layered(target)) ld = std::max<std::uint64_t>(ld / 2, 1);
   }
   total = mul(total, std::max<std::uint64_t>(extent(samples), 1));
-  return charge(Key{g, Kind::kTexture, static_cast<GLuint>(name), kWholeStorage}, total, true,
-                call);
+  Key key{g, Kind::kTexture, static_cast<GLuint>(name), kWholeStorage};
+  if (over_cap(key, total, true) && beyond_limits(target, w, h, d)) return true;
+  return charge(key, total, true, call);
 }
 
 bool ClientMemory::generate_mipmap(GLenum target, GLuint texture) {
@@ -569,7 +593,9 @@ bool ClientMemory::renderbuffer_store(GLuint renderbuffer, bool use_bound, GLenu
   std::uint64_t bytes =
       mul(mul(extent(w), extent(h)),
           mul(texel_bytes(internalformat), std::max<std::uint64_t>(extent(samples), 1)));
-  return charge(Key{g, Kind::kRenderbuffer, static_cast<GLuint>(name), 0}, bytes, false, call);
+  Key key{g, Kind::kRenderbuffer, static_cast<GLuint>(name), 0};
+  if (over_cap(key, bytes, false) && beyond_limits(kRenderbuffer, w, h, 1)) return true;
+  return charge(key, bytes, false, call);
 }
 
 void ClientMemory::release(Kind kind, GLsizei n, const GLuint* names) {

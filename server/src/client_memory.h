@@ -97,6 +97,9 @@ class ClientMemory {
   // Charges `bytes` to `key`, or to the whole of an object (its parts replaced) when
   // `whole`; false (the error raised and logged) when that passes the cap.
   bool charge(const Key& key, std::uint64_t bytes, bool whole, const char* call);
+  bool over_cap(const Key& key, std::uint64_t bytes, bool whole) const;
+  // Whether extents pass GL's own limits for `target` (then GL refuses the call itself).
+  bool beyond_limits(GLenum target, GLsizei w, GLsizei h, GLsizei d);
   std::uint64_t object_bytes(GLuint group, Kind kind, GLuint name, bool level0_only) const;
   void erase_object(GLuint group, Kind kind, GLuint name);
 

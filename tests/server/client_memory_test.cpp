@@ -111,6 +111,18 @@ TEST_F(ClientMemoryTest, ACallPastTheCapIsOutOfMemoryAndNeverReachesGL) {
   EXPECT_EQ(memory.used(), kMiB);
 }
 
+TEST_F(ClientMemoryTest, ASizePastGLsOwnLimitIsLeftToGL) {
+  // GL_INVALID_VALUE is the program's error for a width past GL_MAX_TEXTURE_SIZE, and GL
+  // allocates nothing for it: the cap lets GL say so (piglit's teximage-errors).
+  gl.bound[0x0D33] = 16384;
+  t.glTexImage2D(kTex2D, 0, kRGBA32F, 32768, 1024, 0, 0x1908, 0x1406, nullptr);  // 512 MiB
+  EXPECT_FALSE(out_of_memory());
+  EXPECT_EQ(gl.allocations, 1);
+  t.glTexImage2D(kTex2D, 0, kRGBA32F, 16384, 16384, 0, 0x1908, 0x1406, nullptr);  // 4 GiB
+  EXPECT_TRUE(out_of_memory());
+  EXPECT_EQ(gl.allocations, 1);
+}
+
 TEST_F(ClientMemoryTest, DeletingAnObjectGivesItsMemoryBack) {
   for (GLint name = 10; name < 18; ++name) {
     gl.bound[kTexBinding2D] = name;

@@ -409,21 +409,22 @@ long ClientMemory::bound(GLenum binding) {
   return name;
 }
 
+std::uint64_t ClientMemory::held(const Key& key, bool whole) const {
+  if (whole) return object_bytes(key.group, key.kind, key.name, false);
+  auto it = held_.find(key);
+  return it == held_.end() ? 0 : it->second;
+}
+
 bool ClientMemory::over_cap(const Key& key, std::uint64_t bytes, bool whole) const {
-  const std::uint64_t old = whole ? object_bytes(key.group, key.kind, key.name, false)
-                                  : (held_.count(key) ? held_.at(key) : 0);
-  return add(used_ - old, bytes) > cap_;
+  return add(used_ - held(key, whole), bytes) > cap_;
 }
 
 bool ClientMemory::beyond_limits(GLenum target, GLsizei w, GLsizei h, GLsizei d) {
   // GL's own limits come first: a size past them is the program's GL_INVALID_VALUE, which GL
   // raises without allocating (piglit's teximage-errors asks for exactly that).
   auto limit = [&](GLenum pname) {
-    keep_program_error();
-    GLint v = 0;
-    head_.glGetIntegerv(pname, &v);
-    if (head_.glGetError()) v = 0x7FFFFFFF;
-    return v;
+    long v = bound(pname);  // a limit the context lacks limits nothing
+    return v < 0 ? GLsizei{0x7FFFFFFF} : static_cast<GLsizei>(v);
   };
   if (target == kRenderbuffer) return std::max(w, h) > limit(0x84E8);  // MAX_RENDERBUFFER_SIZE
   if (target == 0x806F) return std::max({w, h, d}) > limit(0x8073);    // MAX_3D_TEXTURE_SIZE
@@ -432,10 +433,8 @@ bool ClientMemory::beyond_limits(GLenum target, GLsizei w, GLsizei h, GLsizei d)
 }
 
 bool ClientMemory::charge(const Key& key, std::uint64_t bytes, bool whole, const char* call) {
-  const std::uint64_t old = whole ? object_bytes(key.group, key.kind, key.name, false)
-                                  : (held_.count(key) ? held_.at(key) : 0);
-  const std::uint64_t after = add(used_ - old, bytes);
-  if (after > cap_) {
+  const std::uint64_t old = held(key, whole);
+  if (over_cap(key, bytes, whole)) {
     ++refusals_;
     raise(kOutOfMemory);
     // A program that retries every frame must not fill the log.
@@ -481,35 +480,34 @@ void ClientMemory::erase_object(GLuint g, Kind kind, GLuint name) {
   }
 }
 
-bool ClientMemory::tex_image(GLenum target, GLint level, GLenum internalformat, GLsizei w,
-                             GLsizei h, GLsizei d, GLsizei samples, const char* call) {
+bool ClientMemory::image_key(GLenum target, GLint level, Key* key) {
   GLuint g = group();
   GLenum binding = texture_binding(target);
-  if (!g || !binding || level < 0 || level > 31) return true;  // nothing to count, or GL's error
+  if (!g || !binding || level < 0 || level > 31) return false;  // nothing to count, or GL's error
   long name = bound(binding);
-  if (name < 0) return true;
+  if (name < 0) return false;
+  std::uint32_t face =
+      target >= kCubeMapPositiveX && target <= kCubeMapNegativeZ ? target - kCubeMapPositiveX : 0;
+  *key = Key{g, Kind::kTexture, static_cast<GLuint>(name),
+             static_cast<std::uint32_t>(level) * 8 + face};
+  return true;
+}
+
+bool ClientMemory::tex_image(GLenum target, GLint level, GLenum internalformat, GLsizei w,
+                             GLsizei h, GLsizei d, GLsizei samples, const char* call) {
+  Key key{};
+  if (!image_key(target, level, &key)) return true;
   std::uint64_t bytes =
       mul(mul(mul(extent(w), extent(h)), mul(extent(d), texel_bytes(internalformat))),
           std::max<std::uint64_t>(extent(samples), 1));
-  std::uint32_t face =
-      target >= kCubeMapPositiveX && target <= kCubeMapNegativeZ ? target - kCubeMapPositiveX : 0;
-  Key key{g, Kind::kTexture, static_cast<GLuint>(name),
-          static_cast<std::uint32_t>(level) * 8 + face};
   if (over_cap(key, bytes, false) && beyond_limits(target, w, h, d)) return true;
   return charge(key, bytes, false, call);
 }
 
 bool ClientMemory::compressed_image(GLenum target, GLint level, GLsizei bytes, const char* call) {
-  GLuint g = group();
-  GLenum binding = texture_binding(target);
-  if (!g || !binding || level < 0 || level > 31) return true;
-  long name = bound(binding);
-  if (name < 0) return true;
-  std::uint32_t face =
-      target >= kCubeMapPositiveX && target <= kCubeMapNegativeZ ? target - kCubeMapPositiveX : 0;
-  return charge(Key{g, Kind::kTexture, static_cast<GLuint>(name),
-                    static_cast<std::uint32_t>(level) * 8 + face},
-                extent(bytes), false, call);
+  Key key{};
+  if (!image_key(target, level, &key)) return true;
+  return charge(key, extent(bytes), false, call);
 }
 
 bool ClientMemory::tex_storage(GLenum target, GLuint texture, GLsizei levels, GLenum internalformat,

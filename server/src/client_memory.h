@@ -97,7 +97,12 @@ class ClientMemory {
   // Charges `bytes` to `key`, or to the whole of an object (its parts replaced) when
   // `whole`; false (the error raised and logged) when that passes the cap.
   bool charge(const Key& key, std::uint64_t bytes, bool whole, const char* call);
+  // What `key` (or, when `whole`, its whole object) holds now.
+  std::uint64_t held(const Key& key, bool whole) const;
   bool over_cap(const Key& key, std::uint64_t bytes, bool whole) const;
+  // The key of an image call's level and face of the bound texture; false when there is
+  // nothing to count (no context, a proxy or unknown target, a level GL refuses).
+  bool image_key(GLenum target, GLint level, Key* key);
   // Whether extents pass GL's own limits for `target` (then GL refuses the call itself).
   bool beyond_limits(GLenum target, GLsizei w, GLsizei h, GLsizei d);
   std::uint64_t object_bytes(GLuint group, Kind kind, GLuint name, bool level0_only) const;
